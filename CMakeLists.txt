@@ -1,0 +1,83 @@
+cmake_minimum_required(VERSION 3.25)
+project(mfsoil VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(MFSOIL_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+option(MFSOIL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MFSOIL_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
+option(MFSOIL_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(MFSOIL_BUILD_BENCH "Build the Google Benchmark cases" ON)
+
+# All dependencies are Debian packages; scripts/install-deps installs them.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nanoflann REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+
+add_library(mfsoil_warnings INTERFACE)
+target_compile_options(mfsoil_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                       -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wnull-dereference)
+if(MFSOIL_WERROR)
+  target_compile_options(mfsoil_warnings INTERFACE -Werror)
+endif()
+if(MFSOIL_NATIVE AND NOT MFSOIL_SANITIZE)
+  add_compile_options(-march=native)
+endif()
+if(MFSOIL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Every module is one library, src/<module>/*.cpp, headers beside their sources, included as "module/x.hpp".
+# mfsoil_module(name [PUBLIC libs...] [PRIVATE libs...]) builds library mfsoil_<name> from them.
+function(mfsoil_module name)
+  cmake_parse_arguments(M "" "" "PUBLIC;PRIVATE" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_library(mfsoil_${name} ${sources})
+  target_include_directories(mfsoil_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(mfsoil_${name} PUBLIC ${M_PUBLIC} PRIVATE ${M_PRIVATE} mfsoil_warnings)
+endfunction()
+add_subdirectory(src)
+
+if(MFSOIL_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  # mfsoil_module_tests(module [LIBS libs...]): tests/<module>/test_*.cpp as one GoogleTest executable
+  # test_<module>, its tests discovered by ctest. Tests find the program in $MFSOIL_BIN and the sources
+  # in $MFSOIL_SOURCE_DIR.
+  function(mfsoil_module_tests module)
+    cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+    file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+    if(NOT sources)
+      return()
+    endif()
+    set(name test_${module})
+    add_executable(${name} ${sources})
+    if(TARGET mfsoil_${module})
+      list(APPEND T_LIBS mfsoil_${module})
+    endif()
+    target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main mfsoil_warnings)
+    add_dependencies(${name} mfsoil)
+    gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                         PROPERTIES ENVIRONMENT "MFSOIL_BIN=$<TARGET_FILE:mfsoil>;MFSOIL_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+                         DISCOVERY_TIMEOUT 60)
+  endfunction()
+  add_subdirectory(tests)
+endif()
+
+if(MFSOIL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

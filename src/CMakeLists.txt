@@ -1,0 +1,15 @@
+add_subdirectory(tensor)
+add_subdirectory(material)
+add_subdirectory(element)
+add_subdirectory(wmls)
+add_subdirectory(cloud)
+add_subdirectory(io)
+add_subdirectory(app)
+
+# Everything, for the command-line program and the benchmarks.
+add_library(mfsoil_all INTERFACE)
+foreach(lib mfsoil_tensor mfsoil_material mfsoil_element mfsoil_wmls mfsoil_cloud mfsoil_io)
+  if(TARGET ${lib})
+    target_link_libraries(mfsoil_all INTERFACE ${lib})
+  endif()
+endforeach()

@@ -1,0 +1,1 @@
+mfsoil_module(element PUBLIC mfsoil_material PRIVATE fmt::fmt)

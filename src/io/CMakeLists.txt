@@ -1,0 +1,1 @@
+mfsoil_module(io PUBLIC mfsoil_tensor tomlplusplus::tomlplusplus fmt::fmt)

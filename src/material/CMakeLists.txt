@@ -1,0 +1,1 @@
+mfsoil_module(material PUBLIC mfsoil_tensor PRIVATE fmt::fmt)

@@ -1,0 +1,1 @@
+mfsoil_module(tensor PUBLIC Eigen3::Eigen)

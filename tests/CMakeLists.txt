@@ -1,0 +1,7 @@
+add_subdirectory(tensor)
+add_subdirectory(material)
+add_subdirectory(element)
+add_subdirectory(wmls)
+add_subdirectory(cloud)
+add_subdirectory(io)
+add_subdirectory(app)
