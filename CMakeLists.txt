@@ -24,7 +24,10 @@ find_package(fmt REQUIRED)
 
 add_library(mfsoil_warnings INTERFACE)
 target_compile_options(mfsoil_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
-                       -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wnull-dereference)
+                       -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wnull-dereference
+                       # GCC 12 reports false positives of this one inside its own AVX-512 intrinsics (as used by
+                       # Eigen with -march=native) and on std::optional; -Wuninitialized stays on.
+                       -Wno-maybe-uninitialized)
 if(MFSOIL_WERROR)
   target_compile_options(mfsoil_warnings INTERFACE -Werror)
 endif()

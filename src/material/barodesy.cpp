@@ -71,7 +71,7 @@ Tensor Barodesy::stress_rate(const Tensor& T, const Tensor& D, double e) const {
   return h * (f * R / r_norm + g * T / sigma) * d_norm;  // (3.1)
 }
 
-Jacobian6 Barodesy::stress_rate_tangent(const Tensor& T, const Tensor& D, double e, Tensor* H) const {
+Jacobian6 Barodesy::tangent(const Tensor& T, const Tensor& D, double e, Tensor* H) const {
   Jacobian6 J = Jacobian6::Zero();
   const double sigma = norm(T);
   if (sigma == 0.0) {

@@ -45,7 +45,6 @@ class Barodesy final : public Material {
   explicit Barodesy(const BarodesyParameters& p);  // validates p
   std::string name() const override { return "barodesy"; }
   Tensor stress_rate(const Tensor& T, const Tensor& D, double e) const override;
-  Jacobian6 stress_rate_tangent(const Tensor& T, const Tensor& D, double e, Tensor* H) const override;
   std::optional<double> critical_void_ratio(const Tensor& T) const override { return critical_void_ratio(norm(T)); }
   std::map<std::string, double> parameters() const override { return p_.as_map(); }
 
@@ -53,6 +52,9 @@ class Barodesy final : public Material {
   // The asymptotic stress direction R0 reached under a proportional stretching direction D0.
   Tensor stress_direction(const Tensor& D) const;
   const BarodesyParameters& constants() const { return p_; }
+
+ protected:
+  Jacobian6 tangent(const Tensor& T, const Tensor& D, double e, Tensor* H) const override;
 
  private:
   BarodesyParameters p_;

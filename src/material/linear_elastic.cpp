@@ -41,7 +41,7 @@ Tensor LinearElastic::stress_rate(const Tensor& /*T*/, const Tensor& D, double /
   return p_.lame_lambda() * D.trace() * Tensor::Identity() + 2.0 * p_.shear_modulus() * D;
 }
 
-Jacobian6 LinearElastic::stress_rate_tangent(const Tensor& T, const Tensor& D, double e, Tensor* H) const {
+Jacobian6 LinearElastic::tangent(const Tensor& T, const Tensor& D, double e, Tensor* H) const {
   if (H) *H = stress_rate(T, D, e);
   return tangent_;
 }

@@ -31,13 +31,19 @@ class Material {
 
   // dH/dD with respect to the six independent components of D (tensor/tensor.hpp), and H itself.
   // Rate-independent laws are not differentiable at D = 0; each law documents what it returns there.
-  virtual Jacobian6 stress_rate_tangent(const Tensor& T, const Tensor& D, double e, Tensor* H = nullptr) const = 0;
+  Jacobian6 stress_rate_tangent(const Tensor& T, const Tensor& D, double e, Tensor* H = nullptr) const {
+    return tangent(T, D, e, H);
+  }
 
   // The critical void ratio e_c(T) where the law has one (barodesy), for reporting.
   virtual std::optional<double> critical_void_ratio(const Tensor& /*T*/) const { return std::nullopt; }
 
   // Parameters by name, as a config file would set them.
   virtual std::map<std::string, double> parameters() const = 0;
+
+ protected:
+  // stress_rate_tangent, without a default argument on a virtual function.
+  virtual Jacobian6 tangent(const Tensor& T, const Tensor& D, double e, Tensor* H) const = 0;
 };
 
 // Evolution of the state: e' = (1 + e) tr D (mass balance of the solid grains, Sect. 3).
