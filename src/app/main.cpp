@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   CLI::App app{"mfsoil: meshfree soil mechanics (element tests, WMLS, FPM and SPARC)"};
   app.require_subcommand(1);
   mfsoil::app::add_element_command(app);
+  mfsoil::app::add_wmls_demo_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {

@@ -10,9 +10,10 @@ namespace mfsoil::element {
 
 ElementRow observe(const ElementState& s) {
   ElementRow r;
-  r.eps1_log = -s.log_strain[0];
-  r.eps1 = -std::expm1(-r.eps1_log);
-  r.eps_v = -std::expm1(s.log_strain.sum());
+  // "+ 0.0" turns the -0 of an unstrained state into 0 for the output
+  r.eps1_log = -s.log_strain[0] + 0.0;
+  r.eps1 = -std::expm1(-r.eps1_log) + 0.0;
+  r.eps_v = -std::expm1(s.log_strain.sum()) + 0.0;
   r.sigma = -s.stress;
   r.q = r.sigma[0] - r.sigma[2];
   r.p = r.sigma.sum() / 3.0;

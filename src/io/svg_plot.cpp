@@ -14,7 +14,7 @@ namespace {
 
 constexpr const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
                                     "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"};
-constexpr double kLeft = 78, kRight = 18, kTop = 34, kBottom = 52;  // panel margins around the plot area
+constexpr double kLeft = 78, kRight = 30, kTop = 34, kBottom = 52;  // panel margins around the plot area
 
 std::string escape(const std::string& s) {
   std::string out;
@@ -34,6 +34,7 @@ std::string escape(const std::string& s) {
 struct Axis {
   bool log = false;
   double lo = 0, hi = 1;  // in axis units (log10 of the value on a log axis)
+  double step = 1;        // between ticks, in axis units
 
   bool usable(double v) const { return std::isfinite(v) && (!log || v > 0); }
   double to_axis(double v) const { return log ? std::log10(v) : v; }
@@ -50,8 +51,9 @@ struct Axis {
     if (log) {
       lo = std::floor(lo);
       hi = std::ceil(hi);
+      step = 1;
     } else {
-      const double step = tick_step();
+      step = tick_step();
       lo = std::floor(lo / step + 1e-9) * step;
       hi = std::ceil(hi / step - 1e-9) * step;
     }
@@ -66,12 +68,10 @@ struct Axis {
 
   std::vector<double> ticks() const {  // in axis units
     std::vector<double> t;
-    if (log) {
-      for (double d = lo; d <= hi + 1e-9; d += 1) t.push_back(d);
-      return t;
+    for (int k = 0; lo + k * step <= hi + 1e-9 * step; ++k) {
+      const double v = lo + k * step;
+      t.push_back(std::abs(v) < 1e-9 * step ? 0.0 : v);
     }
-    const double step = tick_step();
-    for (double v = lo; v <= hi + 1e-9 * step; v += step) t.push_back(std::abs(v) < 1e-12 * step ? 0.0 : v);
     return t;
   }
 
@@ -115,10 +115,16 @@ void draw_panel(std::string& svg, const Panel& panel, double x0, double y0, doub
   svg += fmt::format(R"~(<text transform="translate({},{}) rotate(-90)" text-anchor="middle">{}</text>)~" "\n",
                      x0 + 18, py + ph / 2, escape(panel.y_label));
 
+  std::size_t labelled = 0, longest = 0;
+  for (const Series& s : panel.series)
+    if (!s.label.empty()) ++labelled, longest = std::max(longest, s.label.size());
+  if (labelled > 0)
+    svg += fmt::format(R"(<rect x="{}" y="{}" width="{}" height="{}" fill="white" fill-opacity="0.85" stroke="#bbb"/>)" "\n",
+                       px + 4, py + 4, 46 + 7.5 * static_cast<double>(longest), 18 * static_cast<double>(labelled) + 6);
   int legend_row = 0;
   for (std::size_t k = 0; k < panel.series.size(); ++k) {
     const Series& s = panel.series[k];
-    const char* colour = kColours[k % std::size(kColours)];
+    const char* colour = kColours[static_cast<std::size_t>(s.colour >= 0 ? s.colour : static_cast<int>(k)) % std::size(kColours)];
     std::string points;
     for (std::size_t i = 0; i < std::min(s.x.size(), s.y.size()); ++i)
       if (ax.usable(s.x[i]) && ay.usable(s.y[i])) points += fmt::format("{:.2f},{:.2f} ", X(s.x[i]), Y(s.y[i]));

@@ -15,6 +15,7 @@ struct Series {
   bool dashed = false;   // e.g. a reference curve overlaid on a computed one
   bool markers = false;  // draw the points too (data points, few samples)
   bool line = true;      // draw the connecting line
+  int colour = -1;       // index into the palette; -1: the series' position in its panel
 };
 
 struct Panel {

@@ -168,9 +168,10 @@ TEST(ElementTest, AdaptiveErrorFallsWithTolerance) {
   }
 }
 
-// Relative agreement with the independent RK4 integration at every row of the driver's curve:
-// 0.1 % is what the issue asks; the driver at its default tolerance should be far inside it.
-constexpr double kAgreement = 1e-3;
+// Relative agreement with the independent RK4 integration at every row of the driver's curve. The
+// requirement is 0.1 %; at its default tolerance (1e-7) the driver's global error is of the order of
+// the tolerance (measured: 1.6e-8 to 5.7e-8), so 1e-6, ten times the tolerance, is asserted.
+constexpr double kAgreement = 1e-6;
 
 TEST(ElementTest, TriaxialCurvesAgreeWithIndependentIntegration) {
   for (double e0 : {0.67, 0.9}) {

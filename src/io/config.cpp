@@ -1,0 +1,190 @@
+#include "io/config.hpp"
+
+#include <fmt/format.h>
+
+#include <toml++/toml.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace mfsoil::io {
+
+struct Config::Shared {
+  toml::table root;
+  std::string source;                  // file name for messages
+  std::set<const toml::node*> read;    // every node some code asked for
+};
+
+Config::Config(std::shared_ptr<Shared> shared, const toml::table* table, std::string prefix)
+    : shared_(std::move(shared)), table_(table), prefix_(std::move(prefix)) {}
+
+Config Config::parse(std::string_view text, std::string source_name) {
+  auto shared = std::make_shared<Shared>();
+  shared->source = std::move(source_name);
+  try {
+    shared->root = toml::parse(text, shared->source);
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(fmt::format("{}:{}:{}: {}", shared->source, e.source().begin.line, e.source().begin.column,
+                                  e.description()));
+  }
+  const toml::table* root = &shared->root;
+  return Config(shared, root, "");
+}
+
+Config Config::load(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw ConfigError(fmt::format("{}: cannot read the config file", file.string()));
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parse(buffer.str(), file.string());
+}
+
+namespace {
+std::string show(const toml::node& n) {
+  std::ostringstream out;
+  if (n.is_string())
+    out << '"' << n.as_string()->get() << '"';
+  else if (n.is_table())
+    out << "a table";
+  else if (n.is_array())
+    out << *n.as_array();
+  else
+    n.visit([&](const auto& v) { out << v; });
+  return out.str();
+}
+}  // namespace
+
+const toml::node* Config::get(std::string_view key) const {
+  const toml::node* n = table_->get(key);
+  if (n) shared_->read.insert(n);
+  return n;
+}
+
+bool Config::contains(std::string_view key) const { return table_->contains(key); }
+
+std::string Config::path(std::string_view key) const { return prefix_ + std::string(key); }
+
+std::string Config::where(std::string_view key) const {
+  const toml::node* n = table_->get(key);
+  const auto line = n ? n->source().begin.line : table_->source().begin.line;
+  return fmt::format("{}:{}", shared_->source, line);
+}
+
+void Config::fail(std::string_view key, std::string_view why) const {
+  const toml::node* n = table_->get(key);
+  if (n && !n->is_table() && !n->is_array_of_tables())
+    throw ConfigError(fmt::format("{}: key '{}' = {}: {}", where(key), path(key), show(*n), why));
+  throw ConfigError(fmt::format("{}: key '{}': {}", where(key), path(key), why));
+}
+
+double Config::number(std::string_view key) const {
+  const toml::node* n = get(key);
+  if (!n) fail(key, "is required");
+  if (!(n->is_integer() || n->is_floating_point())) fail(key, "must be a number");
+  return n->value<double>().value();
+}
+
+double Config::number(std::string_view key, double fallback) const { return contains(key) ? number(key) : fallback; }
+
+double Config::number(std::string_view key, double fallback, const std::function<bool(double)>& ok,
+                      std::string_view why) const {
+  const double v = number(key, fallback);
+  if (contains(key) && !ok(v)) fail(key, why);
+  return v;
+}
+
+double Config::required_number(std::string_view key, const std::function<bool(double)>& ok, std::string_view why) const {
+  const double v = number(key);
+  if (!ok(v)) fail(key, why);
+  return v;
+}
+
+std::string Config::string(std::string_view key) const {
+  const toml::node* n = get(key);
+  if (!n) fail(key, "is required");
+  if (!n->is_string()) fail(key, "must be a string");
+  return std::string(n->as_string()->get());
+}
+
+std::string Config::string(std::string_view key, std::string fallback) const {
+  return contains(key) ? string(key) : fallback;
+}
+
+bool Config::boolean(std::string_view key, bool fallback) const {
+  const toml::node* n = get(key);
+  if (!n) return fallback;
+  if (!n->is_boolean()) fail(key, "must be true or false");
+  return n->as_boolean()->get();
+}
+
+std::vector<std::string> Config::items(std::string_view key) const {
+  const toml::node* n = get(key);
+  if (!n) fail(key, "is required");
+  auto item = [&](const toml::node& x) -> std::string {
+    shared_->read.insert(&x);
+    if (x.is_string()) return std::string(x.as_string()->get());
+    if (x.is_integer() || x.is_floating_point()) return fmt::format("{}", x.value<double>().value());
+    fail(key, "items must be numbers or strings");
+  };
+  std::vector<std::string> out;
+  if (const toml::array* a = n->as_array()) {
+    for (const toml::node& x : *a) out.push_back(item(x));
+    if (out.empty()) fail(key, "is empty");
+  } else {
+    out.push_back(item(*n));
+  }
+  return out;
+}
+
+std::optional<Config> Config::table(std::string_view key) const {
+  const toml::node* n = get(key);
+  if (!n) return std::nullopt;
+  if (!n->is_table()) fail(key, "must be a table");
+  return Config(shared_, n->as_table(), path(key) + ".");
+}
+
+std::vector<Config> Config::tables(std::string_view key) const {
+  const toml::node* n = get(key);
+  std::vector<Config> out;
+  if (!n) return out;
+  if (!n->is_array_of_tables()) fail(key, fmt::format("must be an array of tables ([[{}]])", key));
+  const toml::array& a = *n->as_array();
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    shared_->read.insert(&a[i]);
+    out.push_back(Config(shared_, a[i].as_table(), fmt::format("{}{}[{}].", prefix_, key, i + 1)));
+  }
+  return out;
+}
+
+std::vector<std::string> Config::keys() const {
+  std::vector<std::string> out;
+  for (const auto& [k, v] : *table_) out.emplace_back(k.str());
+  return out;
+}
+
+void Config::check_all_keys_used() const {
+  // Depth-first over the tree; the unread key that comes first in the file is reported.
+  struct Unread {
+    std::string path;
+    toml::source_position at;
+  };
+  std::optional<Unread> first;
+  std::function<void(const toml::table&, const std::string&)> walk = [&](const toml::table& t, const std::string& prefix) {
+    for (const auto& [k, v] : t) {
+      const std::string p = prefix + std::string(k.str());
+      if (!shared_->read.count(&v)) {
+        if (!first || v.source().begin.line < first->at.line) first = Unread{p, v.source().begin};
+        continue;
+      }
+      if (const toml::table* sub = v.as_table()) walk(*sub, p + ".");
+      if (v.is_array_of_tables()) {
+        const toml::array& a = *v.as_array();
+        for (std::size_t i = 0; i < a.size(); ++i) walk(*a[i].as_table(), fmt::format("{}[{}].", p, i + 1));
+      }
+    }
+  };
+  walk(*table_, prefix_);
+  if (first) throw ConfigError(fmt::format("{}:{}: unknown key '{}'", shared_->source, first->at.line, first->path));
+}
+
+}  // namespace mfsoil::io

@@ -1,0 +1,69 @@
+// Configuration files (TOML, read with toml++). Every key a program reads is recorded; after reading,
+// check_all_keys_used() reports the first key nobody read, so a misspelt key is an error instead of a
+// silently ignored setting. Every error is one line "FILE:LINE: key 'a.b' ...: why".
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace toml {
+inline namespace v3 {
+class node;
+class table;
+}  // namespace v3
+}  // namespace toml
+
+namespace mfsoil::io {
+
+class ConfigError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+// A view of one table of a configuration file.
+class Config {
+ public:
+  // Parses the file; a syntax error becomes a ConfigError with its line and column.
+  static Config load(const std::filesystem::path& file);
+  static Config parse(std::string_view text, std::string source_name);  // for tests
+
+  bool contains(std::string_view key) const;
+  // Typed reads. Without a fallback the key is required. A value of the wrong type is an error.
+  double number(std::string_view key) const;
+  double number(std::string_view key, double fallback) const;
+  std::string string(std::string_view key) const;
+  std::string string(std::string_view key, std::string fallback) const;
+  bool boolean(std::string_view key, bool fallback) const;
+  // A number with a range check: `ok` says whether it is acceptable, `why` what is expected.
+  double number(std::string_view key, double fallback, const std::function<bool(double)>& ok, std::string_view why) const;
+  double required_number(std::string_view key, const std::function<bool(double)>& ok, std::string_view why) const;
+  // A number, or a string, or an array of numbers and strings, as text items (for loading programs).
+  std::vector<std::string> items(std::string_view key) const;
+  std::optional<Config> table(std::string_view key) const;
+  std::vector<Config> tables(std::string_view key) const;  // an array of tables, [[key]]
+  std::vector<std::string> keys() const;                    // the keys of this table
+
+  [[noreturn]] void fail(std::string_view key, std::string_view why) const;  // "FILE:LINE: key 'p.k' = v: why"
+  std::string where(std::string_view key) const;                             // "FILE:LINE"
+  std::string path(std::string_view key) const;                              // "test[2].sigma_c"
+
+  // Throws a ConfigError for the first key (in file order) that no read above has touched.
+  void check_all_keys_used() const;
+
+ private:
+  struct Shared;
+  Config(std::shared_ptr<Shared> shared, const toml::table* table, std::string prefix);
+  const toml::node* get(std::string_view key) const;  // nullptr if absent; marks it read
+  std::shared_ptr<Shared> shared_;
+  const toml::table* table_;
+  std::string prefix_;
+};
+
+}  // namespace mfsoil::io
