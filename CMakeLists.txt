@@ -58,8 +58,8 @@ if(MFSOIL_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   # mfsoil_module_tests(module [LIBS libs...]): tests/<module>/test_*.cpp as one GoogleTest executable
-  # test_<module>, its tests discovered by ctest. Tests find the program in $MFSOIL_BIN and the sources
-  # in $MFSOIL_SOURCE_DIR.
+  # test_<module>, its tests discovered by ctest. Tests find the program in the macro MFSOIL_BIN and the
+  # sources in MFSOIL_SOURCE_DIR.
   function(mfsoil_module_tests module)
     cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
     file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
@@ -73,9 +73,11 @@ if(MFSOIL_BUILD_TESTS)
     endif()
     target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main mfsoil_warnings)
     add_dependencies(${name} mfsoil)
-    gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                         PROPERTIES ENVIRONMENT "MFSOIL_BIN=$<TARGET_FILE:mfsoil>;MFSOIL_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
-                         DISCOVERY_TIMEOUT 60)
+    # Compiled in rather than passed through the environment: ctest's ENVIRONMENT property list
+    # does not survive gtest_discover_tests intact.
+    target_compile_definitions(${name} PRIVATE MFSOIL_BIN="$<TARGET_FILE:mfsoil>"
+                                               MFSOIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60)
   endfunction()
   add_subdirectory(tests)
 endif()

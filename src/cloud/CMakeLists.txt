@@ -1,2 +1,6 @@
 # Point clouds: storage, generators, boundary tags and normals, neighbour search, Lagrangian update.
-mfsoil_module(cloud PUBLIC mfsoil_tensor mfsoil_wmls nanoflann::nanoflann PRIVATE fmt::fmt)
+# mfsoil_wmls only once that module has sources (it is being written alongside).
+if(TARGET mfsoil_wmls)
+  set(cloud_wmls mfsoil_wmls)
+endif()
+mfsoil_module(cloud PUBLIC mfsoil_tensor ${cloud_wmls} nanoflann::nanoflann PRIVATE fmt::fmt)

@@ -1,10 +1,13 @@
 // Running the mfsoil program from tests: exit code, standard output and standard error.
 #pragma once
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -22,18 +25,18 @@ inline std::string slurp(const std::filesystem::path& p) {
   return s.str();
 }
 
-// A fresh, empty folder for one test.
+// A fresh, empty folder for one test. ctest runs tests in parallel, one process each: the process id
+// keeps their folders apart.
 inline std::filesystem::path scratch(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("mfsoil-test-" + name);
+  const auto dir = std::filesystem::temp_directory_path() / ("mfsoil-test-" + name + "-" + std::to_string(getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
 }
 
-// Runs `$MFSOIL_BIN args` (args are passed to the shell as written).
+// Runs `MFSOIL_BIN args` (args are passed to the shell as written); MFSOIL_BIN is set by CMake.
 inline Run mfsoil(const std::string& args, const std::filesystem::path& dir) {
-  const char* bin = std::getenv("MFSOIL_BIN");
-  const std::string program = bin ? bin : "mfsoil";
+  const std::string program = MFSOIL_BIN;
   const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
   const std::string cmd = program + " " + args + " >" + out.string() + " 2>" + err.string() + " </dev/null";
   const int status = std::system(cmd.c_str());

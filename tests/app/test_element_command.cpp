@@ -111,9 +111,7 @@ INSTANTIATE_TEST_SUITE_P(
 // The shipped example, and config files with one mistake each.
 TEST(ElementConfig, ShippedExampleWritesEveryCurveAndFigure) {
   const auto dir = scratch("example");
-  const char* src = std::getenv("MFSOIL_SOURCE_DIR");
-  ASSERT_NE(src, nullptr);
-  const auto r = mfsoil(std::string("element --config ") + src + "/examples/element-tests.toml --out " +
+  const auto r = mfsoil(std::string("element --config ") + MFSOIL_SOURCE_DIR + "/examples/element-tests.toml --out " +
                             (dir / "out").string(), dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"oedometer.csv", "dense.csv", "loose.csv", "element-oedometer.svg", "element-triaxial.svg"})

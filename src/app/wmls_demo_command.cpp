@@ -1,0 +1,130 @@
+// `mfsoil wmls-demo`: the one-dimensional example of Sect. 4.2. The five points and values of the paper
+// are fitted by WMLS about each of 200 equally spaced x in [0.5, 3.8] (the weight centred at x), and the
+// fit's value and first and second derivatives at x are written as CSV (x,value,d1,d2); optionally a
+// figure like the paper's Fig. 3 (degrees 2 and 3, several h).
+#include <fmt/format.h>
+
+#include <Eigen/Core>
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "app/commands.hpp"
+#include "io/atomic_file.hpp"
+#include "io/svg_plot.hpp"
+#include "wmls/stencil.hpp"
+
+namespace mfsoil::app {
+namespace {
+
+using wmls::DifferentialOperator;
+
+// Sect. 4.2: Gamma and f.
+const std::vector<Eigen::Vector3d> example_points{{0.5, 0, 0}, {1.6, 0, 0}, {2.4, 0, 0}, {3.2, 0, 0}, {3.8, 0, 0}};
+const std::vector<double> example_values{-0.6, 0.0, -0.2, 2.0, 3.4};
+constexpr int samples = 200;
+constexpr double x_first = 0.5, x_last = 3.8;
+
+struct Curve {
+  std::vector<double> x, value, d1, d2;
+};
+
+// The moving fit: at each x a stencil centred at x over all five points. Derivatives above the degree
+// are those of the fit, i.e. zero.
+Curve moving_fit(int degree, double h, const wmls::Weight& weight) {
+  std::vector<DifferentialOperator> ops{DifferentialOperator::value()};
+  if (degree >= 1) ops.push_back(DifferentialOperator::first(0));
+  if (degree >= 2) ops.push_back(DifferentialOperator::second(0, 0));
+  wmls::StencilBuilder builder(wmls::MonomialBasis(1, degree), ops, {weight});
+  const std::vector<wmls::PointIndex> all{0, 1, 2, 3, 4};
+  Curve c;
+  wmls::Stencil s;
+  for (int i = 0; i < samples; ++i) {
+    const double x = x_first + (x_last - x_first) * i / (samples - 1);
+    try {
+      builder.build(example_points, Eigen::Vector3d(x, 0, 0), -1, all, h, s);
+    } catch (const wmls::StencilError& e) {
+      throw std::invalid_argument(fmt::format("--h {:g} is too small for --degree {}: {}", h, degree, e.what()));
+    }
+    c.x.push_back(x);
+    c.value.push_back(s.apply(0, example_values));
+    c.d1.push_back(degree >= 1 ? s.apply(1, example_values) : 0.0);
+    c.d2.push_back(degree >= 2 ? s.apply(2, example_values) : 0.0);
+  }
+  return c;
+}
+
+void write_figure(const std::string& path, const wmls::Weight& weight, const std::vector<double>& hs) {
+  plot::Figure fig;
+  fig.title = fmt::format("WMLS, Sect. 4.2: five points, {} weight, gamma = {:g}", wmls::name(weight.kind), weight.gamma);
+  fig.columns = 3;
+  for (int degree : {2, 3}) {
+    plot::Panel value{fmt::format("degree {}: approximation", degree), "x", "f~(x)", false, false, {}};
+    plot::Panel d1{fmt::format("degree {}: first derivative", degree), "x", "f~'(x)", false, false, {}};
+    plot::Panel d2{fmt::format("degree {}: second derivative", degree), "x", "f~''(x)", false, false, {}};
+    plot::Series data{"data", {}, example_values, false, true, false};
+    for (const auto& p : example_points) data.x.push_back(p[0]);
+    for (double h : hs) {
+      const Curve c = moving_fit(degree, h, weight);
+      const std::string label = fmt::format("h = {:g}", h);
+      value.series.push_back({label, c.x, c.value});
+      d1.series.push_back({label, c.x, c.d1});
+      d2.series.push_back({label, c.x, c.d2});
+    }
+    value.series.push_back(data);  // last, so the curves keep the same colours in every panel
+    fig.panels.push_back(value);
+    fig.panels.push_back(d1);
+    fig.panels.push_back(d2);
+  }
+  plot::write_svg(fig, path);
+}
+
+}  // namespace
+
+void add_wmls_demo_command(CLI::App& app) {
+  struct Options {
+    int degree = 2;
+    double h = 3.0;
+    std::string out, figure, weight = "gaussian";
+    double gamma = 6.0;
+    std::vector<double> figure_h{3.0, 4.0, 6.0, 10.0};
+  };
+  auto opt = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("wmls-demo", "the 1D WMLS example of Sect. 4.2 (value, d1, d2 on 200 points)");
+  cmd->add_option("--degree", opt->degree, "degree of the monomial basis (>= 0; at most 4 for the 5 points)")
+      ->capture_default_str();
+  cmd->add_option("--h", opt->h, "smoothing length h of the weight (4.3), > 0")->capture_default_str();
+  cmd->add_option("--out", opt->out, "CSV file to write: x,value,d1,d2")->required();
+  cmd->add_option("--weight", opt->weight, "weight: gaussian (our reading of (4.3)), exponential, wendland")
+      ->capture_default_str();
+  cmd->add_option("--gamma", opt->gamma, "decay rate gamma of the exponential weights")->capture_default_str();
+  cmd->add_option("--figure", opt->figure, "also write an SVG figure like Fig. 3 (degrees 2 and 3, several h)");
+  cmd->add_option("--figure-h", opt->figure_h, "smoothing lengths drawn in the figure")->capture_default_str();
+  cmd->callback([opt] {
+    const int basis_size = opt->degree + 1;
+    if (opt->degree < 0) throw std::invalid_argument(fmt::format("--degree must be >= 0, got {}", opt->degree));
+    if (!(opt->h > 0.0)) throw std::invalid_argument(fmt::format("--h must be > 0, got {:g}", opt->h));
+    if (basis_size > static_cast<int>(example_points.size())) {
+      throw std::invalid_argument(fmt::format("--degree {} needs at least {} points; the example has {}", opt->degree,
+                                              basis_size, example_points.size()));
+    }
+    if (!(opt->gamma > 0.0)) throw std::invalid_argument(fmt::format("--gamma must be > 0, got {:g}", opt->gamma));
+    for (double h : opt->figure_h) {
+      if (!(h > 0.0)) throw std::invalid_argument(fmt::format("--figure-h values must be > 0, got {:g}", h));
+    }
+    const wmls::Weight weight{wmls::weight_kind_from_name(opt->weight), opt->gamma};
+    // Everything is computed before any file is opened, so bad input leaves nothing behind.
+    const Curve c = moving_fit(opt->degree, opt->h, weight);
+    io::AtomicFile csv(opt->out);
+    csv.stream() << "x,value,d1,d2\n";
+    for (std::size_t i = 0; i < c.x.size(); ++i) {
+      csv.stream() << fmt::format("{:.17g},{:.17g},{:.17g},{:.17g}\n", c.x[i], c.value[i], c.d1[i], c.d2[i]);
+    }
+    if (!opt->figure.empty()) write_figure(opt->figure, weight, opt->figure_h);
+    csv.commit();
+  });
+}
+
+}  // namespace mfsoil::app

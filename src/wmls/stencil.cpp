@@ -1,0 +1,182 @@
+#include "wmls/stencil.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+namespace mfsoil::wmls {
+namespace {
+
+std::string where(PointIndex index, const Eigen::Vector3d& x) {
+  if (index < 0) return fmt::format("WMLS stencil at ({:g}, {:g}, {:g})", x[0], x[1], x[2]);
+  return fmt::format("WMLS stencil at point {} ({:g}, {:g}, {:g})", index, x[0], x[1], x[2]);
+}
+
+// 1-norm condition number of an upper triangular R and its inverse, or infinity when R is singular
+// to working precision (a zero or underflowing pivot).
+double invert_triangular(const Eigen::Ref<const Eigen::MatrixXd>& r, Eigen::MatrixXd& rinv) {
+  const Eigen::Index n = r.rows();
+  const double largest = r.diagonal().cwiseAbs().maxCoeff();
+  if (n == 0) {
+    rinv.resize(0, 0);
+    return 1.0;
+  }
+  if (!(r.diagonal().cwiseAbs().minCoeff() > largest * std::numeric_limits<double>::epsilon())) {
+    return std::numeric_limits<double>::infinity();
+  }
+  rinv.setIdentity(n, n);
+  r.triangularView<Eigen::Upper>().solveInPlace(rinv);
+  double norm_r = 0.0;  // max column sum of the upper triangle
+  for (Eigen::Index c = 0; c < n; ++c) norm_r = std::max(norm_r, r.col(c).head(c + 1).cwiseAbs().sum());
+  const double norm_rinv = rinv.cwiseAbs().colwise().sum().maxCoeff();
+  return norm_r * norm_rinv;
+}
+
+}  // namespace
+
+double Stencil::apply(int k, std::span<const double> f) const {
+  double s = 0.0;
+  for (std::size_t j = 0; j < neighbours.size(); ++j) {
+    s += coefficients(k, static_cast<Eigen::Index>(j)) * f[static_cast<std::size_t>(neighbours[j])];
+  }
+  return s;
+}
+
+double Stencil::apply(int k, std::span<const double> f, std::span<const double> g) const {
+  double s = apply(k, f);
+  for (Eigen::Index r = 0; r < constraint_coefficients.cols(); ++r) {
+    s += constraint_coefficients(k, r) * g[static_cast<std::size_t>(r)];
+  }
+  return s;
+}
+
+StencilBuilder::StencilBuilder(MonomialBasis basis, std::vector<DifferentialOperator> operators,
+                               StencilOptions options)
+    : basis_(std::move(basis)), operators_(std::move(operators)), options_(options) {
+  for (const DifferentialOperator& op : operators_) {
+    for (const DifferentialOperator::Term& t : op.terms) {
+      for (int c = basis_.dimension(); c < 3; ++c) {
+        if (t.order[static_cast<std::size_t>(c)] != 0) {
+          throw std::invalid_argument(fmt::format("operator '{}' differentiates along axis {}, but the basis is {}D",
+                                                  op.name, c, basis_.dimension()));
+        }
+      }
+      if (total_degree(t.order) > basis_.degree()) {
+        throw std::invalid_argument(fmt::format("operator '{}' has order {}, above the basis degree {}", op.name,
+                                                total_degree(t.order), basis_.degree()));
+      }
+    }
+  }
+  const Eigen::Index d = basis_.size(), k = static_cast<Eigen::Index>(operators_.size());
+  b_.resize(d, k);
+}
+
+Stencil StencilBuilder::build(std::span<const Eigen::Vector3d> positions, PointIndex centre_index,
+                              std::span<const PointIndex> neighbours, double h,
+                              std::span<const Constraint> constraints) {
+  Stencil s;
+  build(positions, positions[static_cast<std::size_t>(centre_index)], centre_index, neighbours, h, s, constraints);
+  return s;
+}
+
+void StencilBuilder::build(std::span<const Eigen::Vector3d> positions, const Eigen::Vector3d& centre,
+                           PointIndex centre_index, std::span<const PointIndex> neighbours, double h, Stencil& out,
+                           std::span<const Constraint> constraints) {
+  const Eigen::Index d = basis_.size(), k = static_cast<Eigen::Index>(operators_.size());
+  const Eigen::Index n = static_cast<Eigen::Index>(neighbours.size());
+  const Eigen::Index m = static_cast<Eigen::Index>(constraints.size());
+  if (!(h > 0.0) || !std::isfinite(h)) {
+    throw StencilError(centre_index, fmt::format("{}: smoothing length h = {:g} must be positive and finite",
+                                                 where(centre_index, centre), h));
+  }
+  if (m > d) {
+    throw StencilError(centre_index, fmt::format("{}: {} constraints exceed the {} basis functions",
+                                                 where(centre_index, centre), m, d));
+  }
+
+  // Weighted basis matrix A = W Phi in the shifted and scaled coordinate (4.1).
+  a_.resize(n, d);
+  w_.resize(n);
+  Eigen::Index positive = 0;
+  phi_.resize(d);
+  double* row = phi_.data();
+  const double cut = std::exp(-options_.weight.gamma), inv_h = 1.0 / h;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Eigen::Vector3d xi =
+        (positions[static_cast<std::size_t>(neighbours[static_cast<std::size_t>(j)])] - centre) * inv_h;
+    const double w = options_.weight.of_ratio(xi.norm(), cut);
+    w_[j] = w;
+    if (w > 0.0) ++positive;
+    basis_.evaluate(xi, row);
+    for (Eigen::Index c = 0; c < d; ++c) a_(j, c) = w * row[c];
+  }
+  if (positive < d - m) {
+    throw StencilError(centre_index,
+                       fmt::format("{}: {} neighbours with positive weight within h = {:g}; a degree-{} basis in "
+                                   "{}D{} needs at least {}",
+                                   where(centre_index, centre), positive, h, basis_.degree(), basis_.dimension(),
+                                   m > 0 ? fmt::format(" with {} constraints", m) : std::string(), d - m));
+  }
+  for (Eigen::Index c = 0; c < k; ++c) operators_[static_cast<std::size_t>(c)].basis_derivatives(basis_, h, &b_(0, c));
+
+  out.centre = centre_index;
+  out.neighbours.assign(neighbours.begin(), neighbours.end());
+  out.coefficients.resize(k, n);
+  out.constraint_coefficients.setZero(k, m);
+
+  auto degenerate = [&](double condition) {
+    return StencilError(centre_index,
+                        fmt::format("{}: degenerate neighbourhood of {} points, condition number {:.3g} > {:.3g} "
+                                    "(too few distinct points, or all on a line or plane for a {}D basis)",
+                                    where(centre_index, centre), positive, condition, options_.max_condition,
+                                    basis_.dimension()));
+  };
+
+  if (m == 0) {
+    // S = R^{-1} Q^T W (4.2), so the stencil row of operator b is (W Q [R^{-T} b; 0])^T.
+    qr_.compute(a_);
+    out.condition = invert_triangular(qr_.matrixQR().topRows(d), rinv_);
+    if (!(out.condition <= options_.max_condition)) throw degenerate(out.condition);
+    y_.setZero(n, k);
+    y_.topRows(d).noalias() = rinv_.transpose() * b_;
+    y_.applyOnTheLeft(qr_.householderQ());
+    out.coefficients.noalias() = (w_.asDiagonal() * y_).transpose();
+    return;
+  }
+
+  // Constrained fit: C a = g with C = [b_c1 ... b_cm]^T. With C^T = [Q1 Q2] [T; 0], a = Q1 T^{-T} g + Q2 z
+  // and z minimises |A Q2 z - (W f - A Q1 T^{-T} g)|.
+  Eigen::MatrixXd ct(d, m);
+  for (Eigen::Index r = 0; r < m; ++r) {
+    constraints[static_cast<std::size_t>(r)].op.basis_derivatives(basis_, h, &ct(0, r));
+  }
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qc(ct);
+  const Eigen::MatrixXd qfull = qc.householderQ() * Eigen::MatrixXd::Identity(d, d);
+  Eigen::MatrixXd tinv;
+  const double tcond = invert_triangular(qc.matrixQR().topRows(m), tinv);
+  if (!(tcond <= options_.max_condition)) {
+    throw StencilError(centre_index, fmt::format("{}: the {} constraint rows are linearly dependent (condition {:.3g})",
+                                                 where(centre_index, centre), m, tcond));
+  }
+  const auto q1 = qfull.leftCols(m);
+  const auto q2 = qfull.rightCols(d - m);
+  y_.setZero(n, k);  // v = Q' [R'^{-T} Q2^T b; 0]
+  out.condition = tcond;
+  if (d > m) {
+    const Eigen::MatrixXd a2 = a_ * q2;
+    qr_.compute(a2);
+    out.condition = invert_triangular(qr_.matrixQR().topRows(d - m), rinv_);
+    if (!(out.condition <= options_.max_condition)) throw degenerate(out.condition);
+    y_.topRows(d - m).noalias() = rinv_.transpose() * (q2.transpose() * b_);
+    y_.applyOnTheLeft(qr_.householderQ());
+  }
+  out.coefficients.noalias() = (w_.asDiagonal() * y_).transpose();
+  // b^T a = (b - A^T v)^T Q1 T^{-T} g + (W v)^T f
+  const Eigen::MatrixXd residual = b_ - a_.transpose() * y_;
+  out.constraint_coefficients.noalias() = (tinv * (q1.transpose() * residual)).transpose();
+}
+
+}  // namespace mfsoil::wmls
