@@ -1,5 +1,7 @@
 // Point clouds: generation (cuboid, cylinder), quality statistics, Morton reordering and VTU writing at
-// about 1e4 and 1e5 points. Figures in docs/benchmarks.md, "Point clouds".
+// about 1e4 and 1e5 points (figures in docs/benchmarks.md, "Point clouds"); the neighbour refresh of
+// every step of a run (kd-tree, smoothing lengths, gradient stencils: scenario::OperatorBuilder) and
+// one Lagrangian update (scenario::lagrangian_update), figures in "Point clouds and the Lagrangian update".
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -9,6 +11,8 @@
 #include "cloud/cloud_quality.hpp"
 #include "cloud/generators.hpp"
 #include "io/vtk_writer.hpp"
+#include "scenario/apparatus.hpp"
+#include "scenario/scenario.hpp"
 
 namespace {
 
@@ -90,6 +94,58 @@ void BM_WriteVtu(benchmark::State& state) {
   std::filesystem::remove(path);
 }
 
+// The triaxial sample of a run at about n points, as `mfsoil run` builds it (sorted for locality,
+// isotropic stress), with the run's default WMLS settings (degree 2, 30 neighbours).
+struct RunSample {
+  scenario::Scenario scenario;
+  cloud::PointCloud cloud;
+  explicit RunSample(double n) {
+    scenario.test = scenario::TestKind::triaxial;
+    scenario.geometry.spacing = cylinder(n).spacing;
+    scenario.geometry.jitter = 0.2;
+    scenario.initial.e0 = 0.67;
+    scenario.loading.phases.push_back({});
+    cloud = scenario::make_initial_cloud(scenario);
+  }
+};
+
+void BM_NeighbourRefresh(benchmark::State& state) {
+  RunSample s(static_cast<double>(state.range(0)));
+  scenario::OperatorBuilder builder(s.scenario.wmls);
+  std::size_t entries = 0;
+  for (auto _ : state) {
+    const scenario::Discretisation d = builder.build(s.cloud);
+    entries = d.neighbours.indices.size();
+    benchmark::DoNotOptimize(d.stencils.data());
+  }
+  state.counters["points"] = static_cast<double>(s.cloud.size());
+  state.counters["neighbours/point"] = static_cast<double>(entries) / static_cast<double>(s.cloud.size());
+  state.SetItemsProcessed(state.iterations() * static_cast<long>(s.cloud.size()));
+}
+
+// One move of every point (x += dt v with a homogeneous compression), plates and walls re-imposed and the
+// membrane normals refit; the neighbour lists are those of the step, built once outside the loop.
+void BM_LagrangianUpdate(benchmark::State& state) {
+  RunSample s(static_cast<double>(state.range(0)));
+  scenario::OperatorBuilder builder(s.scenario.wmls);
+  const scenario::Discretisation d = builder.build(s.cloud);
+  const scenario::Apparatus a = scenario::Apparatus::of(s.scenario);
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+    const Vector3& x = s.cloud.position[i];
+    s.cloud.velocity[i] = Vector3(-1e-3 * x[0] / a.height0, 3e-4 * x[1] / a.height0, 3e-4 * x[2] / a.height0);
+  }
+  double top = a.height0;
+  for (auto _ : state) {
+    top -= 1e-6;  // dt = 1e-3 s at 1e-3 m/s
+    scenario::lagrangian_update(s.cloud, a, 1e-3, top, d);
+    benchmark::DoNotOptimize(s.cloud.position.data());
+  }
+  state.counters["points"] = static_cast<double>(s.cloud.size());
+  state.SetItemsProcessed(state.iterations() * static_cast<long>(s.cloud.size()));
+}
+
+BENCHMARK(BM_NeighbourRefresh)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LagrangianUpdate)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MakeCuboid)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MakeCylinder)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CloudQuality)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond);

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   mfsoil::app::add_element_command(app);
   mfsoil::app::add_wmls_demo_command(app);
+  mfsoil::app::add_run_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -32,8 +33,8 @@ struct Curve {
 };
 
 // The moving fit: at each x a stencil centred at x over all five points. Derivatives above the degree
-// are those of the fit, i.e. zero.
-Curve moving_fit(int degree, double h, const wmls::Weight& weight) {
+// are those of the fit, i.e. zero. option: the option h came from, for the message when it is too small.
+Curve moving_fit(int degree, double h, const wmls::Weight& weight, const char* option = "--h") {
   std::vector<DifferentialOperator> ops{DifferentialOperator::value()};
   if (degree >= 1) ops.push_back(DifferentialOperator::first(0));
   if (degree >= 2) ops.push_back(DifferentialOperator::second(0, 0));
@@ -46,7 +47,7 @@ Curve moving_fit(int degree, double h, const wmls::Weight& weight) {
     try {
       builder.build(example_points, Eigen::Vector3d(x, 0, 0), -1, all, h, s);
     } catch (const wmls::StencilError& e) {
-      throw std::invalid_argument(fmt::format("--h {:g} is too small for --degree {}: {}", h, degree, e.what()));
+      throw std::invalid_argument(fmt::format("{} {:g} is too small for degree {}: {}", option, h, degree, e.what()));
     }
     c.x.push_back(x);
     c.value.push_back(s.apply(0, example_values));
@@ -56,29 +57,46 @@ Curve moving_fit(int degree, double h, const wmls::Weight& weight) {
   return c;
 }
 
-void write_figure(const std::string& path, const wmls::Weight& weight, const std::vector<double>& hs) {
+// Like the paper's Fig. 3: (a) degree 2 on the left, (b) degree 3 on the right; the continuous
+// approximations for every h on top with the five data points, the weight functions w(r, h) of those h
+// below them (the supports that make the difference), then the first and second derivatives of the fits.
+plot::Figure fig3(const wmls::Weight& weight, const std::vector<double>& hs) {
   plot::Figure fig;
-  fig.title = fmt::format("WMLS, Sect. 4.2: five points, {} weight, gamma = {:g}", wmls::name(weight.kind), weight.gamma);
-  fig.columns = 3;
-  for (int degree : {2, 3}) {
-    plot::Panel value{fmt::format("degree {}: approximation", degree), "x", "f~(x)", false, false, {}};
-    plot::Panel d1{fmt::format("degree {}: first derivative", degree), "x", "f~'(x)", false, false, {}};
-    plot::Panel d2{fmt::format("degree {}: second derivative", degree), "x", "f~''(x)", false, false, {}};
+  fig.title = fmt::format("WMLS, Sect. 4.2 (Fig. 3): five points, {} weight, gamma = {:g}", wmls::name(weight.kind),
+                          weight.gamma);
+  fig.columns = 2;
+  const std::vector<int> degrees{2, 3};
+  std::vector<plot::Panel> value, support, d1, d2;
+  for (int degree : degrees) {
+    const std::string tag = degree == 2 ? "(a) degree 2" : "(b) degree 3";
+    value.push_back({fmt::format("{}: approximation", tag), "x", "f~(x)", false, false, {}});
+    support.push_back({fmt::format("{}: weight", tag), "r = |x_i - x|", "w(r, h)", false, false, {}});
+    d1.push_back({fmt::format("{}: first derivative", tag), "x", "f~'(x)", false, false, {}});
+    d2.push_back({fmt::format("{}: second derivative", tag), "x", "f~''(x)", false, false, {}});
+    const std::size_t col = value.size() - 1;
+    for (double h : hs) {
+      const Curve c = moving_fit(degree, h, weight, "--figure-h");
+      const std::string label = fmt::format("h = {:g}", h);
+      value[col].series.push_back({label, c.x, c.value});
+      d1[col].series.push_back({label, c.x, c.d1});
+      d2[col].series.push_back({label, c.x, c.d2});
+      plot::Series w{label, {}, {}};
+      const double r_max = 1.05 * *std::max_element(hs.begin(), hs.end());
+      for (int i = 0; i <= samples; ++i) {
+        const double r = r_max * i / samples;
+        w.x.push_back(r);
+        w.y.push_back(weight(r, h));
+      }
+      support[col].series.push_back(w);
+    }
     plot::Series data{"data", {}, example_values, false, true, false};
     for (const auto& p : example_points) data.x.push_back(p[0]);
-    for (double h : hs) {
-      const Curve c = moving_fit(degree, h, weight);
-      const std::string label = fmt::format("h = {:g}", h);
-      value.series.push_back({label, c.x, c.value});
-      d1.series.push_back({label, c.x, c.d1});
-      d2.series.push_back({label, c.x, c.d2});
-    }
-    value.series.push_back(data);  // last, so the curves keep the same colours in every panel
-    fig.panels.push_back(value);
-    fig.panels.push_back(d1);
-    fig.panels.push_back(d2);
+    value[col].series.push_back(data);  // last, so the curves keep the same colours in every panel
   }
-  plot::write_svg(fig, path);
+  for (const auto* row : {&value, &support, &d1, &d2}) {
+    for (const plot::Panel& panel : *row) fig.panels.push_back(panel);
+  }
+  return fig;
 }
 
 }  // namespace
@@ -100,8 +118,12 @@ void add_wmls_demo_command(CLI::App& app) {
   cmd->add_option("--weight", opt->weight, "weight: gaussian (our reading of (4.3)), exponential, wendland")
       ->capture_default_str();
   cmd->add_option("--gamma", opt->gamma, "decay rate gamma of the exponential weights")->capture_default_str();
-  cmd->add_option("--figure", opt->figure, "also write an SVG figure like Fig. 3 (degrees 2 and 3, several h)");
-  cmd->add_option("--figure-h", opt->figure_h, "smoothing lengths drawn in the figure")->capture_default_str();
+  cmd->add_option("--figure", opt->figure,
+                  "also write an SVG figure like Fig. 3: degrees 2 and 3, the fits, weights and derivatives for "
+                  "every --figure-h");
+  cmd->add_option("--figure-h", opt->figure_h, "smoothing lengths drawn in the figure, comma separated")
+      ->delimiter(',')
+      ->capture_default_str();
   cmd->callback([opt] {
     const int basis_size = opt->degree + 1;
     if (opt->degree < 0) throw std::invalid_argument(fmt::format("--degree must be >= 0, got {}", opt->degree));
@@ -111,18 +133,21 @@ void add_wmls_demo_command(CLI::App& app) {
                                               basis_size, example_points.size()));
     }
     if (!(opt->gamma > 0.0)) throw std::invalid_argument(fmt::format("--gamma must be > 0, got {:g}", opt->gamma));
+    if (opt->figure_h.empty()) throw std::invalid_argument("--figure-h needs at least one smoothing length");
     for (double h : opt->figure_h) {
       if (!(h > 0.0)) throw std::invalid_argument(fmt::format("--figure-h values must be > 0, got {:g}", h));
     }
     const wmls::Weight weight{wmls::weight_kind_from_name(opt->weight), opt->gamma};
     // Everything is computed before any file is opened, so bad input leaves nothing behind.
     const Curve c = moving_fit(opt->degree, opt->h, weight);
+    std::optional<plot::Figure> figure;
+    if (!opt->figure.empty()) figure = fig3(weight, opt->figure_h);
     io::AtomicFile csv(opt->out);
     csv.stream() << "x,value,d1,d2\n";
     for (std::size_t i = 0; i < c.x.size(); ++i) {
       csv.stream() << fmt::format("{:.17g},{:.17g},{:.17g},{:.17g}\n", c.x[i], c.value[i], c.d1[i], c.d2[i]);
     }
-    if (!opt->figure.empty()) write_figure(opt->figure, weight, opt->figure_h);
+    if (figure) plot::write_svg(*figure, opt->figure);
     csv.commit();
   });
 }

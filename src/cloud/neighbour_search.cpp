@@ -11,6 +11,32 @@
 
 namespace mfsoil::cloud {
 
+namespace {
+// The neighbour lists of every point into out, reusing its storage. The index array is reserved from the
+// counts of the first points: grown by doubling instead, copying and first-touching it was 45% of a
+// radius_all at 1e6 points (docs/benchmarks.md).
+template <class Query>
+void fill_lists(std::span<const Eigen::Vector3d> points, std::span<const double> h, NeighbourLists& out,
+                const Query& query) {
+  if (h.size() != points.size()) throw std::invalid_argument("radius_all: one smoothing length per point is needed");
+  out.offsets.clear();
+  out.offsets.reserve(points.size() + 1);
+  out.offsets.push_back(0);
+  out.indices.clear();
+  std::vector<PointIndex> one;
+  constexpr std::size_t sample = 256;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    query(points[i], h[i], one);
+    out.indices.insert(out.indices.end(), one.begin(), one.end());
+    out.offsets.push_back(out.indices.size());
+    if (i + 1 == sample) {  // 1.5 x the mean so far: the first points of a cloud are often its boundary
+      const double estimate = 1.5 * static_cast<double>(out.indices.size()) / sample * static_cast<double>(points.size());
+      out.indices.reserve(static_cast<std::size_t>(estimate));
+    }
+  }
+}
+}  // namespace
+
 // nanoflann reads the points through this adaptor; it lives with the tree so the tree's reference to
 // it survives moves of NeighbourSearch.
 struct NeighbourSearch::Tree {
@@ -78,16 +104,15 @@ void NeighbourSearch::nearest(const Eigen::Vector3d& x, int k, std::vector<Point
 }
 
 NeighbourLists NeighbourSearch::radius_all(std::span<const double> h) const {
-  if (h.size() != size()) throw std::invalid_argument("radius_all: one smoothing length per point is needed");
   NeighbourLists lists;
-  lists.offsets.reserve(size() + 1);
-  std::vector<PointIndex> one;
-  for (std::size_t i = 0; i < size(); ++i) {
-    radius(tree_->points.p[i], h[i], one);
-    lists.indices.insert(lists.indices.end(), one.begin(), one.end());
-    lists.offsets.push_back(lists.indices.size());
-  }
+  radius_all(h, lists);
   return lists;
+}
+
+void NeighbourSearch::radius_all(std::span<const double> h, NeighbourLists& out) const {
+  fill_lists(tree_->points.p, h, out, [this](const Eigen::Vector3d& x, double r, std::vector<PointIndex>& found) {
+    radius(x, r, found);
+  });
 }
 
 CellList::CellList(std::span<const Eigen::Vector3d> positions, double cell_size) : requested_cell_(cell_size) {
@@ -172,16 +197,15 @@ void CellList::radius(const Eigen::Vector3d& x, double r, std::vector<PointIndex
 }
 
 NeighbourLists CellList::radius_all(std::span<const double> h) const {
-  if (h.size() != size()) throw std::invalid_argument("radius_all: one smoothing length per point is needed");
   NeighbourLists lists;
-  lists.offsets.reserve(size() + 1);
-  std::vector<PointIndex> one;
-  for (std::size_t i = 0; i < size(); ++i) {
-    radius(points_[i], h[i], one);
-    lists.indices.insert(lists.indices.end(), one.begin(), one.end());
-    lists.offsets.push_back(lists.indices.size());
-  }
+  radius_all(h, lists);
   return lists;
+}
+
+void CellList::radius_all(std::span<const double> h, NeighbourLists& out) const {
+  fill_lists(points_, h, out, [this](const Eigen::Vector3d& x, double r, std::vector<PointIndex>& found) {
+    radius(x, r, found);
+  });
 }
 
 std::vector<double> adapt_smoothing_length(const NeighbourSearch& search, std::span<const Eigen::Vector3d> positions,

@@ -40,7 +40,7 @@ class NeighbourSearch {
   NeighbourSearch& operator=(NeighbourSearch&&) noexcept;
 
   // Rebuild the tree for moved points (the same span), or for a new set of points. O(N log N); about
-  // 0.2 s for 1e6 points sorted in space (docs/benchmarks.md).
+  // 0.15 s for 1e6 points in lattice order (docs/benchmarks.md, "WMLS stencils and neighbour search").
   void rebuild();
   void rebuild(std::span<const Eigen::Vector3d> positions);
   std::size_t size() const;
@@ -51,15 +51,19 @@ class NeighbourSearch {
   void nearest(const Eigen::Vector3d& x, int k, std::vector<PointIndex>& out, std::vector<double>& distance) const;
   // Neighbours of every point within its own smoothing length h[i] (h.size() == size()).
   NeighbourLists radius_all(std::span<const double> h) const;
+  // The same into out, reusing its storage: in a time loop the lists of the last step leave their
+  // capacity to the next, so no reallocation and no page faults.
+  void radius_all(std::span<const double> h, NeighbourLists& out) const;
 
  private:
   struct Tree;
   std::unique_ptr<Tree> tree_;
 };
 
-// Radius queries on a uniform grid of cells (a cell list): rebuilt in O(N) by a counting sort, which makes
-// it the cheap choice when points move every step and the query radius is bounded (docs/benchmarks.md
-// compares it with the kd-tree). Same position layout and lifetime rule as NeighbourSearch.
+// Radius queries on a uniform grid of cells (a cell list): rebuilt in O(N) by a counting sort (about 10 ms
+// for 1e6 points, 15 times less than the kd-tree), and radius_all about 3 times faster than the kd-tree's
+// at 1e4-1e6 points, which makes it the choice when points move every step and the query radius is
+// bounded (docs/benchmarks.md). Same position layout and lifetime rule as NeighbourSearch.
 class CellList {
  public:
   // cell_size: edge of the cubic cells, > 0; queries are fastest for radius <= cell_size (27 cells) and
@@ -75,6 +79,7 @@ class CellList {
   // All points with |x_j - x| < radius, in no particular order, into out (cleared first).
   void radius(const Eigen::Vector3d& x, double radius, std::vector<PointIndex>& out) const;
   NeighbourLists radius_all(std::span<const double> h) const;  // as NeighbourSearch::radius_all, unordered
+  void radius_all(std::span<const double> h, NeighbourLists& out) const;
 
  private:
   std::span<const Eigen::Vector3d> points_;

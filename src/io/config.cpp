@@ -5,6 +5,7 @@
 #include <toml++/toml.h>
 
 #include <fstream>
+#include <map>
 #include <sstream>
 
 namespace mfsoil::io {
@@ -13,6 +14,16 @@ struct Config::Shared {
   toml::table root;
   std::string source;                  // file name for messages
   std::set<const toml::node*> read;    // every node some code asked for
+  std::map<const toml::node*, std::string> overrides;  // node set by --set -> "--set a.b=v"
+  // The origin of a node for messages: "FILE:LINE", or the --set that gave it.
+  std::string origin(const toml::node* n, const toml::node& fallback) const {
+    for (const toml::node* at : {n, &fallback}) {
+      if (!at) continue;
+      if (auto it = overrides.find(at); it != overrides.end()) return it->second;
+      return fmt::format("{}:{}", source, at->source().begin.line);
+    }
+    return source;
+  }
 };
 
 Config::Config(std::shared_ptr<Shared> shared, const toml::table* table, std::string prefix)
@@ -64,11 +75,7 @@ bool Config::contains(std::string_view key) const { return table_->contains(key)
 
 std::string Config::path(std::string_view key) const { return prefix_ + std::string(key); }
 
-std::string Config::where(std::string_view key) const {
-  const toml::node* n = table_->get(key);
-  const auto line = n ? n->source().begin.line : table_->source().begin.line;
-  return fmt::format("{}:{}", shared_->source, line);
-}
+std::string Config::where(std::string_view key) const { return shared_->origin(table_->get(key), *table_); }
 
 void Config::fail(std::string_view key, std::string_view why) const {
   const toml::node* n = table_->get(key);
@@ -167,13 +174,14 @@ void Config::check_all_keys_used() const {
   struct Unread {
     std::string path;
     toml::source_position at;
+    const toml::node* node;
   };
   std::optional<Unread> first;
   std::function<void(const toml::table&, const std::string&)> walk = [&](const toml::table& t, const std::string& prefix) {
     for (const auto& [k, v] : t) {
       const std::string p = prefix + std::string(k.str());
       if (!shared_->read.count(&v)) {
-        if (!first || v.source().begin.line < first->at.line) first = Unread{p, v.source().begin};
+        if (!first || v.source().begin.line < first->at.line) first = Unread{p, v.source().begin, &v};
         continue;
       }
       if (const toml::table* sub = v.as_table()) walk(*sub, p + ".");
@@ -184,7 +192,58 @@ void Config::check_all_keys_used() const {
     }
   };
   walk(*table_, prefix_);
-  if (first) throw ConfigError(fmt::format("{}:{}: unknown key '{}'", shared_->source, first->at.line, first->path));
+  if (first) throw ConfigError(fmt::format("{}: unknown key '{}'", shared_->origin(first->node, *table_), first->path));
+}
+
+void Config::set(std::string_view dotted_key, std::string_view value) {
+  const std::string label = fmt::format("--set {}={}", dotted_key, value);
+  std::vector<std::string> parts;
+  for (std::size_t start = 0;;) {
+    const std::size_t dot = dotted_key.find('.', start);
+    parts.emplace_back(dotted_key.substr(start, dot == std::string_view::npos ? std::string_view::npos : dot - start));
+    if (parts.back().empty() || parts.back().find_first_of(" \t=\"'") != std::string::npos)
+      throw ConfigError(fmt::format("{}: '{}' is not a key path like geometry.spacing", label, dotted_key));
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  // A TOML value if it parses as one, else the text as a string.
+  toml::table parsed;
+  try {
+    parsed = toml::parse(fmt::format("v = {}", value), label);
+  } catch (const toml::parse_error&) {
+    parsed = toml::table{};
+    parsed.insert("v", std::string(value));
+  }
+  toml::table* t = const_cast<toml::table*>(table_);
+  std::string path;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    path += parts[i];
+    toml::node* n = t->get(parts[i]);
+    if (!n) {
+      n = &t->insert_or_assign(parts[i], toml::table{}).first->second;
+      shared_->overrides[n] = label;
+    }
+    if (!n->is_table()) throw ConfigError(fmt::format("{}: '{}' is not a table", label, path));
+    t = n->as_table();
+    path += ".";
+  }
+  if (toml::node* old = t->get(parts.back()); old && (old->is_table() || old->is_array_of_tables()))
+    throw ConfigError(fmt::format("{}: '{}{}' is a table, not a value", label, path, parts.back()));
+  toml::node& placed = t->insert_or_assign(parts.back(), std::move(*parsed.get("v"))).first->second;
+  shared_->overrides[&placed] = label;
+  if (toml::array* a = placed.as_array())
+    for (toml::node& x : *a) shared_->overrides[&x] = label;
+}
+
+void Config::skip(std::string_view key) const {
+  std::function<void(const toml::node&)> mark = [&](const toml::node& n) {
+    shared_->read.insert(&n);
+    if (const toml::table* t = n.as_table())
+      for (const auto& [k, v] : *t) mark(v);
+    if (const toml::array* a = n.as_array())
+      for (const toml::node& x : *a) mark(x);
+  };
+  if (const toml::node* n = table_->get(key)) mark(*n);
 }
 
 }  // namespace mfsoil::io

@@ -57,6 +57,16 @@ class Config {
   // Throws a ConfigError for the first key (in file order) that no read above has touched.
   void check_all_keys_used() const;
 
+  // A command-line override `--set a.b.c=value` of the root table: value is read as a TOML value
+  // (1e-3, true, [400, 100], "text") and, if it is not one, as a bare string (so --set test=triaxial
+  // works). Missing tables on the way are created. Errors about the key then name "--set a.b.c=value"
+  // instead of FILE:LINE, and an override no reader asks for is reported by check_all_keys_used like a
+  // misspelt key. Throws ConfigError if a table on the way is a value.
+  void set(std::string_view dotted_key, std::string_view value);
+  // Marks a whole subtree as read without reading it (the table of a scheme that is not run), so that
+  // check_all_keys_used does not report it. Its keys are then not checked.
+  void skip(std::string_view key) const;
+
  private:
   struct Shared;
   Config(std::shared_ptr<Shared> shared, const toml::table* table, std::string prefix);

@@ -13,7 +13,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <Eigen/QR>
 
 #include <span>
 #include <stdexcept>
@@ -47,8 +46,10 @@ struct Stencil {
   // constraint_coefficients(k, r): weight of the prescribed value g_r of constraint r in operator k
   // (zero columns when the stencil has no constraints).
   Eigen::MatrixXd constraint_coefficients;
-  // 1-norm condition number of the triangular factor of the (projected) weighted basis matrix, which
-  // bounds the sensitivity of the stencil to rounding; about 1e1 to 1e3 on a healthy cloud.
+  // 1-norm condition number kappa_1(R) of the triangular factor of W Phi (with constraints: of W Phi Q2,
+  // or of the row-scaled constraint block T if that is larger). It lies within a factor D of the 2-norm
+  // condition of W Phi, which bounds the sensitivity of the stencil to rounding; about 1e1 to 1e3 on a
+  // healthy cloud, growing like 1/eps^p as the neighbourhood is squeezed towards a plane (docs/wmls.md).
   double condition = 0.0;
 
   int size() const { return static_cast<int>(neighbours.size()); }
@@ -100,9 +101,8 @@ class StencilBuilder {
   std::vector<DifferentialOperator> operators_;
   StencilOptions options_;
   // workspace
-  Eigen::MatrixXd a_, b_, y_, rinv_;
-  Eigen::VectorXd w_, phi_;
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr_;
+  Eigen::MatrixXd a_, b_, y_, rinv_, qr_;
+  Eigen::VectorXd w_, phi_, tau_;
 };
 
 }  // namespace mfsoil::wmls

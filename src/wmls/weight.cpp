@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Core>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -23,6 +25,28 @@ double Weight::of_ratio(double q, double cut) const {
     }
   }
   return 0.0;
+}
+
+void Weight::of_squared_ratios(std::span<double> q2) const {
+  Eigen::Map<Eigen::ArrayXd> a(q2.data(), static_cast<Eigen::Index>(q2.size()));
+  // Outside the support (and for NaN, which compares false, as in of_ratio) the weight is 0; select,
+  // not a multiplication by a 0/1 mask, since NaN * 0 is NaN.
+  const Eigen::Array<bool, Eigen::Dynamic, 1> inside = a < 1.0;
+  const Eigen::ArrayXd s = inside.select(a, 0.0);
+  const double cut = std::exp(-gamma);
+  switch (kind) {
+    case WeightKind::truncated_gaussian:
+      a = inside.select((-gamma * s).exp() - cut, 0.0);  // (4.3), Gaussian reading
+      return;
+    case WeightKind::exponential:
+      a = inside.select((-gamma * s.sqrt()).exp() - cut, 0.0);  // (4.3) as printed
+      return;
+    case WeightKind::wendland_c2: {
+      const Eigen::ArrayXd q = s.sqrt();
+      a = inside.select((1.0 - q).square().square() * (4.0 * q + 1.0), 0.0);
+      return;
+    }
+  }
 }
 
 WeightKind weight_kind_from_name(std::string_view n) {

@@ -3,6 +3,7 @@
 // there, and equal 1 - exp(-gamma) or 1 at r = 0; only ratios of weights matter to a stencil.
 #pragma once
 
+#include <span>
 #include <string_view>
 
 namespace mfsoil::wmls {
@@ -25,6 +26,10 @@ struct Weight {
   double operator()(double r, double h) const;  // (4.3); 0 for r >= h
   // The same as a function of q = r / h, with cut = exp(-gamma) computed once by the caller (hot loop).
   double of_ratio(double q, double cut) const;
+  // In place, q2_j = (r_j / h)^2 replaced by w: all neighbours of a stencil at once, with Eigen's
+  // vectorised exp and sqrt (a stencil builder spent a fifth of its time in scalar exp and sqrt; the
+  // Gaussian needs no sqrt at all); equal to of_ratio to a few ulp.
+  void of_squared_ratios(std::span<double> q2) const;
 };
 
 // "gaussian", "exponential", "wendland" (for command-line options); throws std::invalid_argument.

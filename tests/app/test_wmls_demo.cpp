@@ -6,6 +6,8 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "cli.hpp"
 
@@ -80,27 +82,65 @@ TEST(WmlsDemo, DegreeFourWithAllPointsInsideIsTheInterpolatingQuartic) {
   fs::remove_all(d);
 }
 
+// Each bad input names what is wrong in one line: the option, and for a smoothing length too small for
+// the degree the point count the basis needs.
 TEST(WmlsDemo, BadInputGivesOneLineErrorExitTwoAndNoFile) {
   const fs::path d = scratch("bad");
-  for (const std::string args : {"--degree -1 --h 3", "--degree 2 --h 0", "--degree 2 --h -1", "--degree 5 --h 3",
-                                 "--degree 3 --h 1", "--degree 2 --h abc"}) {
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"--degree -1 --h 3", "--degree must be >= 0"},
+      {"--degree 2 --h 0", "--h must be > 0"},
+      {"--degree 2 --h -1", "--h must be > 0"},
+      {"--degree 2 --h abc", "--h"},
+      {"--degree 5 --h 3", "needs at least 6 points; the example has 5"},  // too few points for the degree
+      {"--degree 3 --h 1", "--h 1 is too small for degree 3"},              // too few points inside h
+      {"--degree 2 --h 3 --gamma 0", "--gamma"},
+      {"--degree 2 --h 3 --weight gauss", "unknown weight 'gauss'"},
+      {"--degree 2 --h 3 --figure " + (d / "bad.svg").string() + " --figure-h 3,0", "--figure-h"},
+      {"--degree 2 --h 3 --figure " + (d / "bad.svg").string() + " --figure-h 3,1.5", "--figure-h 1.5 is too small"},
+  };
+  for (const auto& [args, expected] : cases) {
     const fs::path out = d / "bad.csv";
     const auto r = mfsoil::test::mfsoil("wmls-demo " + args + " --out " + out.string(), d);
     EXPECT_EQ(r.exit_code, 2) << args;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
     EXPECT_NE(r.err.find("error"), std::string::npos) << args << ": " << r.err;
-    EXPECT_FALSE(fs::exists(out)) << args;
-    EXPECT_FALSE(fs::exists(out.string() + ".partial")) << args;
+    EXPECT_NE(r.err.find(expected), std::string::npos) << args << ": " << r.err;
+    EXPECT_EQ(files_in(d), std::vector<std::string>{}) << args << ": no file, partial or not, may be left";
   }
   fs::remove_all(d);
 }
 
-TEST(WmlsDemo, FigureIsWrittenWhenAsked) {
+// The figure of Sect. 4.2: both degrees, every h, the weights and the data points.
+TEST(WmlsDemo, FigureLikeFig3HasBothDegreesEveryHAndTheWeights) {
   const fs::path d = scratch("figure");
-  const auto r = mfsoil::test::mfsoil("wmls-demo --degree 3 --h 4 --out " + (d / "f.csv").string() + " --figure " + (d / "f.svg").string(), d);
+  const auto r = mfsoil::test::mfsoil("wmls-demo --degree 3 --h 4 --out " + (d / "f.csv").string() + " --figure " +
+                                          (d / "f.svg").string() + " --figure-h 3,5,8",
+                                      d);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::exists(d / "f.csv"));
-  EXPECT_GT(fs::file_size(d / "f.svg"), 1000u);
+  const std::string svg = slurp(d / "f.svg");
+  for (const std::string text : {"(a) degree 2: approximation", "(b) degree 3: approximation", "(a) degree 2: weight",
+                                 "(b) degree 3: second derivative", "h = 3", "h = 5", "h = 8", "data"}) {
+    EXPECT_NE(svg.find(text), std::string::npos) << text;
+  }
+  fs::remove_all(d);
+}
+
+// The CSV of one degree and h is the corresponding curve of the figure's fits: a larger h smooths, so the
+// fit's second derivative varies less over x for h = 10 than for h = 3 (the point of Fig. 3).
+TEST(WmlsDemo, LargerSmoothingLengthGivesSmootherFit) {
+  const fs::path d = scratch("smooth");
+  auto spread = [&](const std::string& h) {
+    const auto r = mfsoil::test::mfsoil("wmls-demo --degree 3 --h " + h + " --out " + (d / "s.csv").string(), d);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    double lo = 1e300, hi = -1e300;
+    for (const auto& row : read_csv(d / "s.csv").rows) {
+      lo = std::min(lo, row[3]);
+      hi = std::max(hi, row[3]);
+    }
+    return hi - lo;
+  };
+  EXPECT_LT(spread("10"), 0.5 * spread("3"));
   fs::remove_all(d);
 }
 

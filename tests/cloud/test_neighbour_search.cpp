@@ -198,3 +198,37 @@ TEST(CellList, RebuildFollowsMovedPointsAndCoarsensSparseGrids) {
 }
 
 }  // namespace
+
+namespace {
+
+// radius_all into reused lists (a time loop) must give exactly the fresh lists, whatever the lists held
+// before: here those of a larger cloud with a larger radius.
+TEST(NeighbourSearch, RadiusAllIntoReusedListsEqualsFreshLists) {
+  const auto big = random_points(1500, 10);
+  const auto p = random_points(700, 11);
+  const std::vector<double> h_big(big.size(), 0.2), h(p.size(), 0.08);
+  NeighbourLists reused = NeighbourSearch(big).radius_all(h_big);
+  const NeighbourSearch search(p);
+  search.radius_all(h, reused);
+  const NeighbourLists fresh = search.radius_all(h);
+  EXPECT_EQ(reused.offsets, fresh.offsets);
+  EXPECT_EQ(reused.indices, fresh.indices);
+  ASSERT_EQ(fresh.size(), p.size());
+  for (std::size_t i = 0; i < p.size(); i += 53) {
+    std::vector<PointIndex> sorted(fresh.of(i).begin(), fresh.of(i).end());
+    std::sort(sorted.begin(), sorted.end());
+    EXPECT_EQ(sorted, brute_radius(p, p[i], 0.08)) << "point " << i;
+  }
+  NeighbourLists cell_lists = CellList(big, 0.2).radius_all(h_big);
+  const CellList cells(p, 0.08);
+  cells.radius_all(h, cell_lists);
+  EXPECT_EQ(cell_lists.offsets, fresh.offsets);  // same counts; the cell list's order differs
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    std::vector<PointIndex> a(cell_lists.of(i).begin(), cell_lists.of(i).end()), b(fresh.of(i).begin(), fresh.of(i).end());
+    std::sort(a.begin(), a.end());
+    std::sort(b.begin(), b.end());
+    ASSERT_EQ(a, b) << "point " << i;
+  }
+}
+
+}  // namespace

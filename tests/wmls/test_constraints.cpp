@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "wmls/stencil.hpp"
@@ -114,6 +115,38 @@ TEST(ConstraintStencils, ConsistentConstraintKeepsPolynomialReproduction) {
   EXPECT_NEAR(st.apply(3, f, g), -1.1, 1e-10);
   EXPECT_NEAR(st.apply(4, f, g), 2.0, 1e-10);
   EXPECT_LT(st.condition, 1e3);
+}
+
+// A value and a normal-derivative row differ in length by 1/h; the builder scales them, so the same
+// neighbourhood shrunk by 1e-6 (h ~ 4e-7: a fine cloud in small units) is accepted with the same
+// condition and both constraints still hold exactly. Unscaled, T's condition would be ~1/h = 2.5e6 times
+// larger. Tolerances as above, relative to g (the normal derivative g is O(1/h) here).
+TEST(ConstraintStencils, ValueAndNormalDerivativeRowsAreScaleInvariant) {
+  Neighbourhood s = boundary_neighbourhood(2);
+  const auto dn = DifferentialOperator::normal_derivative(Eigen::Vector3d(-1.0, 0.0, 0.0));
+  StencilBuilder builder(MonomialBasis(2, 2), {DifferentialOperator::value(), dn});
+  const std::vector<Constraint> both{{DifferentialOperator::value()}, {dn}};
+  const Stencil large = builder.build(s.p, s.centre, s.nb, s.h, both);
+  for (Eigen::Vector3d& x : s.p) x *= 1e-6;
+  const Stencil small = builder.build(s.p, s.centre, s.nb, 1e-6 * s.h, both);
+  EXPECT_NEAR(small.condition / large.condition, 1.0, 1e-6);
+  std::vector<double> f(s.p.size());
+  for (std::size_t j = 0; j < f.size(); ++j) f[j] = std::cos(3.0 * static_cast<double>(j));
+  const std::vector<double> g{0.4, 2.0e6};
+  EXPECT_NEAR(small.apply(0, f, g), 0.4, 1e-12);
+  EXPECT_NEAR(small.apply(1, f, g) / 2.0e6, 1.0, 1e-12);
+}
+
+TEST(ConstraintStencils, ZeroConstraintIsRejectedNamingIt) {
+  const Neighbourhood s = boundary_neighbourhood(2);
+  StencilBuilder builder(MonomialBasis(2, 2), {DifferentialOperator::value()});
+  const Constraint zero{DifferentialOperator::normal_derivative(Eigen::Vector3d::Zero())};
+  try {
+    builder.build(s.p, s.centre, s.nb, s.h, std::span<const Constraint>(&zero, 1));
+    FAIL() << "a zero constraint row was accepted";
+  } catch (const StencilError& e) {
+    EXPECT_NE(std::string(e.what()).find("normal derivative"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ConstraintStencils, DependentConstraintsAreRejected) {

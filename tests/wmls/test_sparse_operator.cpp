@@ -75,6 +75,53 @@ TEST(SparseOperator, DivergenceOfLinearVectorFieldIsExact) {
   EXPECT_LT(((d * interleaved).array() - 1.5).abs().maxCoeff(), 1e-10);
 }
 
+// A degree-2 basis reproduces quadratics, so their first derivatives, hence divergences, are exact too,
+// at the one-sided boundary stencils as well: v_a = sum_bc Q_abc x_b x_c gives
+// div v = sum_ab (Q_aab + Q_aba) x_b. Rounding: values up to ~100 on this 5^3 cloud, condition < 1e3:
+// 1e-9 absolute.
+TEST(SparseOperator, DivergenceOfQuadraticVectorFieldIsExact) {
+  const Cloud c = cloud();
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(-1, 1);
+  double q[3][3][3];
+  for (auto& a : q)
+    for (auto& b : a)
+      for (double& x : b) x = u(rng);
+  const auto n = static_cast<Eigen::Index>(c.p.size());
+  Eigen::MatrixX3d v(n, 3);
+  Eigen::VectorXd expected = Eigen::VectorXd::Zero(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector3d& x = c.p[static_cast<std::size_t>(i)];
+    for (int a = 0; a < 3; ++a) {
+      v(i, a) = 0.0;
+      for (int b = 0; b < 3; ++b) {
+        expected[i] += (q[a][a][b] + q[a][b][a]) * x[b];
+        for (int cc = 0; cc < 3; ++cc) v(i, a) += q[a][b][cc] * x[b] * x[cc];
+      }
+    }
+  }
+  EXPECT_LT((divergence(c.stencils, {1, 2, 3}, v) - expected).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+// (div T)_a = sum_c d_c T_ac for a quadratic symmetric T, as the momentum balance uses it.
+TEST(SparseOperator, DivergenceOfQuadraticTensorFieldIsExact) {
+  const Cloud c = cloud();
+  std::vector<Eigen::Matrix3d> t;
+  std::vector<Eigen::Vector3d> expected;
+  for (const Eigen::Vector3d& x : c.p) {
+    Eigen::Matrix3d m;  // symmetric: T_xy = x y, T_xz = z^2, T_yz = x z, diagonal x^2, y^2 + x, z^2 - y
+    m << x[0] * x[0], x[0] * x[1], x[2] * x[2], x[0] * x[1], x[1] * x[1] + x[0], x[0] * x[2], x[2] * x[2], x[0] * x[2],
+        x[2] * x[2] - x[1];
+    t.push_back(m);
+    // row a: d_x T_ax + d_y T_ay + d_z T_az
+    expected.emplace_back(2 * x[0] + x[0] + 2 * x[2], x[1] + 2 * x[1] + x[0], 0.0 + 0.0 + 2 * x[2]);
+  }
+  const std::vector<Eigen::Vector3d> div = divergence(c.stencils, {1, 2, 3}, t);
+  for (std::size_t i = 0; i < div.size(); ++i) {
+    EXPECT_LT((div[i] - expected[i]).cwiseAbs().maxCoeff(), 1e-9) << "point " << i;
+  }
+}
+
 TEST(SparseOperator, DivergenceOfLinearTensorFieldIsExact) {
   const Cloud c = cloud();
   // T_ab(x) = A_ab + sum_c G_abc x_c; (div T)_a = sum_c G_acc

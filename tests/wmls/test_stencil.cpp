@@ -10,6 +10,7 @@
 #include <numeric>
 #include <random>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "wmls/stencil.hpp"
@@ -104,6 +105,7 @@ double exact(const DifferentialOperator& op, const Polynomial& f, const Eigen::V
 struct ReproductionCase {
   int dim, degree;
   double jitter;
+  WeightKind weight = WeightKind::truncated_gaussian;
 };
 
 class PolynomialReproduction : public ::testing::TestWithParam<ReproductionCase> {};
@@ -111,14 +113,14 @@ class PolynomialReproduction : public ::testing::TestWithParam<ReproductionCase>
 // A stencil of degree p is exact for every polynomial of degree <= p, so applying it to one gives every
 // derivative to round-off, at interior and boundary points alike.
 TEST_P(PolynomialReproduction, EveryDerivativeExactToRoundOffAtEveryPointIncludingBoundary) {
-  const auto [dim, degree, jitter] = GetParam();
+  const auto [dim, degree, jitter, weight] = GetParam();
   const MonomialBasis basis(dim, degree);
   const int n = dim == 1 ? 25 : (dim == 2 ? 11 : 7);
   const auto p = lattice(dim, n, jitter);
   const Polynomial f = random_polynomial(basis, 11u + static_cast<unsigned>(degree));
   std::vector<double> values(p.size());
   for (std::size_t j = 0; j < p.size(); ++j) values[j] = f.derivative({0, 0, 0}, p[j]);
-  StencilBuilder builder(basis, all_derivatives(basis));
+  StencilBuilder builder(basis, all_derivatives(basis), {Weight{weight, 6.0}});
   for (std::size_t i = 0; i < p.size(); ++i) {
     // 2 D neighbours, more where a regular lattice leaves too few distinct planes for the degree (at a
     // face of the 3D lattice, z^4 needs five layers): the builder rightly refuses those.
@@ -155,6 +157,9 @@ std::vector<ReproductionCase> reproduction_cases() {
   for (int dim = 1; dim <= 3; ++dim)
     for (int degree = 1; degree <= 4; ++degree)
       for (double jitter : {0.0, 0.3}) cases.push_back({dim, degree, jitter});
+  // The reproduction does not depend on the weight's shape, only on its positivity inside h.
+  for (int dim = 1; dim <= 3; ++dim)
+    for (WeightKind w : {WeightKind::exponential, WeightKind::wendland_c2}) cases.push_back({dim, 3, 0.3, w});
   return cases;
 }
 
@@ -162,7 +167,8 @@ INSTANTIATE_TEST_SUITE_P(AllBases, PolynomialReproduction, ::testing::ValuesIn(r
                          [](const auto& param_info) {
                            const ReproductionCase& c = param_info.param;
                            return std::to_string(c.dim) + "D_degree" + std::to_string(c.degree) +
-                                  (c.jitter > 0 ? "_jittered" : "_regular");
+                                  (c.jitter > 0 ? "_jittered" : "_regular") +
+                                  (c.weight == WeightKind::truncated_gaussian ? "" : "_" + std::string(name(c.weight)));
                          });
 
 // The test above can fail: one degree more than the basis is not reproduced.
@@ -253,6 +259,41 @@ TEST(StencilCondition, EstimateWithinFactorDOfTheTwoNormConditionOfWPhi) {
     const double kappa2 = svd.singularValues()(0) / svd.singularValues()(basis.size() - 1);
     EXPECT_GE(s.condition, kappa2 / basis.size()) << "point " << i;
     EXPECT_LE(s.condition, kappa2 * basis.size()) << "point " << i;
+  }
+}
+
+// The estimate follows a neighbourhood squeezed towards the plane z = 1/2: the z column of W Phi shrinks
+// like eps, the z^2 column like eps^2, so kappa grows like eps^-p for a degree-p basis; past
+// max_condition the builder refuses with an error naming the point instead of returning garbage.
+TEST(StencilCondition, GrowsAsTheNeighbourhoodFlattensAndIsRefusedPastTheLimit) {
+  const auto cube = lattice(3, 5, 0.3);
+  std::vector<PointIndex> all(cube.size());
+  std::iota(all.begin(), all.end(), 0);
+  const PointIndex centre = 62;  // the middle of the 5^3 lattice
+  auto squeezed = [&](double eps) {
+    std::vector<Eigen::Vector3d> p = cube;
+    for (Eigen::Vector3d& x : p) x[2] = 0.5 + eps * (x[2] - 0.5);
+    return p;
+  };
+  for (int degree : {1, 2}) {
+    StencilBuilder builder(MonomialBasis(3, degree), {DifferentialOperator::value()});
+    // h = 2 covers the whole unit cube: the same 125 neighbours whatever eps.
+    const double c3 = builder.build(squeezed(1e-3), centre, all, 2.0).condition;
+    const double c4 = builder.build(squeezed(1e-4), centre, all, 2.0).condition;
+    const double expected = std::pow(10.0, degree);
+    // Asymptotically the ratio is exactly 10^p; the factor 2 allows for the eps-dependent weights and the
+    // lower-order columns mixing in at eps = 1e-3. A constant estimate would miss by 10^p.
+    EXPECT_GT(c4 / c3, expected / 2) << "degree " << degree << ": " << c3 << " -> " << c4;
+    EXPECT_LT(c4 / c3, expected * 2) << "degree " << degree << ": " << c3 << " -> " << c4;
+    EXPECT_LT(builder.build(cube, centre, all, 2.0).condition, 1e3) << "the unsqueezed cube is healthy";
+    try {
+      builder.build(squeezed(degree == 1 ? 1e-13 : 1e-7), centre, all, 2.0);
+      FAIL() << "degree " << degree << ": no error for a neighbourhood flat to 1e-13 / 1e-7";
+    } catch (const StencilError& e) {
+      EXPECT_EQ(e.point(), centre);
+      EXPECT_NE(std::string(e.what()).find("point 62"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("degenerate"), std::string::npos) << e.what();
+    }
   }
 }
 

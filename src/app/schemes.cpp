@@ -1,0 +1,46 @@
+#include "app/schemes.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "scenario/homogeneous_scheme.hpp"
+
+#include "sparc/sparc.hpp"
+
+namespace mfsoil::app {
+
+std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Material& material,
+                                              const SchemeOptions& options, const io::Config* method_table) {
+  if (method == "homogeneous") {
+    if (method_table) method_table->fail("homogeneous", "the homogeneous scheme has no parameters");
+    return std::make_unique<scenario::HomogeneousScheme>(material, options.jaumann);
+  }
+  if (method == "sparc") {
+    sparc::SparcSettings s;  // defaults and their reasons: sparc/sparc.hpp, docs/sparc.md
+    s.jaumann = options.jaumann;
+    if (method_table) {
+      const io::Config& t = *method_table;
+      s.tolerance = t.number("tolerance", s.tolerance, [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
+      s.max_iterations = static_cast<int>(t.number("max_iterations", s.max_iterations,
+                                                   [](double x) { return x >= 1 && x == std::floor(x); },
+                                                   "must be a whole number >= 1"));
+      s.max_halvings = static_cast<int>(t.number("max_halvings", s.max_halvings,
+                                                 [](double x) { return x >= 0 && x <= 50 && x == std::floor(x); },
+                                                 "must be a whole number in [0, 50]"));
+      s.linear_solver = t.string("linear_solver", s.linear_solver);
+      if (s.linear_solver != "lu" && s.linear_solver != "bicgstab" && s.linear_solver != "bicgstab-ilut")
+        t.fail("linear_solver", "must be \"lu\", \"bicgstab\" or \"bicgstab-ilut\"");
+      s.linear_tolerance = t.number("linear_tolerance", s.linear_tolerance,
+                                    [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
+    }
+    return std::make_unique<sparc::Sparc>(material, s);
+  }
+  // ---- register further schemes here: read their settings from *method_table (may be nullptr) ----
+  if (method == "fpm") throw std::invalid_argument("method 'fpm' is not available yet");
+  throw std::invalid_argument(fmt::format("unknown method '{}': give fpm, sparc or homogeneous", method));
+}
+
+}  // namespace mfsoil::app

@@ -1,0 +1,170 @@
+#include "scenario/apparatus.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "cloud/neighbour_search.hpp"
+
+namespace mfsoil::scenario {
+
+Apparatus Apparatus::of(const Scenario& s) {
+  Apparatus a;
+  a.test = s.test;
+  a.height0 = s.geometry.height;
+  a.width_y = s.geometry.width_y;
+  a.width_z = s.geometry.width_z;
+  a.radius0 = s.geometry.diameter / 2;
+  a.slices = std::max(1, static_cast<int>(std::lround(s.geometry.height / s.geometry.spacing)));
+  return a;
+}
+
+namespace {
+std::vector<wmls::DifferentialOperator> gradient_operators() {
+  return {wmls::DifferentialOperator::first(0), wmls::DifferentialOperator::first(1),
+          wmls::DifferentialOperator::first(2)};
+}
+}  // namespace
+
+OperatorBuilder::OperatorBuilder(const WmlsSettings& settings)
+    : settings_(settings),
+      builder_(wmls::MonomialBasis(3, settings.degree), gradient_operators(), wmls::StencilOptions{settings.weight}) {}
+
+Discretisation OperatorBuilder::build(cloud::PointCloud& c) {
+  const std::span<const Eigen::Vector3d> x(c.position);
+  if (static_cast<std::size_t>(settings_.neighbours) > c.size())
+    throw std::invalid_argument(fmt::format("key 'wmls.neighbours' = {}: the cloud has only {} points",
+                                            settings_.neighbours, c.size()));
+  cloud::NeighbourSearch search(x);
+  std::vector<double> h = cloud::adapt_smoothing_length(search, x, 0.0, settings_.neighbours, settings_.margin);
+  Discretisation d;
+  try {
+    d.stencils = cloud::build_all_stencils(search, x, h, builder_);
+  } catch (const wmls::StencilError& e) {
+    throw StepFailure(e.point(), e.what());
+  }
+  c.smoothing_length = std::move(h);
+  d.neighbours.offsets.reserve(c.size() + 1);
+  for (const wmls::Stencil& s : d.stencils) {
+    d.neighbours.indices.insert(d.neighbours.indices.end(), s.neighbours.begin(), s.neighbours.end());
+    d.neighbours.offsets.push_back(d.neighbours.indices.size());
+  }
+  return d;
+}
+
+Vector3 advance_normal(const Vector3& n, const Tensor& l, double dt) {
+  return (n + dt * (-l.transpose() * n + n.dot(l * n) * n)).normalized();
+}
+
+void lagrangian_update(cloud::PointCloud& c, const Apparatus& a, double dt, double top,
+                       const Discretisation& operators) {
+  namespace sf = cloud::surface;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    Vector3& x = c.position[i];
+    x += dt * c.velocity[i];  // x^{n+1} = x^n + dt v^{n+1}
+    const std::uint8_t s = c.surfaces[i];
+    if (s & sf::bottom) x[0] = 0.0;
+    if (s & sf::top) x[0] = top;
+    if (s & sf::y_min) x[1] = 0.0;
+    if (s & sf::y_max) x[1] = a.width_y;
+    if (s & sf::z_min) x[2] = 0.0;
+    if (s & sf::z_max) x[2] = a.width_z;
+  }
+  if (a.test != TestKind::triaxial) return;  // plates and walls keep their exact normals
+  const auto& rows = Discretisation::gradient_rows;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (!(c.surfaces[i] & sf::membrane)) continue;
+    const wmls::Stencil& s = operators.stencils[i];
+    Tensor l = Tensor::Zero();  // L(a, q) = d v_a / d x_q at v^{n+1}, on the configuration of the step
+    for (int k = 0; k < s.size(); ++k)
+      for (int q = 0; q < 3; ++q)
+        l.col(q) += s.coefficients(rows[static_cast<std::size_t>(q)], k) * c.velocity[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(k)])];
+    if (c.tag[i] == cloud::BoundaryTag::membrane) {
+      c.normal[i] = advance_normal(c.normal[i], l, dt);
+      std::tie(c.tangent_a[i], c.tangent_b[i]) = cloud::tangent_pair(c.normal[i]);
+    } else {  // a rim point: the plate governs, the membrane's normal is the secondary one, in the plate
+      Vector3 n = advance_normal(c.secondary_normal[i], l, dt);
+      n[0] = 0.0;
+      c.secondary_normal[i] = n.normalized();
+    }
+  }
+}
+
+Measurement measure(const cloud::PointCloud& c, const Apparatus& a, const Material& material) {
+  namespace sf = cloud::surface;
+  Measurement m;
+  double s1 = 0, s2 = 0, s3 = 0;
+  long n1 = 0, n2 = 0, n3 = 0;
+  Tensor mean_T = Tensor::Zero();
+  std::vector<double> r2(static_cast<std::size_t>(a.slices), 0.0);
+  std::vector<int> count(static_cast<std::size_t>(a.slices), 0);
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (c.surfaces[i] & sf::top) m.height = std::max(m.height, c.position[i][0]);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const Tensor& T = c.stress[i];
+    const std::uint8_t s = c.surfaces[i];
+    mean_T += T;
+    m.e += c.void_ratio[i];
+    if (s & sf::top) {
+      s1 -= T(0, 0);
+      ++n1;
+    }
+    if (a.test == TestKind::oedometer) {
+      if (s & (sf::y_min | sf::y_max)) {
+        s2 -= T(1, 1);
+        ++n2;
+      }
+      if (s & (sf::z_min | sf::z_max)) {
+        s3 -= T(2, 2);
+        ++n3;
+      }
+    } else if (s & sf::membrane) {
+      const Vector3 x = c.position[i];
+      const double r = std::hypot(x[1], x[2]);
+      if (r > 0) {
+        const Vector3 n(0, x[1] / r, x[2] / r);
+        s3 -= n.dot(T * n);
+        ++n3;
+      }
+      const auto k = std::clamp(static_cast<long>(x[0] / m.height * a.slices), 0L, long(a.slices) - 1);
+      r2[static_cast<std::size_t>(k)] += r * r;
+      ++count[static_cast<std::size_t>(k)];
+    }
+  }
+  if (a.test == TestKind::triaxial) {
+    s2 = s3;
+    n2 = n3;
+  }
+  m.sigma1 = n1 ? s1 / double(n1) : 0.0;
+  m.sigma2 = n2 ? s2 / double(n2) : 0.0;
+  m.sigma3 = n3 ? s3 / double(n3) : 0.0;
+  m.q = m.sigma1 - m.sigma3;
+  m.p = (m.sigma1 + m.sigma2 + m.sigma3) / 3.0;
+  m.e /= double(c.size());
+  mean_T /= double(c.size());
+  m.e_c = material.critical_void_ratio(mean_T);
+
+  if (a.test == TestKind::oedometer) {
+    m.volume = m.height * a.width_y * a.width_z;
+  } else {
+    // Empty slices (a very coarse or torn membrane) take the nearest filled slice's radius.
+    double sum = 0;
+    for (int k = 0; k < a.slices; ++k) {
+      int j = -1;
+      for (int d = 0; d < a.slices && j < 0; ++d) {
+        if (k - d >= 0 && count[static_cast<std::size_t>(k - d)]) j = k - d;
+        else if (k + d < a.slices && count[static_cast<std::size_t>(k + d)]) j = k + d;
+      }
+      if (j >= 0) sum += r2[static_cast<std::size_t>(j)] / count[static_cast<std::size_t>(j)];
+    }
+    m.volume = std::numbers::pi * sum * m.height / a.slices;
+  }
+  m.eps1 = (a.height0 - m.height) / a.height0;
+  m.eps1_log = -std::log(m.height / a.height0);
+  m.eps_v = a.volume0 > 0 ? (a.volume0 - m.volume) / a.volume0 : 0.0;
+  return m;
+}
+
+}  // namespace mfsoil::scenario

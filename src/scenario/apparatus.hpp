@@ -1,0 +1,87 @@
+// The apparatus around the point cloud: the WMLS operators of the current configuration, the Lagrangian
+// update that keeps boundary points on the plates and walls, and the global measurements a laboratory
+// takes (axial strain from the plate, volume, axial stress from the top-plate reaction).
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "cloud/point_cloud.hpp"
+#include "material/material.hpp"
+#include "scenario/scenario.hpp"
+#include "scenario/scheme.hpp"
+#include "wmls/stencil.hpp"
+
+namespace mfsoil::scenario {
+
+// The fixed geometry of the apparatus and the reference sample.
+struct Apparatus {
+  TestKind test = TestKind::oedometer;
+  double height0 = 0.1;    // initial sample height h0, m
+  double width_y = 0.1;    // cuboid: the walls stay at y = 0, width_y and z = 0, width_z
+  double width_z = 0.1;
+  double radius0 = 0.05;   // cylinder: initial radius
+  int slices = 10;         // cylinder: slices of the membrane for the volume (the generator's layers)
+  double volume0 = 0.0;    // initial volume, m^3, as measured by measure() on the initial cloud
+
+  static Apparatus of(const Scenario& s);
+};
+
+// Neighbours, smoothing lengths and gradient stencils of the current configuration (Discretisation).
+class OperatorBuilder {
+ public:
+  explicit OperatorBuilder(const WmlsSettings& settings);
+  // Smoothing length h_i = margin x distance to the settings' neighbours-th nearest point, grown by
+  // cloud::build_all_stencils where a stencil is degenerate; written to cloud.smoothing_length. The
+  // neighbour lists are those of the stencils (within each h_i, nearest first). Throws StepFailure
+  // naming the point whose stencil cannot be built even with a grown h.
+  Discretisation build(cloud::PointCloud& cloud);
+
+ private:
+  WmlsSettings settings_;
+  wmls::StencilBuilder builder_;
+};
+
+// x^{n+1} = x^n + dt v^{n+1} for every point (Sect. 5.1, 6.1); then plate points are put exactly on
+// their plate (x1 = 0 and x1 = top), wall points exactly on their wall, and the membrane normals (and
+// the rim's secondary normals, kept in the plate's plane) advanced as the normals of a material
+// surface, n' = -L^T n + (n . L n) n, with L = grad v^{n+1} from the step's gradient stencils
+// (advance_normal); tangents follow.
+//
+// Why not refit the normal to the moved membrane points: a fit through a neighbourhood that spans a
+// good part of the sample turns a small inhomogeneity of the positions into a tilt of the normal, the
+// membrane condition T n = -sigma_c n turns that tilt into a shear traction q n1, and that traction
+// into more inhomogeneity: SPARC's lubricated triaxial test blew up within 30 steps that way. The
+// material normal is exact for the continuum, is the n' that the membrane condition of Sect. 6.2
+// itself uses, and keeps a homogeneous sample exactly cylindrical.
+void lagrangian_update(cloud::PointCloud& cloud, const Apparatus& apparatus, double dt, double top,
+                       const Discretisation& operators);
+
+// n^{n+1} = normalise(n + dt (-L^T n + (n . L n) n)): one explicit step of the rate of the unit normal
+// of a material surface under the velocity gradient L.
+Vector3 advance_normal(const Vector3& n, const Tensor& velocity_gradient, double dt);
+
+// What the laboratory measures, compression positive (the columns of curves.csv).
+struct Measurement {
+  double height = 0;    // current sample height (the top plate's x1), m
+  double volume = 0;    // current volume, m^3
+  double eps1 = 0;      // (h0 - h) / h0
+  double eps1_log = 0;  // -ln(h / h0)
+  double eps_v = 0;     // (V0 - V) / V0
+  double sigma1 = 0, sigma2 = 0, sigma3 = 0;  // kPa
+  double q = 0, p = 0;                        // sigma1 - sigma3, (sigma1 + sigma2 + sigma3) / 3
+  double e = 0;                               // mean void ratio
+  std::optional<double> e_c;                  // critical void ratio at the mean stress, if the law has one
+};
+
+// sigma1: the top-plate reaction F = sum_i A_i (-e1 . T_i . e1) over the top-plate points, the plate's
+// area shared equally between them (A_i = A / N), divided by the current area A: the mean of -T11 over
+// the top-plate points. sigma2, sigma3: oedometer, the mean normal stress -n.T.n on the y walls and on
+// the z walls (the wall reactions); triaxial, the mean radial stress -n.T.n on the membrane (both).
+// Volume: cuboid h width_y width_z (rigid walls); cylinder, the solid of revolution of the membrane: it
+// is cut into `slices` slices of equal height, the radius of a slice is the root mean square of
+// r = sqrt(x2^2 + x3^2) of the membrane points in it (an empty slice takes its neighbour's), and
+// V = sum pi r_k^2 h / slices.
+Measurement measure(const cloud::PointCloud& cloud, const Apparatus& apparatus, const Material& material);
+
+}  // namespace mfsoil::scenario

@@ -1,0 +1,54 @@
+#include "scenario/point_conditions.hpp"
+
+#include <cmath>
+
+namespace mfsoil::scenario {
+namespace {
+
+// Appends d (made orthogonal to the directions already there) if it is independent of them, with the
+// prescribed v.d carried over to the orthogonalised direction.
+void add_direction(PointConditions& pc, int& count, Vector3 d, double value) {
+  for (std::size_t m = 0; m < static_cast<std::size_t>(count); ++m) {
+    const double along = pc.direction[m].dot(d);
+    d -= along * pc.direction[m];
+    value -= along * pc.velocity[m];
+  }
+  const double length = d.norm();
+  if (length < 1e-8) return;  // already constrained (e.g. a rough plate's v2 at a wall)
+  pc.direction[static_cast<std::size_t>(count)] = d / length;
+  pc.velocity[static_cast<std::size_t>(count)] = value / length;
+  ++count;
+}
+
+}  // namespace
+
+PointConditions point_conditions(const cloud::PointCloud& cloud, std::size_t i, const BoundaryConditions& bc) {
+  namespace s = cloud::surface;
+  PointConditions pc;
+  const std::uint8_t on = cloud.surfaces[i];
+  int count = 0;
+  if (on & s::bottom) add_direction(pc, count, Vector3::UnitX(), 0.0);
+  if (on & s::top) add_direction(pc, count, Vector3::UnitX(), bc.plate_velocity);
+  if ((on & s::plates) && bc.plates == Plates::rough) {
+    add_direction(pc, count, Vector3::UnitY(), 0.0);
+    add_direction(pc, count, Vector3::UnitZ(), 0.0);
+  }
+  if (on & (s::y_min | s::y_max)) add_direction(pc, count, Vector3::UnitY(), 0.0);
+  if (on & (s::z_min | s::z_max)) add_direction(pc, count, Vector3::UnitZ(), 0.0);
+  pc.kinematic = count;
+  // Complete the basis with the free directions.
+  for (int axis = 0; axis < 3 && count < 3; ++axis) add_direction(pc, count, Vector3::Unit(axis), 0.0);
+  for (int m = pc.kinematic; m < 3; ++m) pc.velocity[static_cast<std::size_t>(m)] = 0.0;
+  if (on == 0) return pc;  // interior: momentum along e1, e2, e3
+  if (on & s::membrane) {
+    pc.balance = PointConditions::Balance::membrane;
+    pc.normal = cloud.tag[i] == cloud::BoundaryTag::membrane ? cloud.normal[i] : cloud.secondary_normal[i];
+    pc.pressure = bc.confining_pressure;
+  } else {
+    pc.balance = PointConditions::Balance::traction;
+    pc.normal = cloud.normal[i];
+  }
+  return pc;
+}
+
+}  // namespace mfsoil::scenario

@@ -1,0 +1,37 @@
+// Which condition holds at a point, in the form both schemes need it: an orthonormal basis (d0, d1, d2)
+// of velocity directions, the first `kinematic` of which have a prescribed velocity component v.d (the
+// plates' v1, the oedometer walls' v.n = 0, the rough plates' tangential v = 0); along the others the
+// point obeys the momentum balance (interior) or a traction condition (boundary). One place for the
+// "which condition wins at edges and corners" rule of docs/cloud.md, so FPM and SPARC cannot disagree.
+#pragma once
+
+#include <array>
+
+#include "cloud/point_cloud.hpp"
+#include "scenario/scheme.hpp"
+
+namespace mfsoil::scenario {
+
+struct PointConditions {
+  enum class Balance {
+    momentum,  // interior: Cauchy's equation of motion (5.1), (6.1) along every direction
+    traction,  // rigid smooth plate or wall: no shear traction, (T n) . d = 0 along the free directions
+    membrane,  // free surface under the cell pressure: T n = -sigma_c n along the free directions (6.2)
+  };
+  std::array<Vector3, 3> direction;           // orthonormal
+  std::array<double, 3> velocity{0, 0, 0};    // prescribed v . direction[m] for m < kinematic
+  int kinematic = 0;                          // 0..3
+  Balance balance = Balance::momentum;        // along direction[kinematic..2]
+  Vector3 normal = Vector3::Zero();           // the traction condition's outward normal (boundary)
+  double pressure = 0.0;                      // sigma_c for the membrane, 0 otherwise
+};
+
+// The conditions at point i of the cloud (its tag, surfaces, normal and secondary normal) under bc.
+// Plates prescribe v1 (bottom 0, top bc.plate_velocity), and with rough plates also v2 = v3 = 0; the
+// oedometer walls prescribe v.n = 0 for each wall the point is on (both at an edge); the membrane
+// prescribes nothing kinematic. Where a plate meets the membrane (the rim, smooth plates) the free
+// directions are in the plate's plane and take the membrane condition: the rim may expand radially
+// under sigma_c; at other edges they take the traction of the governing surface (docs/cloud.md).
+PointConditions point_conditions(const cloud::PointCloud& cloud, std::size_t i, const BoundaryConditions& bc);
+
+}  // namespace mfsoil::scenario

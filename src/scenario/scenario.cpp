@@ -1,0 +1,268 @@
+#include "scenario/scenario.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "cloud/generators.hpp"
+
+namespace mfsoil::scenario {
+
+std::string_view to_string(TestKind kind) { return kind == TestKind::oedometer ? "oedometer" : "triaxial"; }
+
+namespace {
+
+const auto positive = [](double v) { return v > 0 && std::isfinite(v); };
+const auto non_negative = [](double v) { return v >= 0 && std::isfinite(v); };
+bool whole(double v) { return std::isfinite(v) && v == std::floor(v); }
+
+int integer(const io::Config& c, std::string_view key, int fallback, int lo, int hi) {
+  return static_cast<int>(c.number(key, fallback, [=](double v) { return whole(v) && v >= lo && v <= hi; },
+                                   fmt::format("must be a whole number in [{}, {}]", lo, hi)));
+}
+
+void read_material(const io::Config& root, Scenario& s) {
+  const auto m = root.table("material");
+  if (!m) return;
+  s.material_name = m->string("name", "hostun");
+  for (const std::string& key : m->keys())
+    if (key != "name") s.material_parameters[key] = m->number(key);
+  try {  // reject a bad parameter set here, where its line is known (as `mfsoil element` does)
+    make_material(s.material_name, s.material_parameters);
+  } catch (const MaterialError& e) {
+    const std::string why = e.what();
+    for (const auto& [key, value] : s.material_parameters)
+      if (why.find("parameter " + key + " ") != std::string::npos || why.find("'" + key + "'") != std::string::npos)
+        m->fail(key, why);
+    m->fail("name", why);
+  }
+}
+
+void read_geometry(const io::Config& root, Scenario& s) {
+  const auto g = root.table("geometry");
+  if (!g) return;
+  Geometry& x = s.geometry;
+  x.height = g->number("height", x.height, positive, "must be > 0 (m)");
+  if (s.test == TestKind::oedometer) {
+    x.width_y = g->number("width_y", x.width_y, positive, "must be > 0 (m)");
+    x.width_z = g->number("width_z", x.width_z, positive, "must be > 0 (m)");
+  } else {
+    x.diameter = g->number("diameter", x.diameter, positive, "must be > 0 (m)");
+  }
+  x.spacing = g->number("spacing", x.spacing, positive, "must be > 0 (m)");
+  x.jitter = g->number("jitter", x.jitter, [](double v) { return v >= 0 && v <= 0.35; }, "must lie in [0, 0.35]");
+  x.seed = static_cast<std::uint64_t>(
+      g->number("seed", 1.0, [](double v) { return whole(v) && v >= 0 && v < 9e15; }, "must be a whole number >= 0"));
+  const double size = std::min(x.height, s.test == TestKind::oedometer ? std::min(x.width_y, x.width_z) : x.diameter / 2);
+  if (x.spacing > size / 2)
+    g->fail("spacing", fmt::format("must be at most half the smallest extent ({:g} m): the sample needs interior points",
+                                   size / 2));
+}
+
+LoadingPhase phase_to(LoadingPhase::Target target, double value, double velocity) {
+  LoadingPhase p;
+  p.target = target;
+  p.value = value;
+  p.plate_velocity = velocity;
+  p.label = target == LoadingPhase::Target::axial_stress ? fmt::format("to sigma1 = {:g} kPa", value)
+                                                         : fmt::format("to eps1 = {:g}", value);
+  return p;
+}
+
+void read_loading(const io::Config& root, Scenario& s) {
+  const auto l = root.table("loading");
+  if (!l) root.fail("loading", "is required: the loading program");
+  Loading& x = s.loading;
+  const double velocity = l->number("plate_velocity", 1e-3, positive, "must be > 0 (m/s, a speed)");
+  if (s.test == TestKind::triaxial) {
+    x.sigma_c = l->required_number("sigma_c", positive, "must be > 0 (kPa)");
+    const double eps1_max = l->required_number("eps1_max", [](double v) { return v > 0 && v < 0.9; }, "must lie in (0, 0.9)");
+    const std::string plates = l->string("plates", "smooth");
+    if (plates == "smooth")
+      x.plates = Plates::smooth;
+    else if (plates == "rough")
+      x.plates = Plates::rough;
+    else
+      l->fail("plates", "must be \"smooth\" or \"rough\"");
+    x.phases.push_back(phase_to(LoadingPhase::Target::axial_strain, eps1_max, velocity));
+    return;
+  }
+  const auto tables = l->tables("phase");
+  if (l->contains("program") == !tables.empty())
+    l->fail(tables.empty() ? "program" : "phase", "give the program either as program = [...] or as [[loading.phase]] tables");
+  if (!tables.empty()) {
+    for (const io::Config& t : tables) {
+      const bool stress = t.contains("sigma1");
+      if (stress == t.contains("eps1")) t.fail(stress ? "eps1" : "sigma1", "give exactly one of sigma1 (kPa) and eps1");
+      const double v = stress ? t.required_number("sigma1", positive, "must be > 0 (kPa)")
+                              : t.required_number("eps1", [](double e) { return e >= 0 && e < 0.9; }, "must lie in [0, 0.9)");
+      const double u = t.number("plate_velocity", velocity, positive, "must be > 0 (m/s, a speed)");
+      x.phases.push_back(phase_to(stress ? LoadingPhase::Target::axial_stress : LoadingPhase::Target::axial_strain, v, u));
+    }
+  } else {
+    std::string text;
+    for (const std::string& item : l->items("program")) text += (text.empty() ? "" : "/") + item;
+    try {
+      for (const element::ProgramTarget& t : element::parse_program(text)) {
+        if (const auto* st = std::get_if<element::StressTarget>(&t))
+          x.phases.push_back(phase_to(LoadingPhase::Target::axial_stress, st->value, velocity));
+        else
+          x.phases.push_back(phase_to(LoadingPhase::Target::axial_strain, std::get<element::StrainTarget>(t).value, velocity));
+      }
+    } catch (const std::invalid_argument& e) {
+      l->fail("program", e.what());
+    }
+  }
+  // A phase must move: its target differs from where the previous one ended (or the initial state).
+  double sigma = s.initial.sigma0, eps = 0;
+  for (std::size_t i = 0; i < x.phases.size(); ++i) {
+    const LoadingPhase& p = x.phases[i];
+    const double from = p.target == LoadingPhase::Target::axial_stress ? sigma : eps;
+    if (std::abs(p.value - from) <= 1e-12 * std::max(1.0, std::abs(p.value)))
+      l->fail(tables.empty() ? "program" : "phase",
+              fmt::format("phase {} ({}) starts where it would end: successive targets must differ", i + 1, p.label));
+    if (p.target == LoadingPhase::Target::axial_stress) sigma = p.value; else eps = p.value;
+  }
+}
+
+void read_time(const io::Config& root, Scenario& s) {
+  const auto t = root.table("time");
+  if (!t) return;
+  TimeStepping& x = s.time;
+  if (t->contains("dt") && t->contains("strain_increment"))
+    t->fail("strain_increment", "give either dt or strain_increment, not both");
+  x.dt = t->number("dt", 0.0, positive, "must be > 0 (s)");
+  x.strain_increment = t->number("strain_increment", x.strain_increment, [](double v) { return v > 0 && v <= 0.1; },
+                                 "must lie in (0, 0.1]");
+  x.target_tolerance = t->number("target_tolerance", x.target_tolerance, [](double v) { return v >= 1e-12 && v <= 0.1; },
+                                 "must lie in [1e-12, 0.1]");
+  x.max_steps = static_cast<long>(t->number("max_steps", double(x.max_steps), [](double v) { return whole(v) && v >= 1; },
+                                            "must be a whole number >= 1"));
+}
+
+void read_wmls(const io::Config& root, Scenario& s) {
+  const auto w = root.table("wmls");
+  if (!w) return;
+  WmlsSettings& x = s.wmls;
+  x.degree = integer(*w, "degree", x.degree, 1, 4);
+  const std::string kind = w->string("weight", "gaussian");
+  try {
+    x.weight.kind = wmls::weight_kind_from_name(kind);
+  } catch (const std::invalid_argument&) {
+    w->fail("weight", "must be \"gaussian\", \"exponential\" or \"wendland\"");
+  }
+  x.weight.gamma = w->number("gamma", x.weight.gamma, positive, "must be > 0");
+  x.neighbours = integer(*w, "neighbours", x.neighbours, 4, 1000);
+  x.margin = w->number("margin", x.margin, [](double v) { return v > 1 && v <= 4; }, "must lie in (1, 4]");
+}
+
+void read_output(const io::Config& root, Scenario& s) {
+  const auto o = root.table("output");
+  if (!o) return;
+  OutputSettings& x = s.output;
+  x.field_interval = integer(*o, "field_interval", x.field_interval, 0, 1000000000);
+  x.checkpoint_interval = integer(*o, "checkpoint_interval", x.checkpoint_interval, 0, 1000000000);
+  const std::string encoding = o->string("encoding", "binary");
+  if (encoding != "binary" && encoding != "ascii") o->fail("encoding", "must be \"binary\" or \"ascii\"");
+  x.ascii_fields = encoding == "ascii";
+  x.progress = o->boolean("progress", x.progress);
+}
+
+}  // namespace
+
+Scenario read_scenario(const io::Config& c) {
+  Scenario s;
+  const std::string test = c.string("test");
+  if (test == "oedometer")
+    s.test = TestKind::oedometer;
+  else if (test == "triaxial")
+    s.test = TestKind::triaxial;
+  else
+    c.fail("test", "must be \"oedometer\" or \"triaxial\"");
+  s.method = c.string("method", s.method);
+  if (s.method != "sparc" && s.method != "fpm" && s.method != "homogeneous")
+    c.fail("method", "must be \"sparc\", \"fpm\" or \"homogeneous\"");
+  s.jaumann = c.boolean("jaumann", s.jaumann);
+
+  read_geometry(c, s);
+  read_material(c, s);
+  const auto init = c.table("initial");
+  if (!init) c.fail("initial", "is required: give at least initial.e0");
+  s.initial.e0 = init->required_number("e0", positive, "must be > 0");
+  if (s.test == TestKind::oedometer) {
+    s.initial.sigma0 = init->number("sigma0", s.initial.sigma0, positive, "must be > 0 (kPa)");
+    s.initial.k0 = init->number("k0", s.initial.k0, positive, "must be > 0");
+  }
+  s.initial.grain_density = init->number("grain_density", s.initial.grain_density, positive, "must be > 0 (t/m^3)");
+  s.initial.gravity = init->boolean("gravity", s.initial.gravity);
+  read_loading(c, s);
+  read_time(c, s);
+  read_wmls(c, s);
+  read_output(c, s);
+
+  // The table of the method that runs goes to the scheme factory; the other one may stay in the file
+  // (to switch with --method) and is not checked.
+  for (const std::string m : {"sparc", "fpm"}) {
+    if (m == s.method)
+      s.method_table = c.table(m);
+    else
+      c.skip(m);
+  }
+  return s;
+}
+
+std::unique_ptr<Material> Scenario::make_material() const { return mfsoil::make_material(material_name, material_parameters); }
+
+element::LabTest Scenario::element_test() const {
+  if (test == TestKind::triaxial) return element::triaxial_test(initial.e0, loading.sigma_c, loading.phases.at(0).value);
+  std::vector<element::ProgramTarget> program;
+  for (const LoadingPhase& p : loading.phases) {
+    if (p.target == LoadingPhase::Target::axial_stress)
+      program.emplace_back(element::StressTarget{p.value});
+    else
+      program.emplace_back(element::StrainTarget{p.value});
+  }
+  return element::oedometer_test(initial.e0, initial.sigma0, initial.k0, program);
+}
+
+cloud::PointCloud make_initial_cloud(const Scenario& s) {
+  const Geometry& g = s.geometry;
+  cloud::PointCloud c;
+  Tensor T = Tensor::Zero();
+  if (s.test == TestKind::oedometer) {
+    cloud::CuboidSpec spec;
+    spec.height = g.height;
+    spec.width_y = g.width_y;
+    spec.width_z = g.width_z;
+    spec.spacing = g.spacing;
+    spec.jitter = g.jitter;
+    spec.seed = g.seed;
+    c = cloud::make_cuboid(spec);
+    T.diagonal() << -s.initial.sigma0, -s.initial.k0 * s.initial.sigma0, -s.initial.k0 * s.initial.sigma0;
+  } else {
+    cloud::CylinderSpec spec;
+    spec.height = g.height;
+    spec.diameter = g.diameter;
+    spec.spacing = g.spacing;
+    spec.jitter = g.jitter;
+    spec.seed = g.seed;
+    c = cloud::make_cylinder(spec);
+    T = -s.loading.sigma_c * Tensor::Identity();
+  }
+  cloud::sort_for_locality(c, g.spacing);
+  const double rho = s.initial.grain_density / (1.0 + s.initial.e0);  // dry density of the grain skeleton
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    c.stress[i] = T;
+    c.void_ratio[i] = s.initial.e0;
+    c.density[i] = rho;
+  }
+  return c;
+}
+
+double nominal_time_step(const Scenario& s, const LoadingPhase& phase) {
+  if (s.time.dt > 0) return s.time.dt;
+  return s.time.strain_increment * s.geometry.height / phase.plate_velocity;
+}
+
+}  // namespace mfsoil::scenario

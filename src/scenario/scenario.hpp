@@ -1,0 +1,126 @@
+// A laboratory test as a user describes it in a config file: the sample (cuboid for the oedometer,
+// cylinder for the triaxial test), the material, the initial state, the loading program, the time step,
+// the WMLS settings and the outputs. docs/scenarios.md is the reference of every key; the defaults
+// below are the documented ones.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cloud/point_cloud.hpp"
+#include "element/lab_tests.hpp"
+#include "io/config.hpp"
+#include "material/material.hpp"
+#include "scenario/scheme.hpp"
+#include "wmls/weight.hpp"
+
+namespace mfsoil::scenario {
+
+enum class TestKind { oedometer, triaxial };
+std::string_view to_string(TestKind kind);
+
+struct Geometry {
+  double height = 0.1;    // m, along e1 (both tests)
+  double width_y = 0.1;   // m, cuboid extent along e2 (oedometer)
+  double width_z = 0.1;   // m, cuboid extent along e3 (oedometer)
+  double diameter = 0.1;  // m, cylinder (triaxial)
+  // Target mean point spacing, m (cloud/generators.hpp). 0.01 gives 1331 points in the 0.1 m cube and
+  // about 960 in the 0.1 m x 0.1 m cylinder: coarse, so that an example runs in seconds.
+  double spacing = 0.01;
+  double jitter = 0.0;     // random displacement as a fraction of the spacing, [0, 0.35]
+  std::uint64_t seed = 1;  // of the jitter
+};
+
+struct InitialState {
+  double e0 = 0.0;  // initial void ratio, required, > 0
+  // Initial axial stress sigma0 (kPa, compression positive) and lateral/axial ratio k0 of the
+  // oedometer: T = -diag(sigma0, k0 sigma0, k0 sigma0). The triaxial sample starts isotropic at sigma_c.
+  double sigma0 = 10.0;
+  double k0 = 1.0;
+  // Density of the solid grains rho_s (t/m^3). The dry density follows from the void ratio,
+  // rho = rho_s / (1 + e0); 2.65 is that of quartz, the mineral of Hostun sand.
+  double grain_density = 2.65;
+  bool gravity = false;  // g = 9.81 m/s^2 along -e1 in the momentum balance
+};
+
+// One phase of the loading program: the top plate moves at `plate_velocity` (m/s, a speed: the sign
+// follows from the target, down when the target lies above the current value) until the axial stress
+// sigma1 (kPa) or the axial strain eps1 = dh/h0 reaches the target.
+struct LoadingPhase {
+  enum class Target { axial_stress, axial_strain };
+  Target target = Target::axial_stress;
+  double value = 0.0;
+  double plate_velocity = 1e-3;
+  std::string label;  // "load to 400 kPa", for messages
+};
+
+struct Loading {
+  std::vector<LoadingPhase> phases;
+  double sigma_c = 100.0;          // triaxial cell pressure, kPa
+  Plates plates = Plates::smooth;  // triaxial end plates (the oedometer's always slip)
+};
+
+struct TimeStepping {
+  // Time step, s. 0: dt = strain_increment * height / plate_velocity of each phase, so that every step
+  // moves the plate by the same axial strain whatever the plate velocity.
+  double dt = 0.0;
+  double strain_increment = 2e-4;  // eps1 per step when dt = 0
+  // A stress target counts as reached within this fraction of the target; the step that crosses it is
+  // shortened (secant on the step length, from the state before the step) until it lands there.
+  double target_tolerance = 1e-6;
+  long max_steps = 1000000;  // a run that has not finished after this many steps fails
+};
+
+struct WmlsSettings {
+  int degree = 2;                 // total degree of the 3D monomial basis (Sect. 4): 1..4
+  wmls::Weight weight{};          // truncated Gaussian, gamma = 6 (docs/wmls.md)
+  // Smoothing length of point i: h_i = margin x the distance to its `neighbours`-th nearest point
+  // (itself counted; cloud::adapt_smoothing_length), refreshed before every step. 30 is three times
+  // the 10 unknowns of the quadratic basis; margin 1.25 keeps the last of them off the weight's zero.
+  int neighbours = 30;
+  double margin = 1.25;
+};
+
+struct OutputSettings {
+  int field_interval = 25;        // steps between ParaView outputs (and cloud-quality lines); 0: first and last only
+  int checkpoint_interval = 100;  // steps between checkpoints; 0: only at the end
+  bool ascii_fields = false;      // VTU encoding: binary (exact, compact) or ascii (exact, readable)
+  bool progress = true;           // the progress line on stderr, at most once a second
+};
+
+struct Scenario {
+  TestKind test = TestKind::oedometer;
+  std::string method = "sparc";  // fpm | sparc | homogeneous
+  bool jaumann = true;           // Jaumann-Zaremba spin terms in the stress rate (off: T' = H)
+  Geometry geometry;
+  std::string material_name = "hostun";
+  std::map<std::string, double> material_parameters;
+  InitialState initial;
+  Loading loading;
+  TimeStepping time;
+  WmlsSettings wmls;
+  OutputSettings output;
+  // The table [sparc] or [fpm] of the chosen method (read by the scheme factory), if present.
+  std::optional<io::Config> method_table;
+
+  std::unique_ptr<Material> make_material() const;
+  // The homogeneous element test of the same path: the reference curve of a run.
+  element::LabTest element_test() const;
+};
+
+// Reads and validates a scenario from the root of a config file (with any --set overrides applied).
+// Every error is a ConfigError naming the key and its line. Does not call check_all_keys_used: the
+// scheme factory reads method_table first.
+Scenario read_scenario(const io::Config& config);
+
+// The initial cloud: generated sample (sorted for locality), initial stress, void ratio and density.
+cloud::PointCloud make_initial_cloud(const Scenario& s);
+
+// dt of a step of `phase`: the configured dt, or the one that moves the plate by strain_increment.
+double nominal_time_step(const Scenario& s, const LoadingPhase& phase);
+
+}  // namespace mfsoil::scenario

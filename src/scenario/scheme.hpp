@@ -1,0 +1,75 @@
+// The one place where FPM and SPARC differ: their time step. Everything else (the cloud, its neighbours
+// and gradient stencils, the apparatus, the loading program, the outputs) is the framework's, shared by
+// both. A scheme keeps whatever it needs between steps in the cloud's named fields, so that a checkpoint
+// of the cloud is a checkpoint of the scheme.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <array>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "cloud/neighbour_search.hpp"
+#include "cloud/point_cloud.hpp"
+#include "wmls/stencil.hpp"
+
+namespace mfsoil::scenario {
+
+// End plates of the triaxial apparatus: lubricated (tangential slip) or rough (no tangential velocity).
+// The oedometer's plates and walls always slip (Sect. 5.2.1, 6.2.1).
+enum class Plates { smooth, rough };
+
+// What the apparatus imposes during one step (Sect. 5.2, 6.2). The bottom plate (x = 0) is fixed.
+struct BoundaryConditions {
+  // Velocity of the top plate along e1 (m/s): negative moves it down, compressing the sample.
+  double plate_velocity = 0.0;
+  Plates plates = Plates::smooth;
+  // Cell pressure sigma_c (kPa, compression positive) acting on the membrane; unused by the cuboid.
+  double confining_pressure = 0.0;
+  Eigen::Vector3d gravity = Eigen::Vector3d::Zero();  // m/s^2, e.g. (-9.81, 0, 0) with e1 vertical
+};
+
+// The WMLS operators of the current configuration, rebuilt by the framework before every step.
+struct Discretisation {
+  cloud::NeighbourLists neighbours;  // of every point, within its smoothing length, itself included
+  // Unconstrained stencils at every point with the rows d/dx, d/dy, d/dz (gradient_rows), on the degree
+  // and weight of the scenario's WMLS settings. Boundary points have one-sided neighbourhoods.
+  std::vector<wmls::Stencil> stencils;
+  static constexpr std::array<int, 3> gradient_rows{0, 1, 2};
+};
+
+// What a step reports, for the progress line and the benchmarks.
+struct StepReport {
+  int iterations = 0;          // Newton iterations (SPARC), membrane Newton / linear iterations (FPM)
+  int linear_iterations = 0;   // of an iterative linear solver, 0 for a direct one
+  double residual = 0.0;       // final residual norm of the step's (non)linear system
+  std::map<std::string, double> seconds;  // wall time by part, e.g. "assembly", "linear solve"
+};
+
+// A step that did not converge or produced a non-finite value. point: the point to blame, or -1.
+class StepFailure : public std::runtime_error {
+ public:
+  StepFailure(wmls::PointIndex point, const std::string& what) : std::runtime_error(what), point_(point) {}
+  wmls::PointIndex point() const { return point_; }
+
+ private:
+  wmls::PointIndex point_;
+};
+
+class Scheme {
+ public:
+  virtual ~Scheme() = default;
+  virtual std::string_view name() const = 0;
+  // Advances velocity, stress, void ratio and density of every point from t to t + dt under bc, on the
+  // configuration at t (positions unchanged: the framework then moves every point by dt * velocity, the
+  // same x^{n+1} = x^n + dt v^{n+1} in both methods). Must leave the cloud unchanged when it throws
+  // StepFailure, so that the framework can retry with a smaller dt or stop with the last good state.
+  virtual StepReport step(cloud::PointCloud& cloud, const Discretisation& operators, const BoundaryConditions& bc,
+                          double dt) = 0;
+};
+
+}  // namespace mfsoil::scenario

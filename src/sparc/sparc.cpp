@@ -1,0 +1,403 @@
+#include "sparc/sparc.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include "scenario/kinematics.hpp"
+#include "scenario/point_conditions.hpp"
+
+namespace mfsoil::sparc {
+namespace {
+
+using scenario::PointConditions;
+using Balance = PointConditions::Balance;
+using Matrix93 = Eigen::Matrix<double, 9, 3>;
+using Matrix99 = Eigen::Matrix<double, 9, 9>;
+
+using scenario::kComponent;
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// dT^{n+1}(a, c) / dL(p, q) at one point, entry (3a + c, 3p + q): dt (dH/dD dD/dL + d(W T - T W)/dL).
+Matrix99 stress_derivative(const Jacobian6& dh_dd, const Tensor& t, double dt, bool jaumann) {
+  return dt * scenario::stress_rate_by_velocity_gradient(dh_dd, t, jaumann);
+}
+
+// Everything one Newton iterate needs, for all points.
+struct Iterate {
+  std::vector<Tensor> velocity_gradient;  // L_i = grad v at v
+  std::vector<Tensor> stress;             // T_i^{n+1}(v)
+  std::vector<Matrix93> stress_by_velocity;  // dT_j/dv_k for k in the stencil of j (CSR by offsets)
+  std::vector<Matrix99> stress_by_gradient;  // dT_j/dL_j, for the compact preconditioner
+  Eigen::VectorXd residual;               // 3 rows per point, in the point's condition directions
+};
+
+class Step {
+ public:
+  Step(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
+       const scenario::Discretisation& ops, const scenario::BoundaryConditions& bc, double dt)
+      : material_(material), settings_(settings), cloud_(cloud), ops_(ops), bc_(bc), dt_(dt), n_(cloud.size()) {
+    conditions_.reserve(n_);
+    for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
+    offsets_.assign(n_ + 1, 0);
+    for (std::size_t i = 0; i < n_; ++i) offsets_[i + 1] = offsets_[i] + ops.stencils[i].neighbours.size();
+    stress_scale_ = std::max(1.0, bc.confining_pressure);
+    for (const Tensor& t : cloud.stress) stress_scale_ = std::max(stress_scale_, t.norm() / std::sqrt(3.0));
+    // Prescribed components are rows d . v = value, scaled like the diagonal of the equations
+    // (rho h / dt + dt E / h, with E the material's stiffness under isotropic compression) so that
+    // pivoting treats both alike. From the state only, not from v: the residual stays a fixed function.
+    double diagonal = 0.0;
+    const Tensor compression = -Tensor::Identity() / std::sqrt(3.0);
+    for (std::size_t i = 0; i < n_; ++i) {
+      const double stiffness = material.stress_rate_tangent(cloud.stress[i], compression, cloud.void_ratio[i]).norm();
+      const double h = cloud.smoothing_length[i];
+      diagonal += cloud.density[i] * h / dt + dt * stiffness / h;
+    }
+    kinematic_scale_ = n_ > 0 ? diagonal / static_cast<double>(n_) : 1.0;
+  }
+
+  double stress_scale() const { return stress_scale_; }
+
+  // The velocity field v^n with the prescribed components of v^{n+1} imposed: Newton's start.
+  Eigen::VectorXd initial_guess() const {
+    Eigen::VectorXd v(3 * static_cast<Eigen::Index>(n_));
+    for (std::size_t i = 0; i < n_; ++i) {
+      Vector3 vi = cloud_.velocity[i];
+      const PointConditions& pc = conditions_[i];
+      for (std::size_t m = 0; m < static_cast<std::size_t>(pc.kinematic); ++m)
+        vi += (pc.velocity[m] - pc.direction[m].dot(vi)) * pc.direction[m];
+      v.segment<3>(3 * static_cast<Eigen::Index>(i)) = vi;
+    }
+    return v;
+  }
+
+  // L, T^{n+1} and the residual at v; with_derivative: also dT/dv for the Jacobian. Throws StepFailure
+  // at the first point whose state is not finite.
+  void evaluate(const Eigen::VectorXd& v, bool with_derivative, Iterate& it) const {
+    it.velocity_gradient.resize(n_);
+    it.stress.resize(n_);
+    if (with_derivative) {
+      it.stress_by_velocity.resize(offsets_[n_]);
+      it.stress_by_gradient.resize(n_);
+    }
+    const auto& rows = scenario::Discretisation::gradient_rows;
+    for (std::size_t j = 0; j < n_; ++j) {
+      const wmls::Stencil& s = ops_.stencils[j];
+      const Tensor l = scenario::velocity_gradient(
+          s, [&](std::size_t k) -> Vector3 { return v.segment<3>(3 * static_cast<Eigen::Index>(k)); });
+      const Tensor d = stretching(l), w = spin(l);
+      const Tensor& t = cloud_.stress[j];
+      Tensor h;
+      const Jacobian6 dh_dd = material_.stress_rate_tangent(t, d, cloud_.void_ratio[j], &h);
+      Tensor rate = h;
+      if (settings_.jaumann) rate += w * t - t * w;
+      it.velocity_gradient[j] = l;
+      it.stress[j] = t + dt_ * rate;
+      if (!it.stress[j].allFinite() || !l.allFinite()) {
+        throw scenario::StepFailure(static_cast<wmls::PointIndex>(j),
+                                    fmt::format("SPARC: non-finite stress or velocity gradient at point {}", j));
+      }
+      if (!with_derivative) continue;
+      const Matrix99 m = stress_derivative(dh_dd, t, dt_, settings_.jaumann);
+      it.stress_by_gradient[j] = m;
+      for (int kk = 0; kk < s.size(); ++kk) {
+        Matrix93& g = it.stress_by_velocity[offsets_[j] + static_cast<std::size_t>(kk)];
+        for (int b = 0; b < 3; ++b) {
+          g.col(b).setZero();
+          for (int q = 0; q < 3; ++q) g.col(b) += m.col(3 * b + q) * s.coefficients(rows[static_cast<std::size_t>(q)], kk);
+        }
+      }
+    }
+    residual(v, it);
+  }
+
+  // The Jacobian of the residual at the iterate (evaluated with_derivative). compact: the momentum rows
+  // with the stress derivative frozen at the point, div(dT/dL : grad dv) ~ dT_i/dL_i : grad grad dv with
+  // second-derivative stencils, so that a row couples only the point's own neighbours (the exact rows
+  // reach the neighbours of the neighbours, about five times as many): the preconditioner of the
+  // iterative solvers.
+  solve::SparseMatrix jacobian(const Iterate& it, bool compact = false) const {
+    if (compact && second_derivatives_.empty()) build_second_derivatives();
+    std::vector<Eigen::Triplet<double, int>> entries;
+    entries.reserve(offsets_[n_] * 9 * 8);
+    std::vector<int> slot(n_, -1);
+    std::vector<std::size_t> touched;
+    std::vector<Tensor> block;  // d(vector residual at i)/dv_k, before projection on the directions
+    std::vector<std::size_t> kinematic_rows;
+    for (std::size_t i = 0; i < n_; ++i) {
+      const PointConditions& pc = conditions_[i];
+      const wmls::Stencil& si = ops_.stencils[i];
+      touched.clear();
+      block.clear();
+      auto at = [&](std::size_t k) -> Tensor& {
+        if (slot[k] < 0) {
+          slot[k] = static_cast<int>(block.size());
+          block.push_back(Tensor::Zero());
+          touched.push_back(k);
+        }
+        return block[static_cast<std::size_t>(slot[k])];
+      };
+      if (pc.kinematic < 3) {
+        if (pc.balance == Balance::momentum) {
+          const double hi = cloud_.smoothing_length[i];
+          at(i) += (hi * cloud_.density[i] / dt_) * Tensor::Identity();
+          if (compact) {
+            const wmls::Stencil& s2 = second_derivatives_[i];
+            const Matrix99& m = it.stress_by_gradient[i];
+            for (int kk = 0; kk < s2.size(); ++kk) {
+              Tensor& bk = at(static_cast<std::size_t>(s2.neighbours[static_cast<std::size_t>(kk)]));
+              // -h_i sum_{c,q} dT_i(a, c)/dL(b, q) d^2/(dx_c dx_q) at k
+              for (int a = 0; a < 3; ++a)
+                for (int b = 0; b < 3; ++b) {
+                  double sum = 0.0;
+                  for (int c = 0; c < 3; ++c)
+                    for (int q = 0; q < 3; ++q) sum += m(3 * a + c, 3 * b + q) * s2.coefficients(kComponent[c][q], kk);
+                  bk(a, b) -= hi * sum;
+                }
+            }
+          }
+          for (int jj = 0; !compact && jj < si.size(); ++jj) {
+            const auto j = static_cast<std::size_t>(si.neighbours[static_cast<std::size_t>(jj)]);
+            const Vector3 sij = scenario::gradient_weights(si, jj);
+            const wmls::Stencil& sj = ops_.stencils[j];
+            for (int kk = 0; kk < sj.size(); ++kk) {
+              const Matrix93& g = it.stress_by_velocity[offsets_[j] + static_cast<std::size_t>(kk)];
+              Tensor& bk = at(static_cast<std::size_t>(sj.neighbours[static_cast<std::size_t>(kk)]));
+              // -h_i sum_c s_i(c, j) dT_j(a, c)/dv_k(b)
+              for (int a = 0; a < 3; ++a)
+                bk.row(a) -= hi * (sij[0] * g.row(3 * a) + sij[1] * g.row(3 * a + 1) + sij[2] * g.row(3 * a + 2));
+            }
+          }
+        } else {
+          const Vector3& n = pc.normal;
+          const Tensor shifted = cloud_.stress[i] + pc.pressure * Tensor::Identity();
+          for (int kk = 0; kk < si.size(); ++kk) {
+            const Matrix93& g = it.stress_by_velocity[offsets_[i] + static_cast<std::size_t>(kk)];
+            Tensor& bk = at(static_cast<std::size_t>(si.neighbours[static_cast<std::size_t>(kk)]));
+            for (int a = 0; a < 3; ++a) bk.row(a) += n[0] * g.row(3 * a) + n[1] * g.row(3 * a + 1) + n[2] * g.row(3 * a + 2);
+            if (pc.balance == Balance::membrane) {
+              // d n'_m / d v_k(b) = n_b (-s(m, k) + (s(., k) . n) n_m)
+              const Vector3 sk = scenario::gradient_weights(si, kk);
+              const Vector3 dn = -sk + sk.dot(n) * n;
+              bk += dt_ * (shifted * dn) * n.transpose();
+            }
+          }
+        }
+      }
+      const auto row0 = static_cast<int>(3 * i);
+      for (int m = 0; m < 3; ++m) {
+        const Vector3& d = pc.direction[static_cast<std::size_t>(m)];
+        if (m < pc.kinematic) {
+          kinematic_rows.push_back(3 * i + static_cast<std::size_t>(m));
+          continue;
+        }
+        for (std::size_t b = 0; b < touched.size(); ++b) {
+          const Eigen::RowVector3d r = d.transpose() * block[b];
+          for (int c = 0; c < 3; ++c)
+            if (r[c] != 0.0) entries.emplace_back(row0 + m, static_cast<int>(3 * touched[b]) + c, r[c]);
+        }
+      }
+      for (std::size_t k : touched) slot[k] = -1;
+    }
+    for (std::size_t r : kinematic_rows) {
+      const std::size_t i = r / 3;
+      const Vector3& d = conditions_[i].direction[r % 3];
+      for (int c = 0; c < 3; ++c)
+        if (d[c] != 0.0) entries.emplace_back(static_cast<int>(r), static_cast<int>(3 * i) + c, kinematic_scale_ * d[c]);
+    }
+    solve::SparseMatrix jac(static_cast<int>(3 * n_), static_cast<int>(3 * n_));
+    jac.setFromTriplets(entries.begin(), entries.end());
+    return jac;
+  }
+
+  // Largest equation residual in kPa (kinematic rows are satisfied exactly from the start), and where.
+  double equation_residual(const Iterate& it, wmls::PointIndex* where = nullptr) const {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < n_; ++i)
+      for (int m = conditions_[i].kinematic; m < 3; ++m) {
+        const double r = std::abs(it.residual[static_cast<Eigen::Index>(3 * i) + m]);
+        if (!(r <= worst)) {
+          worst = r;
+          if (where) *where = static_cast<wmls::PointIndex>(i);
+        }
+      }
+    return worst;
+  }
+
+ private:
+  void residual(const Eigen::VectorXd& v, Iterate& it) const {
+    const auto& rows = scenario::Discretisation::gradient_rows;
+    it.residual.resize(3 * static_cast<Eigen::Index>(n_));
+    for (std::size_t i = 0; i < n_; ++i) {
+      const PointConditions& pc = conditions_[i];
+      const auto vi = v.segment<3>(3 * static_cast<Eigen::Index>(i));
+      Vector3 r = Vector3::Zero();
+      if (pc.balance == Balance::momentum) {
+        const wmls::Stencil& s = ops_.stencils[i];
+        Vector3 div = Vector3::Zero();  // (div T)_a = sum_c d T_ac / d x_c
+        for (int jj = 0; jj < s.size(); ++jj) {
+          const Tensor& tj = it.stress[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(jj)])];
+          for (int c = 0; c < 3; ++c) div += s.coefficients(rows[static_cast<std::size_t>(c)], jj) * tj.col(c);
+        }
+        const double rho = cloud_.density[i];
+        r = cloud_.smoothing_length[i] * (rho / dt_ * (vi - cloud_.velocity[i]) - div - rho * bc_.gravity);  // (6.1)
+      } else {
+        const Vector3& n = pc.normal;
+        r = (it.stress[i] + pc.pressure * Tensor::Identity()) * n;
+        if (pc.balance == Balance::membrane) {
+          const Tensor& l = it.velocity_gradient[i];
+          r += dt_ * (cloud_.stress[i] + pc.pressure * Tensor::Identity()) * scenario::normal_rate(l, n);
+        }
+      }
+      for (std::size_t m = 0; m < 3; ++m) {
+        const auto row = static_cast<Eigen::Index>(3 * i + m);
+        it.residual[row] = static_cast<int>(m) < pc.kinematic
+                               ? kinematic_scale_ * (pc.direction[m].dot(vi) - pc.velocity[m])
+                               : pc.direction[m].dot(r);
+      }
+    }
+  }
+
+  const Material& material_;
+  const SparcSettings& settings_;
+  const cloud::PointCloud& cloud_;
+  const scenario::Discretisation& ops_;
+  const scenario::BoundaryConditions& bc_;
+  double dt_;
+  std::size_t n_;
+  std::vector<PointConditions> conditions_;
+  std::vector<std::size_t> offsets_;
+  double stress_scale_ = 1.0;
+  double kinematic_scale_ = 1.0;
+  mutable std::vector<wmls::Stencil> second_derivatives_;
+
+  // Second-derivative stencils (rows in the order of kComponent) on each point's own neighbours, with a
+  // support just beyond the farthest of them.
+  void build_second_derivatives() const {
+    using wmls::DifferentialOperator;
+    wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
+                                 {DifferentialOperator::second(0, 0), DifferentialOperator::second(1, 1),
+                                  DifferentialOperator::second(2, 2), DifferentialOperator::second(0, 1),
+                                  DifferentialOperator::second(0, 2), DifferentialOperator::second(1, 2)});
+    second_derivatives_.resize(n_);
+    const std::span<const Vector3> x(cloud_.position);
+    for (std::size_t i = 0; i < n_; ++i) {
+      const auto& nb = ops_.stencils[i].neighbours;
+      double reach = 0.0;
+      for (const auto k : nb) reach = std::max(reach, (x[static_cast<std::size_t>(k)] - x[i]).norm());
+      builder.build(x, x[i], static_cast<wmls::PointIndex>(i), nb, 1.2 * reach, second_derivatives_[i]);
+    }
+  }
+};
+
+}  // namespace
+
+StepSystem step_system(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
+                       const scenario::Discretisation& operators, const scenario::BoundaryConditions& bc, double dt,
+                       const Eigen::VectorXd& velocity) {
+  const Step step(material, settings, cloud, operators, bc, dt);
+  Iterate it;
+  step.evaluate(velocity, true, it);
+  StepSystem system;
+  system.jacobian = step.jacobian(it);
+  system.residual = it.residual;
+  return system;
+}
+
+Sparc::Sparc(const Material& material, SparcSettings settings)
+    : material_(material), settings_(std::move(settings)),
+      solver_(solve::make_linear_solver(settings_.linear_solver, settings_.linear_tolerance)) {
+  if (!(settings_.tolerance > 0.0)) throw std::invalid_argument("SPARC: tolerance must be positive");
+  if (settings_.max_iterations < 1) throw std::invalid_argument("SPARC: max_iterations must be at least 1");
+  if (settings_.max_halvings < 0) throw std::invalid_argument("SPARC: max_halvings must be >= 0");
+}
+
+scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
+                                 const scenario::BoundaryConditions& bc, double dt) {
+  using clock = std::chrono::steady_clock;
+  if (!(dt > 0.0)) throw std::invalid_argument("SPARC: the time step must be positive");
+  if (operators.stencils.size() != cloud.size()) throw std::logic_error("SPARC: stencils do not match the cloud");
+  scenario::StepReport report;
+  double& t_jacobian = report.seconds["assembly"];
+  double& t_solve = report.seconds["linear solve"];
+  double& t_residual = report.seconds["residual"];
+
+  Step step(material_, settings_, cloud, operators, bc, dt);
+  const double target = settings_.tolerance * step.stress_scale();
+  Eigen::VectorXd v = step.initial_guess();
+  Iterate it, trial;
+  auto start = clock::now();
+  step.evaluate(v, true, it);
+  t_residual += seconds_since(start);
+  wmls::PointIndex worst_point = -1;
+  double worst = step.equation_residual(it, &worst_point);
+  while (!(worst <= target)) {
+    if (report.iterations == settings_.max_iterations) {
+      throw scenario::StepFailure(worst_point, fmt::format("SPARC: Newton did not converge in {} iterations (largest "
+                                                           "residual {:.3g} kPa at point {}, target {:.3g} kPa)",
+                                                           report.iterations, worst, worst_point, target));
+    }
+    ++report.iterations;
+    start = clock::now();
+    const solve::SparseMatrix jac = step.jacobian(it);
+    const bool iterative = solver_->name() != "lu";
+    const solve::SparseMatrix pre = iterative ? step.jacobian(it, true) : solve::SparseMatrix();
+    t_jacobian += seconds_since(start);
+    start = clock::now();
+    Eigen::VectorXd dv = Eigen::VectorXd::Zero(v.size());
+    const solve::SolveReport solved = solver_->solve(jac, -it.residual, dv, iterative ? &pre : nullptr);
+    t_solve += seconds_since(start);
+    report.linear_iterations += solved.iterations;
+    if (!solved.ok) throw scenario::StepFailure(-1, "SPARC: " + solved.message);
+    // Backtracking on the residual norm (the Jacobian of the rate-independent law jumps where a point's
+    // stretching changes direction, so a full step can overshoot).
+    start = clock::now();
+    const double norm0 = it.residual.norm();
+    double alpha = 1.0;
+    for (int halving = 0;; ++halving) {
+      const Eigen::VectorXd candidate = v + alpha * dv;
+      bool finite = true;
+      try {
+        step.evaluate(candidate, true, trial);
+      } catch (const scenario::StepFailure&) {
+        finite = false;
+      }
+      if (finite && trial.residual.norm() <= (1.0 - 1e-4 * alpha) * norm0) {
+        v = candidate;
+        std::swap(it, trial);
+        break;
+      }
+      if (halving == settings_.max_halvings) {
+        throw scenario::StepFailure(worst_point, fmt::format("SPARC: line search failed after {} halvings in Newton "
+                                                             "iteration {} (largest residual {:.3g} kPa at point {})",
+                                                             halving, report.iterations, worst, worst_point));
+      }
+      alpha *= 0.5;
+    }
+    t_residual += seconds_since(start);
+    worst = step.equation_residual(it, &worst_point);
+  }
+  report.residual = worst;
+
+  // x is moved by the framework; v, T, e and rho here, with div v^{n+1} = tr L^{n+1} (Sect. 6.1).
+  auto& stretching_field = cloud.add_tensor_field("stretching");
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const double div_v = it.velocity_gradient[i].trace();
+    cloud.velocity[i] = v.segment<3>(3 * static_cast<Eigen::Index>(i));
+    cloud.stress[i] = 0.5 * (it.stress[i] + it.stress[i].transpose());
+    cloud.void_ratio[i] += dt * (1.0 + cloud.void_ratio[i]) * div_v;
+    cloud.density[i] -= dt * cloud.density[i] * div_v;
+    stretching_field[i] = stretching(it.velocity_gradient[i]);
+  }
+  return report;
+}
+
+}  // namespace mfsoil::sparc

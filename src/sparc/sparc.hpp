@@ -1,0 +1,67 @@
+// SPARC, the Soft PARticle Code (Sect. 6.1): the stress is integrated explicitly from the barodesy rate,
+// the velocity implicitly from Cauchy's equation of motion, by Newton's method on the whole cloud.
+//
+// One step from t^n to t^{n+1} = t^n + dt (our reading, docs/sparc.md and method-notes.md):
+//   T_i^{n+1}(v) = T_i^n + dt (W_i T_i^n - T_i^n W_i + H(T_i^n, D_i, e_i^n)),  L_i = grad v at i (WMLS)
+//   interior:  rho_i (v_i - v_i^n) / dt - div T^{n+1}(v) (x_i) - rho_i g = 0                     (6.1)
+//   plates, walls: the prescribed velocity components (Sect. 6.2.1), zero shear traction along the rest
+//   membrane:  T^{n+1} n + dt (T^n + sigma_c I) n' = -sigma_c n,  n' = -L^T n + (n.L n) n       (6.2 ff.)
+// solved for v^{n+1} with the exact Jacobian (WMLS stencils and dH/dD), then e and rho updated with
+// div v^{n+1} as printed. The membrane row is the dotted condition T' n + T n' = -sigma_c n' written
+// over one step, with T^n n + sigma_c n (zero when the last step converged) kept so that rounding and
+// the O(dt^2) drift of n cannot accumulate.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "material/material.hpp"
+#include "scenario/scheme.hpp"
+#include "solve/linear_solver.hpp"
+
+namespace mfsoil::sparc {
+
+struct SparcSettings {
+  // Jaumann-Zaremba terms W T - T W in the stress update; false gives T' = H, as the paper compares the
+  // two methods (Sect. 6.3).
+  bool jaumann = true;
+  // Newton stops when every equation's residual, in kPa (the momentum rows multiplied by the point's
+  // smoothing length), is below tolerance times the stress scale max(|T|/sqrt 3, sigma_c, 1 kPa): 1e-9
+  // is about 1e5 times the rounding level of the residual, far below any physical effect.
+  double tolerance = 1e-9;
+  int max_iterations = 25;
+  // Backtracking line search: the Newton step is halved until the residual norm falls (Armijo, 1e-4),
+  // at most this many times; a step still not accepted ends the step with StepFailure.
+  int max_halvings = 10;
+  std::string linear_solver = "lu";  // solve::make_linear_solver: "lu" or "bicgstab"
+  double linear_tolerance = 1e-10;   // relative residual target of an iterative linear solver
+};
+
+// The step's nonlinear system at a velocity field v (3 entries per point, x y z): its residual, one row
+// per point and condition direction (scenario::point_conditions), and the exact Jacobian that Newton
+// uses. Exposed for tests that check the Jacobian against finite differences.
+struct StepSystem {
+  Eigen::VectorXd residual;
+  solve::SparseMatrix jacobian;
+};
+StepSystem step_system(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
+                       const scenario::Discretisation& operators, const scenario::BoundaryConditions& bc, double dt,
+                       const Eigen::VectorXd& velocity);
+
+class Sparc final : public scenario::Scheme {
+ public:
+  // The material must outlive the scheme.
+  Sparc(const Material& material, SparcSettings settings = {});
+  std::string_view name() const override { return "sparc"; }
+  const SparcSettings& settings() const { return settings_; }
+
+  scenario::StepReport step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
+                            const scenario::BoundaryConditions& bc, double dt) override;
+
+ private:
+  const Material& material_;
+  SparcSettings settings_;
+  std::unique_ptr<solve::LinearSolver> solver_;
+};
+
+}  // namespace mfsoil::sparc

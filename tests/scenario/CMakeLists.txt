@@ -1,0 +1,1 @@
+mfsoil_module_tests(scenario)

@@ -1,0 +1,2 @@
+# SPARC tests run whole lab tests on small clouds and compare with the element test.
+mfsoil_module_tests(sparc LIBS mfsoil_scenario)

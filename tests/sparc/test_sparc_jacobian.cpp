@@ -1,0 +1,92 @@
+// The Jacobian SPARC's Newton uses is the exact derivative of its residual: checked column by column
+// against central finite differences on a jittered cylinder in a general state (shear stresses, a
+// velocity field with spin, every kind of boundary point).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "cloud/generators.hpp"
+#include "cloud/neighbour_search.hpp"
+#include "sparc/sparc.hpp"
+
+namespace {
+
+using namespace mfsoil;
+
+struct Case {
+  scenario::Plates plates;
+  bool jaumann;
+};
+
+class SparcJacobian : public ::testing::TestWithParam<Case> {};
+
+TEST_P(SparcJacobian, AgreesWithCentralFiniteDifferences) {
+  cloud::CylinderSpec spec;
+  spec.height = spec.diameter = 0.1;
+  spec.spacing = 0.025;
+  spec.jitter = 0.2;
+  spec.smoothing_ratio = 2.2;
+  cloud::PointCloud c = cloud::make_cylinder(spec);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    Tensor t;
+    t << -150 + 20 * u(rng), 10 * u(rng), 5 * u(rng), 0, -90 + 10 * u(rng), 8 * u(rng), 0, 0, -100 + 10 * u(rng);
+    t(1, 0) = t(0, 1);
+    t(2, 0) = t(0, 2);
+    t(2, 1) = t(1, 2);
+    c.stress[i] = t;
+    c.void_ratio[i] = 0.7;
+    c.density[i] = 1.6;
+    c.velocity[i] = Vector3(-1e-3 * c.position[i][0], 1e-4 * u(rng), 1e-4 * u(rng));
+  }
+  const auto m = make_material("hostun");
+  sparc::SparcSettings settings;
+  settings.jaumann = GetParam().jaumann;
+  scenario::BoundaryConditions bc;
+  bc.plate_velocity = -1e-3;
+  bc.confining_pressure = 100;
+  bc.plates = GetParam().plates;
+  bc.gravity = Vector3(-9.81, 0, 0);
+  wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
+                               {wmls::DifferentialOperator::first(0), wmls::DifferentialOperator::first(1),
+                                wmls::DifferentialOperator::first(2)});
+  cloud::NeighbourSearch search(c.position);
+  scenario::Discretisation ops;
+  std::vector<double> h = c.smoothing_length;
+  ops.stencils = cloud::build_all_stencils(search, c.position, h, builder);
+  const double dt = 0.5;
+
+  Eigen::VectorXd v(3 * static_cast<Eigen::Index>(c.size()));
+  for (std::size_t i = 0; i < c.size(); ++i)
+    v.segment<3>(3 * static_cast<Eigen::Index>(i)) = c.velocity[i] + Vector3(2e-4 * u(rng), 2e-4 * u(rng), 2e-4 * u(rng));
+  const auto sys = sparc::step_system(*m, settings, c, ops, bc, dt, v);
+  const Eigen::MatrixXd jac(sys.jacobian);
+  // Central differences err by O(eps^2 |H'''|) + rounding O(1e-16 |r| / eps): with eps = 1e-9 m/s
+  // (1e-5 of the velocities) both stay below 1e-6 of the column's largest entry.
+  const double eps = 1e-9;
+  double worst = 0;
+  for (Eigen::Index col = 0; col < v.size(); col += 7) {
+    Eigen::VectorXd vp = v, vm = v;
+    vp[col] += eps;
+    vm[col] -= eps;
+    const Eigen::VectorXd fd = (sparc::step_system(*m, settings, c, ops, bc, dt, vp).residual -
+                                sparc::step_system(*m, settings, c, ops, bc, dt, vm).residual) / (2 * eps);
+    const double scale = std::max(jac.col(col).cwiseAbs().maxCoeff(), 1e-300);
+    worst = std::max(worst, (fd - jac.col(col)).cwiseAbs().maxCoeff() / scale);
+  }
+  std::printf("worst relative column difference %.2e\n", worst);
+  EXPECT_LT(worst, 1e-6);
+}
+
+INSTANTIATE_TEST_SUITE_P(Conditions, SparcJacobian,
+                         ::testing::Values(Case{scenario::Plates::smooth, true}, Case{scenario::Plates::rough, true},
+                                           Case{scenario::Plates::smooth, false}),
+                         [](const auto& param_info) {
+                           return std::string(param_info.param.plates == scenario::Plates::smooth ? "Smooth" : "Rough") +
+                                  (param_info.param.jaumann ? "Jaumann" : "NoJaumann");
+                         });
+
+}  // namespace
