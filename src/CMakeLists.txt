@@ -7,11 +7,12 @@ add_subdirectory(io)
 add_subdirectory(solve)
 add_subdirectory(scenario)
 add_subdirectory(sparc)
+add_subdirectory(fpm)
 add_subdirectory(app)
 
 # Everything, for the command-line program and the benchmarks.
 add_library(mfsoil_all INTERFACE)
-foreach(lib mfsoil_tensor mfsoil_material mfsoil_element mfsoil_wmls mfsoil_cloud mfsoil_io mfsoil_solve mfsoil_scenario mfsoil_sparc)
+foreach(lib mfsoil_tensor mfsoil_material mfsoil_element mfsoil_wmls mfsoil_cloud mfsoil_io mfsoil_solve mfsoil_scenario mfsoil_sparc mfsoil_fpm)
   if(TARGET ${lib})
     target_link_libraries(mfsoil_all INTERFACE ${lib})
   endif()

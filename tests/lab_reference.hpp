@@ -1,12 +1,18 @@
-// The element test of a lab test's path as the reference of a run on a point cloud, shared by the
-// SPARC and FPM tests so that both are measured the same way.
+// The element test of a lab test's path as the reference of a run on a point cloud, and the runs of the
+// shipped examples measured against it, shared by the SPARC and FPM tests so that both are measured
+// the same way.
 #pragma once
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <string>
 #include <utility>
 #include <vector>
+
+#include "app/cli.hpp"
 
 #include "element/element_test.hpp"
 #include "element/lab_tests.hpp"
@@ -47,5 +53,62 @@ struct Reference {
     return (1 - w) * branch[k - 1].second + w * branch[k].second;
   }
 };
+
+// `mfsoil run examples/<example> --method <method> <sets>` into a fresh folder; its curves.csv.
+inline Csv run_example(const std::string& method, const std::string& example, const std::string& name,
+                       const std::string& sets) {
+  const auto dir = scratch(name);
+  const auto r = mfsoil("run " + std::string(MFSOIL_SOURCE_DIR) + "/examples/" + example + " --method " + method +
+                            " --quiet --out " + (dir / "out").string() + " " + sets,
+                        dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return read_csv(dir / "out" / "curves.csv");
+}
+
+// Largest |sigma1 - reference| / reference over every step of an oedometer program.
+inline double oedometer_error(const Csv& c, const Reference& ref) {
+  const auto phase = c.column("phase"), eps1 = c.column("eps1"), sigma1 = c.column("sigma1");
+  double worst = 0;
+  for (const auto& row : c.rows) {
+    const double expected = ref.at(ref.sigma1, static_cast<int>(row[phase]) - 1, row[eps1]);
+    worst = std::max(worst, std::abs(row[sigma1] - expected) / expected);
+  }
+  return worst;
+}
+
+// Of a drained triaxial run: the largest relative error of q, and the largest error of eps_v relative to
+// the largest |eps_v| of the reference (eps_v passes through zero for a dense sample, where a relative
+// error means nothing), over every step.
+struct TriaxialErrors {
+  double q = 0, eps_v = 0;
+};
+inline TriaxialErrors triaxial_errors(const Csv& c, const Reference& ref) {
+  const auto eps1 = c.column("eps1"), q = c.column("q"), eps_v = c.column("eps_v");
+  double largest_eps_v = 0;
+  for (double v : ref.eps_v) largest_eps_v = std::max(largest_eps_v, std::abs(v));
+  TriaxialErrors worst;
+  for (const auto& row : c.rows) {
+    if (row[eps1] <= 0) continue;
+    const double q_ref = ref.at(ref.q, 0, row[eps1]);
+    worst.q = std::max(worst.q, std::abs(row[q] - q_ref) / q_ref);
+    worst.eps_v = std::max(worst.eps_v, std::abs(row[eps_v] - ref.at(ref.eps_v, 0, row[eps1])) / largest_eps_v);
+  }
+  return worst;
+}
+
+// A run that had to fail: exit 1, one line naming step 1 and containing `why`, no curves.csv that looks
+// complete, no NaN in any text output.
+inline void expect_clean_failure(const Run& r, const std::filesystem::path& out, const std::string& why) {
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("step 1"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(why), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out / "curves.csv"));
+  for (const auto& f : std::filesystem::recursive_directory_iterator(out)) {
+    const auto ext = f.path().extension();
+    if (!f.is_regular_file() || (ext != ".csv" && ext != ".json" && ext != ".pvd")) continue;  // text files
+    EXPECT_EQ(slurp(f.path()).find("nan"), std::string::npos) << f.path();
+  }
+}
 
 }  // namespace mfsoil::test

@@ -8,6 +8,7 @@
 
 #include "scenario/homogeneous_scheme.hpp"
 
+#include "fpm/fpm.hpp"
 #include "sparc/sparc.hpp"
 
 namespace mfsoil::app {
@@ -39,7 +40,28 @@ std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Mat
     return std::make_unique<sparc::Sparc>(material, s);
   }
   // ---- register further schemes here: read their settings from *method_table (may be nullptr) ----
-  if (method == "fpm") throw std::invalid_argument("method 'fpm' is not available yet");
+  if (method == "fpm") {
+    fpm::FpmSettings s;  // defaults and their reasons: fpm/fpm.hpp, docs/fpm.md
+    s.jaumann = options.jaumann;
+    if (method_table) {
+      const io::Config& t = *method_table;
+      s.dt_virt_factor = t.number("dt_virt_factor", s.dt_virt_factor, [](double x) { return x >= 0 && x <= 1e6; },
+                                  "must lie in [0, 1e6]");
+      s.moduli_floor = t.number("moduli_floor", s.moduli_floor, [](double x) { return x > 0 && x < 1; },
+                                "must lie in (0, 1)");
+      s.tangent_bound = t.boolean("tangent_bound", s.tangent_bound);
+      s.max_corrections = static_cast<int>(t.number("max_corrections", s.max_corrections,
+                                                    [](double x) { return x >= 0 && x <= 1000 && x == std::floor(x); },
+                                                    "must be a whole number in [0, 1000]"));
+      s.tolerance = t.number("tolerance", s.tolerance, [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
+      s.linear_solver = t.string("linear_solver", s.linear_solver);
+      if (s.linear_solver != "lu" && s.linear_solver != "bicgstab" && s.linear_solver != "bicgstab-ilut")
+        t.fail("linear_solver", "must be \"lu\", \"bicgstab\" or \"bicgstab-ilut\"");
+      s.linear_tolerance = t.number("linear_tolerance", s.linear_tolerance,
+                                    [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
+    }
+    return std::make_unique<fpm::Fpm>(material, s);
+  }
   throw std::invalid_argument(fmt::format("unknown method '{}': give fpm, sparc or homogeneous", method));
 }
 

@@ -9,7 +9,6 @@
 #include <string>
 #include <vector>
 
-#include "../app/cli.hpp"
 #include "../lab_reference.hpp"
 #include "element/element_test.hpp"
 #include "element/lab_tests.hpp"
@@ -19,29 +18,10 @@ namespace {
 
 using namespace mfsoil;
 using test::Csv;
+using test::oedometer_error;
+using test::run_example;
 using test::Reference;
-using test::read_csv;
 using test::scratch;
-
-Csv run_example(const std::string& example, const std::string& name, const std::string& sets) {
-  const auto dir = scratch(name);
-  const auto r = test::mfsoil("run " + std::string(MFSOIL_SOURCE_DIR) + "/examples/" + example +
-                                  " --method sparc --quiet --out " + (dir / "out").string() + " " + sets,
-                              dir);
-  EXPECT_EQ(r.exit_code, 0) << r.err;
-  return read_csv(dir / "out" / "curves.csv");
-}
-
-// Largest |sigma1 - reference| / reference over every step of the program.
-double oedometer_error(const Csv& c, const Reference& ref) {
-  const auto phase = c.column("phase"), eps1 = c.column("eps1"), sigma1 = c.column("sigma1");
-  double worst = 0;
-  for (const auto& row : c.rows) {
-    const double expected = ref.at(ref.sigma1, static_cast<int>(row[phase]) - 1, row[eps1]);
-    worst = std::max(worst, std::abs(row[sigma1] - expected) / expected);
-  }
-  return worst;
-}
 
 // Loading to 400 kPa, unloading to 100 kPa, reloading to 800 kPa from 10 kPa (e0 = 0.8). The explicit
 // stress update errs at first order in the strain increment, most after a reversal, where the
@@ -53,8 +33,8 @@ TEST(SparcRun, OedometerLoadingAndUnloadingFollowsTheElementTestAtFirstOrder) {
                                               {element::StressTarget{400}, element::StressTarget{100},
                                                element::StressTarget{800}}));
   const std::string cloud = "--set geometry.spacing=0.034 --set loading.plate_velocity=1e-4 --set output.field_interval=0";
-  const double coarse = oedometer_error(run_example("oedometer.toml", "sparc-oed-1", cloud + " --set time.strain_increment=1e-5"), ref);
-  const double fine = oedometer_error(run_example("oedometer.toml", "sparc-oed-2", cloud + " --set time.strain_increment=5e-6"), ref);
+  const double coarse = oedometer_error(run_example("sparc", "oedometer.toml", "sparc-oed-1", cloud + " --set time.strain_increment=1e-5"), ref);
+  const double fine = oedometer_error(run_example("sparc", "oedometer.toml", "sparc-oed-2", cloud + " --set time.strain_increment=5e-6"), ref);
   std::printf("oedometer: worst sigma1 error %.4f (1e-5 per step), %.4f (5e-6), ratio %.3f\n", coarse, fine, coarse / fine);
   EXPECT_LT(fine, 0.005);
   EXPECT_GT(coarse / fine, 1.7);
@@ -74,25 +54,16 @@ class SparcTriaxialRun : public ::testing::TestWithParam<TriaxialCase> {};
 TEST_P(SparcTriaxialRun, FollowsTheDrainedElementTest) {
   const auto [e0, eps1_max, increment] = GetParam();
   const Reference ref(element::triaxial_test(e0, 100.0, eps1_max + 0.001));
-  const Csv c = run_example("triaxial.toml", "sparc-tri-" + std::to_string(e0),
+  const Csv c = run_example("sparc", "triaxial.toml", "sparc-tri-" + std::to_string(e0),
                             "--set geometry.spacing=0.025 --set loading.plate_velocity=1e-4 --set output.field_interval=0"
                             " --set initial.e0=" + std::to_string(e0) + " --set loading.eps1_max=" +
                                 std::to_string(eps1_max) + " --set time.strain_increment=" + std::to_string(increment));
-  const auto eps1 = c.column("eps1"), q = c.column("q"), eps_v = c.column("eps_v");
-  double largest_eps_v = 0;
-  for (double v : ref.eps_v) largest_eps_v = std::max(largest_eps_v, std::abs(v));
-  double worst_q = 0, worst_eps_v = 0;
-  for (const auto& row : c.rows) {
-    if (row[eps1] <= 0) continue;
-    const double q_ref = ref.at(ref.q, 0, row[eps1]);
-    worst_q = std::max(worst_q, std::abs(row[q] - q_ref) / q_ref);
-    worst_eps_v = std::max(worst_eps_v, std::abs(row[eps_v] - ref.at(ref.eps_v, 0, row[eps1])) / largest_eps_v);
-  }
+  const auto worst = test::triaxial_errors(c, ref);
   std::printf("triaxial e0 = %.2f to %.2f: worst q error %.4f, eps_v error %.4f of its largest\n", e0, eps1_max,
-              worst_q, worst_eps_v);
-  ASSERT_NEAR(c.rows.back()[eps1], eps1_max, 1e-9);
-  EXPECT_LT(worst_q, 0.02);
-  EXPECT_LT(worst_eps_v, 0.02);
+              worst.q, worst.eps_v);
+  ASSERT_NEAR(c.rows.back()[c.column("eps1")], eps1_max, 1e-9);
+  EXPECT_LT(worst.q, 0.02);
+  EXPECT_LT(worst.eps_v, 0.02);
 }
 
 INSTANTIATE_TEST_SUITE_P(DenseAndLoose, SparcTriaxialRun,
@@ -108,17 +79,7 @@ TEST(SparcRun, ANewtonSolveThatFailsStopsCleanly) {
                                   " --set geometry.spacing=0.025 --set sparc.max_iterations=1"
                                   " --set sparc.tolerance=1e-14",
                               dir);
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("step 1"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("Newton"), std::string::npos) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "curves.csv"));
-  for (const auto& f : std::filesystem::recursive_directory_iterator(dir / "out")) {
-    const auto ext = f.path().extension();
-    if (!f.is_regular_file() || (ext != ".csv" && ext != ".json" && ext != ".pvd")) continue;  // text files
-    const std::string text = test::slurp(f.path());
-    EXPECT_EQ(text.find("nan"), std::string::npos) << f.path();
-  }
+  test::expect_clean_failure(r, dir / "out", "Newton");
 }
 
 }  // namespace

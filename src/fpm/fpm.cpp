@@ -1,0 +1,575 @@
+#include "fpm/fpm.hpp"
+
+#include <Eigen/SVD>
+#include <Eigen/SparseLU>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#include "scenario/kinematics.hpp"
+#include "scenario/point_conditions.hpp"
+
+namespace mfsoil::fpm {
+namespace {
+
+using scenario::PointConditions;
+using Balance = PointConditions::Balance;
+using Matrix99 = Eigen::Matrix<double, 9, 9>;
+using Block = Eigen::Matrix4d;  // d(rows of point i: 3 vector components, 1 pressure)/d(v_k, eps_k)
+
+constexpr const char* kVelocityGradient = "velocity_gradient";
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// e^{n+1} of (5.11) under the stretching d: the implicit form of e' = (1 + e) tr D.
+double next_void_ratio(double e, const Tensor& d, double dt) {
+  const double tr = dt * d.trace();
+  return (tr + e) / (1.0 - tr);
+}
+
+// The linearisation of the law at one point: the moduli of (5.13), (5.15), and for boundary points the
+// stress rate's derivative at the reference stretching.
+struct Linearisation {
+  double mu = 0.0, c = 0.0;
+  Tensor reference = Tensor::Zero();  // D^n, or the start-up stretching
+  Jacobian6 tangent = Jacobian6::Zero();  // dH/dD at (T^n, reference, e^n)
+  Matrix99 rate = Matrix99::Zero();         // d(W T - T W + H)/dL from it: boundary points only
+};
+
+// The stiffness of the tangent dH/dD seen by the isotropic model (5.3): mu_t = |dH/dD restricted to
+// deviatoric stretchings| / 2 and C_t = |dH/dD : I / sqrt 3| (in the orthonormal Mandel basis of symmetric
+// tensors, spectral norms), i.e. the largest shear and the compression stiffness of the law at the state.
+std::pair<double, double> tangent_moduli(const Jacobian6& dh_dd) {
+  const double r2 = std::sqrt(2.0);
+  Eigen::Matrix<double, 6, 1> s;
+  s << 1, 1, 1, r2, r2, r2;  // component vector -> Mandel coordinates
+  const Jacobian6 mandel = s.asDiagonal() * dh_dd * s.cwiseInverse().asDiagonal();
+  Eigen::Matrix<double, 6, 1> hydrostatic;
+  hydrostatic << 1, 1, 1, 0, 0, 0;
+  hydrostatic /= std::sqrt(3.0);
+  const Jacobian6 deviatoric = Jacobian6::Identity() - hydrostatic * hydrostatic.transpose();
+  const double mu_t = 0.5 * Eigen::JacobiSVD<Jacobian6>(mandel * deviatoric).singularValues()[0];
+  return {mu_t, (mandel * hydrostatic).norm()};
+}
+
+class Step {
+ public:
+  Step(const Material& material, const FpmSettings& settings, const cloud::PointCloud& cloud,
+       const scenario::Discretisation& ops, const scenario::BoundaryConditions& bc, double dt)
+      : material_(material), settings_(settings), cloud_(cloud), ops_(ops), bc_(bc), dt_(dt), n_(cloud.size()) {
+    conditions_.reserve(n_);
+    for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
+    const auto field = cloud.tensor_fields.find(kVelocityGradient);
+    if (field != cloud.tensor_fields.end()) previous_gradient_ = &field->second;
+    // Start-up: a checking deformation from the prescribed plate kinematics, D = diag(v_p / H, 0, 0)
+    // with H the current height (oedometric; the sign says loading or unloading). Without a plate
+    // velocity: isotropic compression at a strain of 1e-6 per step.
+    double height = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) height = std::max(height, cloud.position[i][0]);
+    startup_ = Tensor::Zero();
+    if (bc.plate_velocity != 0.0 && height > 0.0) startup_(0, 0) = bc.plate_velocity / height;
+    else startup_ = -Tensor::Identity() * (1e-6 / (3.0 * dt));
+    // Prescribed components are rows d . v = value, scaled like the equations' diagonal
+    // (rho h / dt + dt C_iso / h) so that pivoting treats both alike.
+    linearisation_.resize(n_);
+    double diagonal = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      linearisation_[i] = linearise(i);
+      if (conditions_[i].balance != Balance::momentum)
+        linearisation_[i].rate =
+            scenario::stress_rate_by_velocity_gradient(linearisation_[i].tangent, cloud.stress[i], settings.jaumann);
+      diagonal += cloud.density[i] * cloud.smoothing_length[i] / dt + dt * isotropic_modulus(i) / cloud.smoothing_length[i];
+    }
+    kinematic_scale_ = n_ > 0 ? diagonal / static_cast<double>(n_) : 1.0;
+  }
+
+  const std::vector<Linearisation>& linearisation() const { return linearisation_; }
+
+  // The sparse system A x = b in the unknowns (v_i, eps_i), four per point; rows: per point its three
+  // velocity conditions (in the point_conditions directions) and its pressure condition.
+  void assemble(solve::SparseMatrix& a, Eigen::VectorXd& b) const {
+    const auto size = static_cast<Eigen::Index>(4 * n_);
+    b = Eigen::VectorXd::Zero(size);
+    std::vector<Eigen::Triplet<double, int>> entries;
+    std::vector<int> slot(n_, -1);
+    std::vector<std::size_t> touched;
+    std::vector<Block> block;
+    for (std::size_t i = 0; i < n_; ++i) {
+      touched.clear();
+      block.clear();
+      auto at = [&](std::size_t k) -> Block& {
+        if (slot[k] < 0) {
+          slot[k] = static_cast<int>(block.size());
+          block.push_back(Block::Zero());
+          touched.push_back(k);
+        }
+        return block[static_cast<std::size_t>(slot[k])];
+      };
+      const PointConditions& pc = conditions_[i];
+      Vector3 rhs = Vector3::Zero();  // of the vector equation at i
+      double rhs_pressure = 0.0;
+      if (pc.kinematic < 3) {
+        if (pc.balance == Balance::momentum) rhs = momentum(i, at);
+        else rhs = traction(i, at);
+      }
+      if (neumann(i)) neumann_row(i, at);
+      else rhs_pressure = pressure_row(i, at);
+      const auto row0 = static_cast<int>(4 * i);
+      for (int m = 0; m < 3; ++m) {
+        const Vector3& d = pc.direction[static_cast<std::size_t>(m)];
+        if (m < pc.kinematic) {
+          for (int c = 0; c < 3; ++c)
+            if (d[c] != 0.0) entries.emplace_back(row0 + m, row0 + c, kinematic_scale_ * d[c]);
+          b[row0 + m] = kinematic_scale_ * pc.velocity[static_cast<std::size_t>(m)];
+          continue;
+        }
+        for (std::size_t t = 0; t < touched.size(); ++t) {
+          const Eigen::RowVector4d r = d.transpose() * block[t].topRows<3>();
+          for (int c = 0; c < 4; ++c)
+            if (r[c] != 0.0) entries.emplace_back(row0 + m, static_cast<int>(4 * touched[t]) + c, r[c]);
+        }
+        b[row0 + m] = d.dot(rhs);
+      }
+      for (std::size_t t = 0; t < touched.size(); ++t)
+        for (int c = 0; c < 4; ++c)
+          if (block[t](3, c) != 0.0) entries.emplace_back(row0 + 3, static_cast<int>(4 * touched[t]) + c, block[t](3, c));
+      b[row0 + 3] = rhs_pressure;
+      for (std::size_t k : touched) slot[k] = -1;
+    }
+    a.resize(static_cast<int>(size), static_cast<int>(size));
+    a.setFromTriplets(entries.begin(), entries.end());
+  }
+
+  // The state at the end of the step under the velocity part of x, by (5.11), into out; and the residual
+  // of the step's equations with that stress (the same rows as the system, 4 per point, 0 in the pressure
+  // rows): interior h (rho (v - v^n)/dt - div T^{n+1} - rho g), plates and walls (T^{n+1} n) . d,
+  // membrane ((T^{n+1} + sigma_c I) n + dt (T^n + sigma_c I) n') . d, kinematic rows as in the system.
+  // Throws StepFailure at the first point whose state is not acceptable.
+  struct State {
+    std::vector<Tensor> gradient, stress;
+    std::vector<double> void_ratio;
+  };
+  double residual(const Eigen::VectorXd& x, State& out, Eigen::VectorXd& r, wmls::PointIndex* where) const {
+    out.gradient.resize(n_);
+    out.stress.resize(n_);
+    out.void_ratio.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) {
+      const Tensor l = scenario::velocity_gradient(ops_.stencils[i], [&](std::size_t k) -> Vector3 {
+        return x.segment<3>(4 * static_cast<Eigen::Index>(k));
+      });
+      const Tensor d = stretching(l), w = spin(l);
+      const double e = next_void_ratio(cloud_.void_ratio[i], d, dt_);
+      if (!(dt_ * d.trace() < 1.0) || !(e > 0.0)) {
+        throw scenario::StepFailure(static_cast<wmls::PointIndex>(i),
+                                    fmt::format("FPM: the void ratio would fall to {:.3g} at point {} (step too long?)", e, i));
+      }
+      const Tensor& t = cloud_.stress[i];
+      Tensor rate = material_.stress_rate(t, d, e);
+      if (settings_.jaumann) rate += w * t - t * w;
+      const Tensor next = t + dt_ * rate;  // (5.11)
+      out.stress[i] = 0.5 * (next + next.transpose());
+      if (!out.stress[i].allFinite() || !l.allFinite()) {
+        throw scenario::StepFailure(static_cast<wmls::PointIndex>(i),
+                                    fmt::format("FPM: non-finite stress or velocity gradient at point {}", i));
+      }
+      out.gradient[i] = l;
+      out.void_ratio[i] = e;
+    }
+    r = Eigen::VectorXd::Zero(x.size());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      const PointConditions& pc = conditions_[i];
+      const auto vi = x.segment<3>(4 * static_cast<Eigen::Index>(i));
+      Vector3 ri = Vector3::Zero();
+      if (pc.balance == Balance::momentum) {
+        const wmls::Stencil& si = ops_.stencils[i];
+        Vector3 div = Vector3::Zero();
+        for (int jj = 0; jj < si.size(); ++jj)
+          div += out.stress[static_cast<std::size_t>(si.neighbours[static_cast<std::size_t>(jj)])] * scenario::gradient_weights(si, jj);
+        const double rho = cloud_.density[i];
+        ri = cloud_.smoothing_length[i] * (rho / dt_ * (vi - cloud_.velocity[i]) - div - rho * bc_.gravity);  // (5.2)
+      } else {
+        const Vector3& n = pc.normal;
+        const Tensor shifted = cloud_.stress[i] + pc.pressure * Tensor::Identity();
+        ri = (out.stress[i] + pc.pressure * Tensor::Identity()) * n;
+        if (pc.balance == Balance::membrane) ri += dt_ * shifted * scenario::normal_rate(out.gradient[i], n);
+      }
+      for (std::size_t m = 0; m < 3; ++m) {
+        const auto row = static_cast<Eigen::Index>(4 * i + m);
+        if (static_cast<int>(m) < pc.kinematic) {
+          r[row] = kinematic_scale_ * (pc.direction[m].dot(vi) - pc.velocity[m]);
+          continue;
+        }
+        r[row] = pc.direction[m].dot(ri);
+        if (!(std::abs(r[row]) <= worst)) {
+          worst = std::abs(r[row]);
+          if (where) *where = static_cast<wmls::PointIndex>(i);
+        }
+      }
+    }
+    return worst;
+  }
+
+  // The stress scale of the convergence test: max(|T|/sqrt 3, sigma_c, 1 kPa), as SPARC's.
+  double stress_scale() const {
+    double scale = std::max(1.0, bc_.confining_pressure);
+    for (const Tensor& t : cloud_.stress) scale = std::max(scale, t.norm() / std::sqrt(3.0));
+    return scale;
+  }
+
+  // v^n with the prescribed components of v^{n+1}, eps = 0: the iterative solvers' start.
+  Eigen::VectorXd initial_guess() const {
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(4 * static_cast<Eigen::Index>(n_));
+    for (std::size_t i = 0; i < n_; ++i) {
+      Vector3 vi = cloud_.velocity[i];
+      const PointConditions& pc = conditions_[i];
+      for (std::size_t m = 0; m < static_cast<std::size_t>(pc.kinematic); ++m)
+        vi += (pc.velocity[m] - pc.direction[m].dot(vi)) * pc.direction[m];
+      x.segment<3>(4 * static_cast<Eigen::Index>(i)) = vi;
+    }
+    return x;
+  }
+
+ private:
+  // Plates and walls carry the homogeneous Neumann condition of Sect. 5.2 for eps; the membrane and the
+  // interior the pressure equation (5.10).
+  bool neumann(std::size_t i) const {
+    namespace s = cloud::surface;
+    return (cloud_.surfaces[i] & (s::plates | s::walls)) != 0;
+  }
+
+  // C_iso = -tr H(T^n, -I, e^n) / 3, at least 1 kPa: the scale of the moduli floor and of the rows.
+  double isotropic_modulus(std::size_t i) const {
+    const Tensor h = material_.stress_rate(cloud_.stress[i], -Tensor::Identity(), cloud_.void_ratio[i]);
+    return std::max(1.0, -h.trace() / 3.0);
+  }
+
+  // T^n + dt (W T^n - T^n W + H(T^n, D_check, e^{n+1}(D_check))): the fictitious stress of (5.13)-(5.15).
+  Tensor checked_stress(std::size_t i, const Tensor& d_check, const Tensor& w) const {
+    const Tensor& t = cloud_.stress[i];
+    Tensor rate = material_.stress_rate(t, d_check, next_void_ratio(cloud_.void_ratio[i], d_check, dt_));
+    if (settings_.jaumann) rate += w * t - t * w;
+    return t + dt_ * rate;
+  }
+
+  // mu by (5.13), C by (5.15) read consistently with (5.3)-(5.4) (docs/fpm.md), from the checking
+  // deformations built on D^n; the start-up stretching where D^n (or its deviator) vanishes.
+  Linearisation linearise(std::size_t i) const {
+    Linearisation lin;
+    Tensor l = Tensor::Zero();
+    if (previous_gradient_) l = (*previous_gradient_)[i];
+    Tensor d = stretching(l);
+    const Tensor w = spin(l);
+    const double scale = startup_.norm();
+    if (!(d.norm() > 1e-8 * scale)) d = startup_;  // first step: D^n = 0, the checks would be 0/0
+    lin.reference = d;
+    const Tensor& t = cloud_.stress[i];
+    // Shear: the pure shear part of D^n; an isotropic D^n has none, take the start-up's.
+    Tensor d_mu = deviator(d);
+    if (!(d_mu.norm() > 1e-6 * d.norm())) d_mu = deviator(startup_) * (d.norm() / scale);
+    lin.mu = von_mises(checked_stress(i, d_mu, w) - t) / (dt_ * 2.0 * von_mises(d_mu));  // (5.13)
+    // Compression: alpha = -|D^n|, a compression of the size of D^n (the paper leaves alpha to the test;
+    // its example alpha = tr D^n vanishes where a dense sample turns from contraction to dilatancy and at
+    // critical state, and (5.15) then divides the dilatancy of the shear part by almost zero).
+    const double alpha = -d.norm();
+    const Tensor d_c = deviator(d) + (alpha / 3.0) * Tensor::Identity();
+    // (5.15) divides (1/3) tr by alpha dt, which is C/3 in the sense of (5.3)-(5.4)
+    // (tr T' = C div v); the full trace keeps (5.3) exact for the checking deformation.
+    lin.c = std::max(0.0, (checked_stress(i, d_c, w) - t).trace() / (alpha * dt_));
+    lin.tangent = material_.stress_rate_tangent(t, d, cloud_.void_ratio[i]);
+    if (settings_.tangent_bound) {
+      // The secant moduli of (5.13)/(5.15) underestimate the law's stiffness against shear across the
+      // loading direction by up to 4x; the explicit div T^n of (5.7) then amplifies any imbalance of the
+      // stress by 1 - (stiffness / modulus) per step, which grows when that ratio exceeds 2 (docs/fpm.md).
+      const auto [mu_t, c_t] = tangent_moduli(lin.tangent);
+      lin.mu = std::max(lin.mu, mu_t);
+      lin.c = std::max(lin.c, c_t);
+    }
+    const double floor = settings_.moduli_floor * isotropic_modulus(i);
+    lin.mu = std::max(lin.mu, floor);
+    lin.c = std::max(lin.c, floor);
+    if (!std::isfinite(lin.mu) || !std::isfinite(lin.c)) {
+      throw scenario::StepFailure(static_cast<wmls::PointIndex>(i),
+                                  fmt::format("FPM: non-finite moduli (mu {}, C {}) at point {}", lin.mu, lin.c, i));
+    }
+    return lin;
+  }
+
+  // (5.7) at an interior point, multiplied by h_i (rows in kPa): the blocks of v and eps, and the
+  // right-hand side h (rho v^n / dt + div T^n + rho g).
+  template <class At>
+  Vector3 momentum(std::size_t i, At& at) const {
+    const wmls::Stencil& si = ops_.stencils[i];
+    const double hi = cloud_.smoothing_length[i], rho = cloud_.density[i];
+    Block& bi = at(i);
+    bi.topLeftCorner<3, 3>() += (hi * rho / dt_) * Tensor::Identity();
+    Vector3 div_t = Vector3::Zero();
+    for (int jj = 0; jj < si.size(); ++jj) {
+      const auto j = static_cast<std::size_t>(si.neighbours[static_cast<std::size_t>(jj)]);
+      const Vector3 sij = scenario::gradient_weights(si, jj);
+      div_t += cloud_.stress[j] * sij;
+      const wmls::Stencil& sj = ops_.stencils[j];
+      Block& bj = at(j);
+      bj.block<3, 1>(0, 3) += hi * sij;  // grad eps
+      // -div(2 eta D*): D*_j(a, c) = (L_ac + L_ca)/2 - d_ac tr L / 3, L_j(a, c) = sum_k s_jk(c) v_k(a).
+      const double two_eta = 2.0 * dt_ * linearisation_[j].mu;
+      for (int kk = 0; kk < sj.size(); ++kk) {
+        const Vector3 sjk = scenario::gradient_weights(sj, kk);
+        Block& bk = at(static_cast<std::size_t>(sj.neighbours[static_cast<std::size_t>(kk)]));
+        bk.topLeftCorner<3, 3>() -= (hi * two_eta) * (0.5 * sij.dot(sjk) * Tensor::Identity() +
+                                                      0.5 * sjk * sij.transpose() - (1.0 / 3.0) * sij * sjk.transpose());
+      }
+    }
+    return hi * (rho / dt_ * cloud_.velocity[i] + div_t + rho * bc_.gravity);
+  }
+
+  // The traction at a plate, wall or membrane point with the linearised stress
+  // T_lin = T^n + dt M : L, M = d(W T - T W + H)/dL at the reference stretching: exact for a stretching
+  // proportional to it, since barodesy is homogeneous of degree one in D (H(D) = dH/dD(D) : D).
+  // Rows (T_lin + p I) n + dt (T^n + p I) n'(L), p = sigma_c on the membrane, 0 on plates and walls
+  // (where only the shear components are used: d is tangential).
+  template <class At>
+  Vector3 traction(std::size_t i, At& at) const {
+    const PointConditions& pc = conditions_[i];
+    const Vector3& n = pc.normal;
+    const Tensor& t = cloud_.stress[i];
+    const Tensor shifted = t + pc.pressure * Tensor::Identity();
+    const Matrix99& m = linearisation_[i].rate;
+    const wmls::Stencil& si = ops_.stencils[i];
+    for (int kk = 0; kk < si.size(); ++kk) {
+      const Vector3 sk = scenario::gradient_weights(si, kk);
+      Block& bk = at(static_cast<std::size_t>(si.neighbours[static_cast<std::size_t>(kk)]));
+      // d(T_lin n)(a)/dv_k(b) = dt sum_{c,q} n_c M(3a + c, 3b + q) s_k(q)
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) {
+          double sum = 0.0;
+          for (int c = 0; c < 3; ++c)
+            for (int q = 0; q < 3; ++q) sum += n[c] * m(3 * a + c, 3 * b + q) * sk[q];
+          bk(a, b) += dt_ * sum;
+        }
+      if (pc.balance == Balance::membrane) {
+        // d n'_m / d v_k(b) = n_b (-s_k + (s_k . n) n)_m
+        const Vector3 dn = -sk + sk.dot(n) * n;
+        bk.topLeftCorner<3, 3>() += dt_ * (shifted * dn) * n.transpose();
+      }
+    }
+    return -shifted * n;
+  }
+
+  // d eps / dn = 0 (Sect. 5.2.1, 5.2.2), times h_i.
+  template <class At>
+  void neumann_row(std::size_t i, At& at) const {
+    const wmls::Stencil& si = ops_.stencils[i];
+    const Vector3& n = cloud_.normal[i];
+    for (int jj = 0; jj < si.size(); ++jj)
+      at(static_cast<std::size_t>(si.neighbours[static_cast<std::size_t>(jj)]))(3, 3) +=
+          cloud_.smoothing_length[i] * n.dot(scenario::gradient_weights(si, jj));
+  }
+
+  // (5.10) times C_i dt / 3 (in kPa): (C_i dt/3) div v + (C_i dt/3) div((dt_virt/rho) grad eps) - eps = 0,
+  // with dt_virt_j / rho_j = 3 beta h_j^2 / (C_j dt). Right-hand side 0.
+  template <class At>
+  double pressure_row(std::size_t i, At& at) const {
+    const wmls::Stencil& si = ops_.stencils[i];
+    const double ci = linearisation_[i].c;
+    const double factor = ci * dt_ / 3.0;
+    at(i)(3, 3) -= 1.0;
+    for (int jj = 0; jj < si.size(); ++jj) {
+      const auto j = static_cast<std::size_t>(si.neighbours[static_cast<std::size_t>(jj)]);
+      const Vector3 sij = scenario::gradient_weights(si, jj);
+      Block& bj = at(j);
+      bj.block<1, 3>(3, 0) += factor * sij.transpose();  // div v
+      if (settings_.dt_virt_factor == 0.0) continue;
+      const double hj = cloud_.smoothing_length[j];
+      const double w = settings_.dt_virt_factor * (ci / linearisation_[j].c) * hj * hj;
+      const wmls::Stencil& sj = ops_.stencils[j];
+      for (int kk = 0; kk < sj.size(); ++kk)
+        at(static_cast<std::size_t>(sj.neighbours[static_cast<std::size_t>(kk)]))(3, 3) +=
+            w * sij.dot(scenario::gradient_weights(sj, kk));
+    }
+    return 0.0;
+  }
+
+  const Material& material_;
+  const FpmSettings& settings_;
+  const cloud::PointCloud& cloud_;
+  const scenario::Discretisation& ops_;
+  const scenario::BoundaryConditions& bc_;
+  double dt_;
+  std::size_t n_;
+  std::vector<PointConditions> conditions_;
+  std::vector<Linearisation> linearisation_;
+  const std::vector<Tensor>* previous_gradient_ = nullptr;
+  Tensor startup_;
+  double kinematic_scale_ = 1.0;
+};
+
+}  // namespace
+
+Fpm::Fpm(const Material& material, FpmSettings settings)
+    : material_(material), settings_(std::move(settings)),
+      solver_(solve::make_linear_solver(settings_.linear_solver, settings_.linear_tolerance)) {
+  if (!(settings_.dt_virt_factor >= 0.0)) throw std::invalid_argument("FPM: dt_virt_factor must be >= 0");
+  if (!(settings_.moduli_floor > 0.0 && settings_.moduli_floor < 1.0))
+    throw std::invalid_argument("FPM: moduli_floor must lie in (0, 1)");
+}
+
+scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
+                               const scenario::BoundaryConditions& bc, double dt) {
+  using clock = std::chrono::steady_clock;
+  if (!(dt > 0.0)) throw std::invalid_argument("FPM: the time step must be positive");
+  if (operators.stencils.size() != cloud.size()) throw std::logic_error("FPM: stencils do not match the cloud");
+  const std::size_t n = cloud.size();
+  scenario::StepReport report;
+
+  auto start = clock::now();
+  const Step step(material_, settings_, cloud, operators, bc, dt);
+  solve::SparseMatrix a;
+  Eigen::VectorXd b;
+  step.assemble(a, b);
+  report.seconds["assembly"] = seconds_since(start);
+
+  start = clock::now();
+  Eigen::VectorXd x = step.initial_guess();
+  const bool iterative = solver_->name() != "lu";
+  // "lu": one factorisation of A per step, reused by every correction (the corrections are the same
+  // operator with new right-hand sides); the iterative kinds go through solve::LinearSolver.
+  Eigen::SparseLU<solve::SparseMatrix, Eigen::COLAMDOrdering<int>> lu;
+  auto solve = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
+    if (iterative) return solver_->solve(a, rhs, out, &a);
+    solve::SolveReport rep;
+    out = lu.solve(rhs);
+    rep.ok = lu.info() == Eigen::Success && out.allFinite();
+    if (!rep.ok) rep.message = "the sparse LU solve failed";
+    return rep;
+  };
+  if (!iterative) {
+    lu.analyzePattern(a);
+    lu.factorize(a);
+    if (lu.info() != Eigen::Success)
+      throw scenario::StepFailure(-1, "FPM: sparse LU factorisation failed: " + lu.lastErrorMessage());
+  }
+  const solve::SolveReport solved = solve(b, x);
+  if (!solved.ok) throw scenario::StepFailure(-1, "FPM: the velocity-pressure system: " + solved.message);
+  report.iterations = 1;
+  report.linear_iterations = solved.iterations;
+
+  // The stress of (5.11) is the law's, not the linearised one that the solve balanced: the difference
+  // is an imbalance that the explicit div T^n of the next step would carry, and in the quasi-static
+  // regime the smooth plates' rigid modes (held only by rho/dt) turn it into a drift of the whole
+  // sample. Corrections with the same linear operator (a defect correction: A dx = -R(v)) remove it
+  // until the step's equations hold with the law's stress (docs/fpm.md); max_corrections = 0 is the
+  // paper's single solve.
+  Step::State state;
+  Eigen::VectorXd r;
+  wmls::PointIndex worst_point = -1;
+  const double target = settings_.tolerance * step.stress_scale();
+  double worst = step.residual(x, state, r, &worst_point);
+  report.seconds["linear solve"] = seconds_since(start);
+  // Anderson mixing of the last few corrections (a small least-squares problem per correction) turns the
+  // linear convergence of the plain defect correction into that of a Krylov method; where its step
+  // does not reduce the residual norm, the plain correction is halved until it does.
+  constexpr int kDepth = 6;
+  std::vector<Eigen::VectorXd> xs, fs;  // history of iterates and their corrections
+  Step::State trial_state;
+  Eigen::VectorXd trial_r;
+  auto try_candidate = [&](const Eigen::VectorXd& candidate, double norm0) {
+    wmls::PointIndex trial_point = -1;
+    double trial_worst = 0.0;
+    try {
+      trial_worst = step.residual(candidate, trial_state, trial_r, &trial_point);
+    } catch (const scenario::StepFailure&) {
+      return false;
+    }
+    if (!(trial_r.norm() < norm0)) return false;
+    x = candidate;
+    std::swap(state, trial_state);
+    std::swap(r, trial_r);
+    worst = trial_worst;
+    worst_point = trial_point;
+    return true;
+  };
+  bool nonmonotone = false;  // the last correction was taken without reducing |R|
+  for (int k = 0; k < settings_.max_corrections && !(worst <= target); ++k) {
+    start = clock::now();
+    Eigen::VectorXd f = Eigen::VectorXd::Zero(x.size());
+    const solve::SolveReport corrected = solve(-r, f);
+    if (!corrected.ok) throw scenario::StepFailure(-1, "FPM: a correction solve: " + corrected.message);
+    ++report.iterations;
+    report.linear_iterations += corrected.iterations;
+    const double norm0 = r.norm();
+    bool accepted = false;
+    if (!xs.empty()) {
+      const auto m = static_cast<Eigen::Index>(xs.size());
+      Eigen::MatrixXd df(x.size(), m), dxx(x.size(), m);
+      for (Eigen::Index j = 0; j < m; ++j) {
+        df.col(j) = f - fs[static_cast<std::size_t>(j)];
+        dxx.col(j) = x - xs[static_cast<std::size_t>(j)];
+      }
+      const Eigen::VectorXd gamma = df.colPivHouseholderQr().solve(f);
+      accepted = gamma.allFinite() && try_candidate(x + f - (dxx + df) * gamma, norm0);
+    }
+    const Eigen::VectorXd x_old = x;
+    if (!accepted) {
+      xs.clear();
+      fs.clear();
+      double alpha = 1.0;
+      for (int halving = 0; !try_candidate(x + alpha * f, norm0); ++halving) {
+        if (halving == 10) {
+          // No halving reduces |R| (the law's Jacobian jumps where a point's stretching turns, and A
+          // misses that): take the full correction all the same, once in a row, and let the next
+          // corrections (or max_corrections) decide.
+          if (nonmonotone || !try_candidate(x + f, std::numeric_limits<double>::infinity())) {
+            throw scenario::StepFailure(worst_point, fmt::format("FPM: correction {} does not reduce the residual "
+                                                                 "(largest {:.3g} kPa at point {})", k + 1, worst, worst_point));
+          }
+          nonmonotone = true;
+          break;
+        }
+        alpha *= 0.5;
+      }
+      if (r.norm() < norm0) nonmonotone = false;
+    }
+    xs.push_back(x_old);
+    fs.push_back(f);
+    if (static_cast<int>(xs.size()) > kDepth) {
+      xs.erase(xs.begin());
+      fs.erase(fs.begin());
+    }
+    report.seconds["corrections"] += seconds_since(start);
+  }
+  if (settings_.max_corrections > 0 && !(worst <= target)) {
+    throw scenario::StepFailure(worst_point, fmt::format("FPM: the corrections did not converge in {} solves (largest "
+                                                         "residual {:.3g} kPa at point {}, target {:.3g} kPa)",
+                                                         report.iterations, worst, worst_point, target));
+  }
+  report.residual = worst;
+
+  start = clock::now();
+  auto& gradient_field = cloud.add_tensor_field(kVelocityGradient);
+  auto& mu_field = cloud.add_scalar_field("shear_modulus");
+  auto& c_field = cloud.add_scalar_field("compression_modulus");
+  auto& eps_field = cloud.add_scalar_field("correction_pressure");
+  for (std::size_t i = 0; i < n; ++i) {
+    cloud.velocity[i] = x.segment<3>(4 * static_cast<Eigen::Index>(i));
+    cloud.stress[i] = state.stress[i];
+    // mass balance, consistent with e: rho (1 + e) constant, rho^{n+1} = rho^n (1 - dt tr D)
+    cloud.density[i] *= (1.0 + cloud.void_ratio[i]) / (1.0 + state.void_ratio[i]);
+    cloud.void_ratio[i] = state.void_ratio[i];
+    gradient_field[i] = state.gradient[i];
+    mu_field[i] = step.linearisation()[i].mu;
+    c_field[i] = step.linearisation()[i].c;
+    eps_field[i] = x[4 * static_cast<Eigen::Index>(i) + 3];
+  }
+  report.seconds["update"] = seconds_since(start);
+  return report;
+}
+
+}  // namespace mfsoil::fpm

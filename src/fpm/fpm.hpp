@@ -1,0 +1,81 @@
+// FPM, the Finite Pointset Method (Sect. 5): the barodesy law linearised at every point by a shear
+// modulus mu and a compression modulus C, the velocity and the correction pressure eps found together
+// from one sparse linear system, then the stress and the void ratio updated with the full law.
+//
+// One step from t^n to t^{n+1} = t^n + dt (docs/fpm.md, method-notes.md):
+//   interior, (5.7):  rho (v - v^n)/dt + grad eps - div(2 eta D*) = div T^n + rho g,  eta = dt mu, D* = dev D
+//   (5.10):           div v + div((dt_virt/rho) grad eps) - 3 eps / (C dt) = 0
+//   plates, walls:    the prescribed velocity components, zero shear traction along the rest, and the
+//                     homogeneous Neumann condition d eps/dn = 0 (Sect. 5.2.1)
+//   membrane:         (T_lin + sigma_c I) n + dt (T^n + sigma_c I) n' = 0,  n' = -L^T n + (n.L n) n,
+//                     T_lin = T^n + dt (dH/dD(D^n) : D + W T^n - T^n W): the traction condition (5.16)
+//                     with the law linearised at the point's last stretching (a deviation from the
+//                     Newton of (5.16)-(5.18), docs/fpm.md)
+//   then (5.11):      e^{n+1} = (dt tr D + e^n) / (1 - dt tr D),
+//                     T^{n+1} = T^n + dt (W T^n - T^n W + H(T^n, D, e^{n+1})),  rho^{n+1} = rho^n (1 - dt tr D)
+// with D, W from grad v^{n+1} on the gradient stencils of configuration n. The moduli come from the
+// checking deformations of (5.13) and (5.15) built from the stretching of the previous step, bounded
+// below by the law's tangent. After the first solve, corrections with the same matrix (Anderson-mixed
+// defect correction) make the equations hold with the law's stress of (5.11): the single solve of the
+// paper is unstable in the quasi-static regime (measured, docs/fpm.md).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "material/material.hpp"
+#include "scenario/scheme.hpp"
+#include "solve/linear_solver.hpp"
+
+namespace mfsoil::fpm {
+
+struct FpmSettings {
+  // Jaumann-Zaremba terms W T - T W in the stress update (5.11), the checks (5.13)-(5.15) and the
+  // linearised boundary stress; false gives T' = H, as the paper compares the two methods (Sect. 6.3).
+  bool jaumann = true;
+  // beta, the weight of the smoothing term of (5.10): dt_virt = beta * 3 rho h^2 / (C dt) at each point
+  // (h its smoothing length), so that at the scale h the Laplacian term div((dt_virt/rho) grad eps) is
+  // beta times the compressibility term 3 eps / (C dt). beta = 0 gives eps = (C dt / 3) div v, the
+  // constitutive pressure increment of (5.3). 100: the study of docs/fpm.md (below 0.3 the single
+  // solve is unstable on the oedometer; below 100 the corrections stall on the shipped triaxial example).
+  double dt_virt_factor = 100.0;
+  // Bound mu and C from below by the largest shear and the compression stiffness of the law's tangent
+  // dH/dD at the state (docs/fpm.md): with the secant moduli of (5.13)/(5.15) alone the step is unstable
+  // in the quasi-static regime (the tangent is up to 4x stiffer in shear across the loading direction).
+  // false: the paper's moduli as printed, for the study.
+  bool tangent_bound = true;
+  // Lower bound of mu and C, as a fraction of the point's isotropic compression modulus
+  // C_iso = -tr H(T^n, -I, e^n) / 3 (at least 1 kPa): keeps the system regular where a check gives
+  // (nearly) zero, e.g. (5.15) at a dilating critical state.
+  double moduli_floor = 1e-3;
+  // Defect corrections after the first solve (A dx = -R(v) with the step's linear operator A) until
+  // every equation holds with the law's stress of (5.11) to tolerance x max(|T|/sqrt 3, sigma_c, 1 kPa);
+  // a step that needs more fails. 0: the paper's single solve, unstable in the quasi-static regime
+  // (docs/fpm.md). 1e-8: 2e-6 kPa at 200 kPa, far below any physical effect.
+  int max_corrections = 100;
+  double tolerance = 1e-8;
+  std::string linear_solver = "lu";  // solve::make_linear_solver: "lu", "bicgstab" or "bicgstab-ilut"
+  double linear_tolerance = 1e-10;   // relative residual target of an iterative linear solver
+};
+
+class Fpm final : public scenario::Scheme {
+ public:
+  // The material must outlive the scheme.
+  Fpm(const Material& material, FpmSettings settings = {});
+  std::string_view name() const override { return "fpm"; }
+  const FpmSettings& settings() const { return settings_; }
+
+  // Keeps in the cloud (so that a checkpoint holds them): "velocity_gradient" (L^{n+1}, the next step's
+  // checking deformations and boundary linearisation), and for inspection "shear_modulus",
+  // "compression_modulus" (mu, C of the step, kPa) and "correction_pressure" (eps, kPa, the sum over
+  // the first solve and the corrections).
+  scenario::StepReport step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
+                            const scenario::BoundaryConditions& bc, double dt) override;
+
+ private:
+  const Material& material_;
+  FpmSettings settings_;
+  std::unique_ptr<solve::LinearSolver> solver_;
+};
+
+}  // namespace mfsoil::fpm
