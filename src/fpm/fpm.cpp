@@ -98,20 +98,10 @@ class Step {
     const auto size = static_cast<Eigen::Index>(4 * n_);
     b = Eigen::VectorXd::Zero(size);
     std::vector<Eigen::Triplet<double, int>> entries;
-    std::vector<int> slot(n_, -1);
-    std::vector<std::size_t> touched;
-    std::vector<Block> block;
+    scenario::BlockRow<Block> row(n_);
     for (std::size_t i = 0; i < n_; ++i) {
-      touched.clear();
-      block.clear();
-      auto at = [&](std::size_t k) -> Block& {
-        if (slot[k] < 0) {
-          slot[k] = static_cast<int>(block.size());
-          block.push_back(Block::Zero());
-          touched.push_back(k);
-        }
-        return block[static_cast<std::size_t>(slot[k])];
-      };
+      row.clear();
+      auto at = [&](std::size_t k) -> Block& { return row.at(k); };
       const PointConditions& pc = conditions_[i];
       Vector3 rhs = Vector3::Zero();  // of the vector equation at i
       double rhs_pressure = 0.0;
@@ -130,18 +120,17 @@ class Step {
           b[row0 + m] = kinematic_scale_ * pc.velocity[static_cast<std::size_t>(m)];
           continue;
         }
-        for (std::size_t t = 0; t < touched.size(); ++t) {
-          const Eigen::RowVector4d r = d.transpose() * block[t].topRows<3>();
+        for (std::size_t t = 0; t < row.columns().size(); ++t) {
+          const Eigen::RowVector4d r = d.transpose() * row.block(t).topRows<3>();
           for (int c = 0; c < 4; ++c)
-            if (r[c] != 0.0) entries.emplace_back(row0 + m, static_cast<int>(4 * touched[t]) + c, r[c]);
+            if (r[c] != 0.0) entries.emplace_back(row0 + m, static_cast<int>(4 * row.columns()[t]) + c, r[c]);
         }
         b[row0 + m] = d.dot(rhs);
       }
-      for (std::size_t t = 0; t < touched.size(); ++t)
+      for (std::size_t t = 0; t < row.columns().size(); ++t)
         for (int c = 0; c < 4; ++c)
-          if (block[t](3, c) != 0.0) entries.emplace_back(row0 + 3, static_cast<int>(4 * touched[t]) + c, block[t](3, c));
+          if (row.block(t)(3, c) != 0.0) entries.emplace_back(row0 + 3, static_cast<int>(4 * row.columns()[t]) + c, row.block(t)(3, c));
       b[row0 + 3] = rhs_pressure;
-      for (std::size_t k : touched) slot[k] = -1;
     }
     a.resize(static_cast<int>(size), static_cast<int>(size));
     a.setFromTriplets(entries.begin(), entries.end());

@@ -6,6 +6,9 @@
 
 #include <Eigen/Core>
 
+#include <cstddef>
+#include <vector>
+
 #include "scenario/scheme.hpp"
 #include "tensor/tensor.hpp"
 
@@ -55,5 +58,35 @@ inline Eigen::Matrix<double, 9, 9> stress_rate_by_velocity_gradient(const Jacobi
         }
   return m;
 }
+
+// The blocks of one row of a matrix with a block per pair of points (the schemes' Jacobians), gathered
+// by column point: at(k) is the block of point k, zero when first touched; columns() lists the points
+// touched, in order, and block(t) the block of columns()[t]. A slot per cloud point makes at() O(1);
+// clear() resets only the touched slots, so a row costs what it touches.
+template <class Block>
+class BlockRow {
+ public:
+  explicit BlockRow(std::size_t points) : slot_(points, -1) {}
+  Block& at(std::size_t k) {
+    if (slot_[k] < 0) {
+      slot_[k] = static_cast<int>(blocks_.size());
+      blocks_.push_back(Block::Zero());
+      columns_.push_back(k);
+    }
+    return blocks_[static_cast<std::size_t>(slot_[k])];
+  }
+  const std::vector<std::size_t>& columns() const { return columns_; }
+  const Block& block(std::size_t t) const { return blocks_[t]; }
+  void clear() {
+    for (std::size_t k : columns_) slot_[k] = -1;
+    columns_.clear();
+    blocks_.clear();
+  }
+
+ private:
+  std::vector<int> slot_;
+  std::vector<std::size_t> columns_;
+  std::vector<Block> blocks_;
+};
 
 }  // namespace mfsoil::scenario

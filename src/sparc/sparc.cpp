@@ -128,23 +128,13 @@ class Step {
     if (compact && second_derivatives_.empty()) build_second_derivatives();
     std::vector<Eigen::Triplet<double, int>> entries;
     entries.reserve(offsets_[n_] * 9 * 8);
-    std::vector<int> slot(n_, -1);
-    std::vector<std::size_t> touched;
-    std::vector<Tensor> block;  // d(vector residual at i)/dv_k, before projection on the directions
+    scenario::BlockRow<Tensor> row(n_);  // d(vector residual at i)/dv_k, before projection on the directions
     std::vector<std::size_t> kinematic_rows;
     for (std::size_t i = 0; i < n_; ++i) {
       const PointConditions& pc = conditions_[i];
       const wmls::Stencil& si = ops_.stencils[i];
-      touched.clear();
-      block.clear();
-      auto at = [&](std::size_t k) -> Tensor& {
-        if (slot[k] < 0) {
-          slot[k] = static_cast<int>(block.size());
-          block.push_back(Tensor::Zero());
-          touched.push_back(k);
-        }
-        return block[static_cast<std::size_t>(slot[k])];
-      };
+      row.clear();
+      auto at = [&](std::size_t k) -> Tensor& { return row.at(k); };
       if (pc.kinematic < 3) {
         if (pc.balance == Balance::momentum) {
           const double hi = cloud_.smoothing_length[i];
@@ -199,13 +189,12 @@ class Step {
           kinematic_rows.push_back(3 * i + static_cast<std::size_t>(m));
           continue;
         }
-        for (std::size_t b = 0; b < touched.size(); ++b) {
-          const Eigen::RowVector3d r = d.transpose() * block[b];
+        for (std::size_t b = 0; b < row.columns().size(); ++b) {
+          const Eigen::RowVector3d r = d.transpose() * row.block(b);
           for (int c = 0; c < 3; ++c)
-            if (r[c] != 0.0) entries.emplace_back(row0 + m, static_cast<int>(3 * touched[b]) + c, r[c]);
+            if (r[c] != 0.0) entries.emplace_back(row0 + m, static_cast<int>(3 * row.columns()[b]) + c, r[c]);
         }
       }
-      for (std::size_t k : touched) slot[k] = -1;
     }
     for (std::size_t r : kinematic_rows) {
       const std::size_t i = r / 3;
