@@ -92,6 +92,50 @@ void lagrangian_update(cloud::PointCloud& c, const Apparatus& a, double dt, doub
   }
 }
 
+void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation& operators) {
+  namespace sf = cloud::surface;
+  const auto on_plate = [&](std::size_t i) { return (c.surfaces[i] & (sf::top | sf::bottom)) != 0; };
+  wmls::StencilBuilder fit(wmls::MonomialBasis(3, 1), {wmls::DifferentialOperator::value()});
+  const std::span<const Eigen::Vector3d> x(c.position);
+  std::vector<wmls::PointIndex> off_plate;
+  std::vector<Tensor> stress = c.stress;
+  std::vector<double> e = c.void_ratio;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (!on_plate(i)) continue;
+    off_plate.clear();
+    double reach = 0;
+    for (const wmls::PointIndex j : operators.neighbours.of(i))
+      if (!on_plate(static_cast<std::size_t>(j))) {
+        off_plate.push_back(j);
+        reach = std::max(reach, (x[static_cast<std::size_t>(j)] - x[i]).norm());
+      }
+    wmls::Stencil s;
+    try {
+      // 1.5 x the farthest: every neighbour keeps a weight well above the Gaussian's cut-off.
+      fit.build(x, x[i], static_cast<wmls::PointIndex>(i), off_plate, 1.5 * reach, s);
+    } catch (const wmls::StencilError& error) {
+      throw StepFailure(static_cast<wmls::PointIndex>(i),
+                        fmt::format("rough plate point without a fit to its neighbours off the plate: {}", error.what()));
+    }
+    Tensor t = Tensor::Zero();
+    double ei = 0;
+    for (int k = 0; k < s.size(); ++k) {
+      const auto j = static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(k)]);
+      t += s.coefficients(0, k) * c.stress[j];
+      ei += s.coefficients(0, k) * c.void_ratio[j];
+    }
+    stress[i] = t;
+    e[i] = ei;
+  }
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (!on_plate(i)) continue;
+    const double grain_density = c.density[i] * (1.0 + c.void_ratio[i]);
+    c.density[i] = grain_density / (1.0 + e[i]);
+  }
+  c.stress = std::move(stress);
+  c.void_ratio = std::move(e);
+}
+
 Measurement measure(const cloud::PointCloud& c, const Apparatus& a, const Material& material) {
   namespace sf = cloud::surface;
   Measurement m;

@@ -139,6 +139,9 @@ void read_time(const io::Config& root, Scenario& s) {
                                  "must lie in [1e-12, 0.1]");
   x.max_steps = static_cast<long>(t->number("max_steps", double(x.max_steps), [](double v) { return whole(v) && v >= 1; },
                                             "must be a whole number >= 1"));
+  x.max_step_halvings = static_cast<int>(t->number("max_step_halvings", double(x.max_step_halvings),
+                                                   [](double v) { return whole(v) && v >= 0 && v <= 20; },
+                                                   "must be a whole number in [0, 20]"));
 }
 
 void read_wmls(const io::Config& root, Scenario& s) {

@@ -73,6 +73,11 @@ struct TimeStepping {
   // shortened (secant on the step length, from the state before the step) until it lands there.
   double target_tolerance = 1e-6;
   long max_steps = 1000000;  // a run that has not finished after this many steps fails
+  // A step that fails (Newton or the FPM corrections do not converge, a non-finite state) is tried again
+  // from the state before it with half the time step, at most this many times in a row; the steps after
+  // a retried one double their length again, one halving per successful step. 0: the first failure stops
+  // the run.
+  int max_step_halvings = 4;
 };
 
 struct WmlsSettings {

@@ -205,6 +205,7 @@ Measurement Simulation::step_once(const Discretisation& ops, double dt, double p
     throw StepFailure(p, fmt::format("{} is not finite after the {} step", what, scheme_->name()));
   state_.top += dt * plate_velocity;
   lagrangian_update(cloud_, apparatus_, dt, state_.top, ops);
+  if (bc.plates == Plates::rough) extend_interior_to_rough_plates(cloud_, ops);
   if (const auto p = first_non_finite(cloud_, what); p >= 0)
     throw StepFailure(p, fmt::format("{} is not finite after the move", what));
   if (!(state_.top > 0)) throw StepFailure(-1, "the top plate has reached the bottom plate");
@@ -359,7 +360,7 @@ RunResult Simulation::run(const RunOptions& options) {
       return fail(state_.step, -1, fmt::format("the program is not done after time.max_steps = {} steps", scenario_.time.max_steps));
     const LoadingPhase& p = phases[static_cast<std::size_t>(state_.phase)];
     const double v = state_.direction * p.plate_velocity;
-    double dt = nominal_time_step(scenario_, p);
+    double dt = std::ldexp(nominal_time_step(scenario_, p), -halvings_);
     bool lands = false;
     if (p.target == LoadingPhase::Target::axial_strain) {
       const double dt_end = (apparatus_.height0 * (1.0 - p.value) - state_.top) / v;  // the step that lands on it
@@ -432,11 +433,22 @@ RunResult Simulation::run(const RunOptions& options) {
         quality_line(&ops);
       }
       if (ci > 0 && state_.step % ci == 0) write_checkpoint_now();
+      halvings_ = std::max(0, halvings_ - 1);
     } catch (const StepFailure& e) {
       restore();
+      if (halvings_ < scenario_.time.max_step_halvings) {
+        ++halvings_;
+        if (talk) fmt::print(stderr, "step {} failed ({}); trying again with dt / {}\n", state_.step + 1, e.what(), 1 << halvings_);
+        continue;
+      }
       return fail(state_.step + 1, e.point(), e.what());
     } catch (const MaterialError& e) {
       restore();
+      if (halvings_ < scenario_.time.max_step_halvings) {
+        ++halvings_;
+        if (talk) fmt::print(stderr, "step {} failed ({}); trying again with dt / {}\n", state_.step + 1, e.what(), 1 << halvings_);
+        continue;
+      }
       return fail(state_.step + 1, -1, e.what());
     }
     if (talk && seconds_since(last_progress) >= 1.0) {

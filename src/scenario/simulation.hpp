@@ -87,6 +87,7 @@ class Simulation {
   long last_checkpoint_ = -1;
   long last_fields_ = -1;
   double wall_ = 0;
+  int halvings_ = 0;  // of the time step in force after failed steps (time.max_step_halvings)
   std::vector<std::string> columns_;
 };
 

@@ -181,12 +181,31 @@ TEST(RunCommand, RestartFromACheckpointMatchesTheUninterruptedRunBitForBit) {
   }
 }
 
+// The same failure with time.max_step_halvings = 3: the failing step is tried again with 1/2, 1/4 and
+// 1/8 of the step, so the run gets closer to the void ratio's end (eps1 = 0.45 of the test below) before
+// it stops, the same way.
+TEST(RunCommand, AFailedStepIsTriedAgainWithHalfTheTimeStep) {
+  const auto dir = scratch("run-halve");
+  std::string text = replace(kOedometer, "program = [60, 30]", "program = [\"eps1=0.6\"]");
+  text = replace(text, "strain_increment = 1e-4", "strain_increment = 0.05\nmax_step_halvings = 3");
+  const auto r = mfsoil("run " + write_config(dir, text).string() + " --quiet --out " + (dir / "out").string(), dir);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("void ratio"), std::string::npos) << r.err;
+  const test::Csv csv = read_csv(dir / "out" / "curves.incomplete.csv");
+  const double eps1 = csv.rows.back()[csv.column("eps1")];
+  std::printf("with halvings the run stopped at eps1 = %.5f after %zu rows\n", eps1, csv.rows.size());
+  EXPECT_GT(csv.rows.size(), 9u);
+  EXPECT_GT(eps1, 0.40 + 1e-9);  // without halvings: 0.40, the last whole step
+  EXPECT_LT(eps1, 0.45);
+}
+
 TEST(RunCommand, AFailingStepStopsWithStepAndPointAndKeepsTheGoodStateWithoutNaN) {
   const auto dir = scratch("run-fail");
   // Steps of 5 % axial strain towards eps1 = 0.6: at eps1 = 0.45 the void ratio of the sample would be
   // (1 + e0)(1 - eps1) - 1 < 0, which the 9th step reaches.
   std::string text = replace(kOedometer, "program = [60, 30]", "program = [\"eps1=0.6\"]");
-  text = replace(text, "strain_increment = 1e-4", "strain_increment = 0.05");
+  text = replace(text, "strain_increment = 1e-4", "strain_increment = 0.05\nmax_step_halvings = 0");
   text = replace(text, "checkpoint_interval = 7", "checkpoint_interval = 2\nencoding = \"ascii\"");
   const auto r = mfsoil("run " + write_config(dir, text).string() + " --quiet --out " + (dir / "out").string(), dir);
   EXPECT_EQ(r.exit_code, 1);
