@@ -62,8 +62,8 @@ void lagrangian_update(cloud::PointCloud& cloud, const Apparatus& apparatus, dou
 // the void ratio at the point's grain density). A rough plate point has all three velocity components
 // prescribed and no equation of its own, so nothing ties its stress to its neighbours': integrated from
 // its one-sided stretching it drifted into an oscillation along the plate that no refinement removed
-// (at 600 points T11 = -6.7 MPa at the rim, +0.03 MPa one ring in, -0.6 to -0.8 MPa elsewhere, and the
-// plate force three times the mid-height section's). The interior's stress extended to the plate is in
+// (at 576 points T11 = -6.7 MPa at the rim, +0.03 MPa one ring in, -0.6 to -0.8 MPa elsewhere, and the
+// plate force 2 to 3 times the mid-height section's). The interior's stress extended to the plate is in
 // equilibrium with it; docs/sparc.md has the study. Throws StepFailure naming a point without enough
 // neighbours off the plates for the fit.
 void extend_interior_to_rough_plates(cloud::PointCloud& cloud, const Discretisation& operators);

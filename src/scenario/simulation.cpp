@@ -345,6 +345,12 @@ RunResult Simulation::run(const RunOptions& options) {
     write_checkpoint_now();
   }
   progress_at_start = progress_fraction();
+  const auto halve_time_step = [&](const char* why) {  // time.max_step_halvings
+    if (halvings_ >= scenario_.time.max_step_halvings) return false;
+    ++halvings_;
+    if (talk) fmt::print(stderr, "step {} failed ({}); trying again with dt / {}\n", state_.step + 1, why, 1 << halvings_);
+    return true;
+  };
 
   while (state_.phase < n_phases) {
     if (options.stop_after_steps > 0 && state_.step >= options.stop_after_steps) {
@@ -436,19 +442,11 @@ RunResult Simulation::run(const RunOptions& options) {
       halvings_ = std::max(0, halvings_ - 1);
     } catch (const StepFailure& e) {
       restore();
-      if (halvings_ < scenario_.time.max_step_halvings) {
-        ++halvings_;
-        if (talk) fmt::print(stderr, "step {} failed ({}); trying again with dt / {}\n", state_.step + 1, e.what(), 1 << halvings_);
-        continue;
-      }
+      if (halve_time_step(e.what())) continue;
       return fail(state_.step + 1, e.point(), e.what());
     } catch (const MaterialError& e) {
       restore();
-      if (halvings_ < scenario_.time.max_step_halvings) {
-        ++halvings_;
-        if (talk) fmt::print(stderr, "step {} failed ({}); trying again with dt / {}\n", state_.step + 1, e.what(), 1 << halvings_);
-        continue;
-      }
+      if (halve_time_step(e.what())) continue;
       return fail(state_.step + 1, -1, e.what());
     }
     if (talk && seconds_since(last_progress) >= 1.0) {
