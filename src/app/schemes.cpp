@@ -59,6 +59,9 @@ std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Mat
         t.fail("linear_solver", "must be \"lu\", \"bicgstab\" or \"bicgstab-ilut\"");
       s.linear_tolerance = t.number("linear_tolerance", s.linear_tolerance,
                                     [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
+      s.refactor_after = static_cast<int>(t.number("refactor_after", s.refactor_after,
+                                                   [](double x) { return x >= 0 && x <= 1000 && x == std::floor(x); },
+                                                   "must be a whole number in [0, 1000]"));
     }
     return std::make_unique<fpm::Fpm>(material, s);
   }

@@ -420,35 +420,43 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
 
   auto start = clock::now();
   const Step step(material_, settings_, cloud, operators, bc, dt);
+  const bool iterative = solver_->name() != "lu";
+  const auto size = static_cast<Eigen::Index>(4 * n);
+  const bool keep = !iterative && settings_.max_corrections > 0 && settings_.refactor_after > 0;
+  const bool fresh = !keep || refactor_ || !lu_ || lu_->rows() != size;
+  refactor_ = true;  // until this step has succeeded
   solve::SparseMatrix a;
   Eigen::VectorXd b;
-  step.assemble(a, b);
+  if (fresh || iterative) step.assemble(a, b);
   report.seconds["assembly"] = seconds_since(start);
 
   start = clock::now();
   Eigen::VectorXd x = step.initial_guess();
-  const bool iterative = solver_->name() != "lu";
-  // "lu": one factorisation of A per step, reused by every correction (the corrections are the same
-  // operator with new right-hand sides); the iterative kinds go through solve::LinearSolver.
-  Eigen::SparseLU<solve::SparseMatrix, Eigen::COLAMDOrdering<int>> lu;
+  // "lu": the factors of A are reused by every correction (the corrections are the same operator with
+  // new right-hand sides) and, with refactor_after, by the next steps; the iterative kinds go through
+  // solve::LinearSolver.
   auto solve = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
     if (iterative) return solver_->solve(a, rhs, out, &a);
     solve::SolveReport rep;
-    out = lu.solve(rhs);
-    rep.ok = lu.info() == Eigen::Success && out.allFinite();
+    out = lu_->solve(rhs);
+    rep.ok = lu_->info() == Eigen::Success && out.allFinite();
     if (!rep.ok) rep.message = "the sparse LU solve failed";
     return rep;
   };
-  if (!iterative) {
-    lu.analyzePattern(a);
-    lu.factorize(a);
-    if (lu.info() != Eigen::Success)
-      throw scenario::StepFailure(-1, "FPM: sparse LU factorisation failed: " + lu.lastErrorMessage());
+  if (!iterative && fresh) {
+    lu_ = std::make_unique<Eigen::SparseLU<solve::SparseMatrix, Eigen::COLAMDOrdering<int>>>();
+    lu_->analyzePattern(a);
+    lu_->factorize(a);
+    if (lu_->info() != Eigen::Success)
+      throw scenario::StepFailure(-1, "FPM: sparse LU factorisation failed: " + lu_->lastErrorMessage());
+    report.seconds["factorisation"] = seconds_since(start);
   }
-  const solve::SolveReport solved = solve(b, x);
-  if (!solved.ok) throw scenario::StepFailure(-1, "FPM: the velocity-pressure system: " + solved.message);
-  report.iterations = 1;
-  report.linear_iterations = solved.iterations;
+  if (fresh || iterative) {
+    const solve::SolveReport solved = solve(b, x);
+    if (!solved.ok) throw scenario::StepFailure(-1, "FPM: the velocity-pressure system: " + solved.message);
+    report.iterations = 1;
+    report.linear_iterations = solved.iterations;
+  }
 
   // The stress of (5.11) is the law's, not the linearised one that the solve balanced: the difference
   // is an imbalance that the explicit div T^n of the next step would carry, and in the quasi-static
@@ -540,6 +548,7 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
                                                          report.iterations, worst, worst_point, target));
   }
   report.residual = worst;
+  refactor_ = report.iterations > settings_.refactor_after;
 
   start = clock::now();
   auto& gradient_field = cloud.add_tensor_field(kVelocityGradient);

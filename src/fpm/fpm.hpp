@@ -20,6 +20,8 @@
 // paper is unstable in the quasi-static regime (measured, docs/fpm.md).
 #pragma once
 
+#include <Eigen/SparseLU>
+
 #include <memory>
 #include <string>
 
@@ -56,6 +58,14 @@ struct FpmSettings {
   double tolerance = 1e-8;
   std::string linear_solver = "lu";  // solve::make_linear_solver: "lu", "bicgstab" or "bicgstab-ilut"
   double linear_tolerance = 1e-10;   // relative residual target of an iterative linear solver
+  // "lu" with corrections: the LU factors of A are kept from step to step, and a step with kept factors
+  // starts straight with the corrections from v^n (A changes slowly, and the corrections converge to the
+  // step's equations with the law's stress whatever A they use); a step whose corrections needed more
+  // than refactor_after solves, or that failed, makes the next one assemble and factor A afresh. 0: a
+  // fresh A every step. The result differs only within the corrections' tolerance; a restart (which
+  // starts with fresh factors) therefore matches the uninterrupted run to that tolerance, not bit for
+  // bit. 4: the shipped oedometer (8589 steps) then factors A in fewer than 100 steps, 6x faster (docs/fpm.md).
+  int refactor_after = 4;
 };
 
 class Fpm final : public scenario::Scheme {
@@ -76,6 +86,9 @@ class Fpm final : public scenario::Scheme {
   const Material& material_;
   FpmSettings settings_;
   std::unique_ptr<solve::LinearSolver> solver_;
+  // The kept factors of A (refactor_after), and whether the next step must factor afresh.
+  std::unique_ptr<Eigen::SparseLU<solve::SparseMatrix, Eigen::COLAMDOrdering<int>>> lu_;
+  bool refactor_ = true;
 };
 
 }  // namespace mfsoil::fpm
