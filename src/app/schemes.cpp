@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -12,6 +13,19 @@
 #include "sparc/sparc.hpp"
 
 namespace mfsoil::app {
+namespace {
+
+// The names solve::make_linear_solver knows, quoted, for the error that names the key.
+void check_linear_solver(const io::Config& table, const std::string& kind) {
+  const auto& kinds = solve::linear_solver_kinds();
+  if (std::find(kinds.begin(), kinds.end(), kind) != kinds.end()) return;
+  std::string expected;
+  for (std::size_t k = 0; k < kinds.size(); ++k)
+    expected += fmt::format("{}\"{}\"", k == 0 ? "" : k + 1 == kinds.size() ? " or " : ", ", kinds[k]);
+  table.fail("linear_solver", "must be " + expected);
+}
+
+}  // namespace
 
 std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Material& material,
                                               const SchemeOptions& options, const io::Config* method_table) {
@@ -32,8 +46,7 @@ std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Mat
                                                  [](double x) { return x >= 0 && x <= 50 && x == std::floor(x); },
                                                  "must be a whole number in [0, 50]"));
       s.linear_solver = t.string("linear_solver", s.linear_solver);
-      if (s.linear_solver != "lu" && s.linear_solver != "bicgstab" && s.linear_solver != "bicgstab-ilut")
-        t.fail("linear_solver", "must be \"lu\", \"bicgstab\" or \"bicgstab-ilut\"");
+      check_linear_solver(t, s.linear_solver);
       s.linear_tolerance = t.number("linear_tolerance", s.linear_tolerance,
                                     [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
     }
@@ -55,8 +68,7 @@ std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Mat
                                                     "must be a whole number in [0, 1000]"));
       s.tolerance = t.number("tolerance", s.tolerance, [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
       s.linear_solver = t.string("linear_solver", s.linear_solver);
-      if (s.linear_solver != "lu" && s.linear_solver != "bicgstab" && s.linear_solver != "bicgstab-ilut")
-        t.fail("linear_solver", "must be \"lu\", \"bicgstab\" or \"bicgstab-ilut\"");
+      check_linear_solver(t, s.linear_solver);
       s.linear_tolerance = t.number("linear_tolerance", s.linear_tolerance,
                                     [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
     }

@@ -92,6 +92,26 @@ class Step {
 
   const std::vector<Linearisation>& linearisation() const { return linearisation_; }
 
+  // Block diagonal, per point the condition directions as columns of the velocity block and 1 for eps:
+  // in the unknowns u = Q^T x every row's diagonal entry is that of its own direction (no zero diagonal
+  // for AMG's relaxation), the prescribed rows are kinematic_scale u_m.
+  solve::SparseMatrix rotation() const {
+    std::vector<Eigen::Triplet<double, int>> entries;
+    entries.reserve(10 * n_);
+    for (std::size_t i = 0; i < n_; ++i) {
+      const auto base = static_cast<int>(4 * i);
+      for (int m = 0; m < 3; ++m)
+        for (int c = 0; c < 3; ++c) {
+          const double q = conditions_[i].direction[static_cast<std::size_t>(m)][c];
+          if (q != 0.0) entries.emplace_back(base + c, base + m, q);
+        }
+      entries.emplace_back(base + 3, base + 3, 1.0);
+    }
+    solve::SparseMatrix q(static_cast<int>(4 * n_), static_cast<int>(4 * n_));
+    q.setFromTriplets(entries.begin(), entries.end());
+    return q;
+  }
+
   // The sparse system A x = b in the unknowns (v_i, eps_i), four per point; rows: per point its three
   // velocity conditions (in the point_conditions directions) and its pressure condition.
   void assemble(solve::SparseMatrix& a, Eigen::VectorXd& b) const {
@@ -402,9 +422,19 @@ class Step {
 
 }  // namespace
 
+FpmSystem step_system(const Material& material, const FpmSettings& settings, const cloud::PointCloud& cloud,
+                      const scenario::Discretisation& operators, const scenario::BoundaryConditions& bc, double dt) {
+  const Step step(material, settings, cloud, operators, bc, dt);
+  FpmSystem system;
+  step.assemble(system.matrix, system.rhs);
+  system.rotation = step.rotation();
+  return system;
+}
+
 Fpm::Fpm(const Material& material, FpmSettings settings)
     : material_(material), settings_(std::move(settings)),
-      solver_(solve::make_linear_solver(settings_.linear_solver, settings_.linear_tolerance)) {
+      solver_(solve::make_linear_solver(settings_.linear_solver, settings_.linear_tolerance, 3000,
+                                          {.unknowns_per_point = 4})) {
   if (!(settings_.dt_virt_factor >= 0.0)) throw std::invalid_argument("FPM: dt_virt_factor must be >= 0");
   if (!(settings_.moduli_floor > 0.0 && settings_.moduli_floor < 1.0))
     throw std::invalid_argument("FPM: moduli_floor must lie in (0, 1)");
@@ -428,10 +458,27 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   start = clock::now();
   Eigen::VectorXd x = step.initial_guess();
   const bool iterative = solver_->name() != "lu";
+  const bool matrix_free = solver_->matrix_free();
   // "lu": one factorisation of A per step, reused by every correction (the corrections are the same
-  // operator with new right-hand sides); the iterative kinds go through solve::LinearSolver.
+  // operator with new right-hand sides); the iterative kinds go through solve::LinearSolver, and the
+  // AMG one gets A Q (Step::rotation) and keeps its setup for the corrections.
   Eigen::SparseLU<solve::SparseMatrix, Eigen::COLAMDOrdering<int>> lu;
+  solve::SparseMatrix q, aq;
+  if (matrix_free) {
+    q = step.rotation();
+    aq = a * q;
+  }
+  bool prepared = false;
   auto solve = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
+    if (matrix_free) {
+      const solve::LinearOperator op = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) { y.noalias() = aq * u; };
+      Eigen::VectorXd u = q.transpose() * out;
+      const solve::SolveReport rep = solver_->solve_operator(op, rhs, u, aq, prepared);
+      prepared = true;
+      report.seconds["preconditioner setup"] += rep.setup_seconds;
+      out.noalias() = q * u;
+      return rep;
+    }
     if (iterative) return solver_->solve(a, rhs, out, &a);
     solve::SolveReport rep;
     out = lu.solve(rhs);

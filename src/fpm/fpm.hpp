@@ -54,9 +54,21 @@ struct FpmSettings {
   // (docs/fpm.md). 1e-8: 2e-6 kPa at 200 kPa, far below any physical effect.
   int max_corrections = 100;
   double tolerance = 1e-8;
-  std::string linear_solver = "lu";  // solve::make_linear_solver: "lu", "bicgstab" or "bicgstab-ilut"
+  // solve::make_linear_solver: "lu", "bicgstab", "bicgstab-ilut" or "gmres-amg" (BoomerAMG of A itself,
+  // set up once per step and kept for the corrections)
+  std::string linear_solver = "lu";
   double linear_tolerance = 1e-10;   // relative residual target of an iterative linear solver
 };
+
+// The step's first linear system A x = b (4 unknowns per point: v, eps) and the rotation Q into the
+// condition directions that the AMG solver works in (on A Q, for u = Q^T x). For the solver tests.
+struct FpmSystem {
+  solve::SparseMatrix matrix;
+  Eigen::VectorXd rhs;
+  solve::SparseMatrix rotation;
+};
+FpmSystem step_system(const Material& material, const FpmSettings& settings, const cloud::PointCloud& cloud,
+                      const scenario::Discretisation& operators, const scenario::BoundaryConditions& bc, double dt);
 
 class Fpm final : public scenario::Scheme {
  public:

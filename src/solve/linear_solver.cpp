@@ -109,14 +109,38 @@ class BicgstabSolver final : public LinearSolver {
 
 }  // namespace
 
-std::unique_ptr<LinearSolver> make_linear_solver(std::string_view kind, double tolerance, int max_iterations) {
+std::unique_ptr<LinearSolver> make_gmres_amg(double tolerance, int max_iterations, const PreconditionerOptions& amg);
+std::unique_ptr<LinearSolver> make_gmres_ilu(std::string name, double tolerance, int max_iterations,
+                                             const PreconditionerOptions& options);
+
+SolveReport LinearSolver::solve_operator(const LinearOperator&, const Eigen::VectorXd&, Eigen::VectorXd&,
+                                         const SparseMatrix&, bool) {
+  SolveReport report;
+  report.message = fmt::format("the linear solver '{}' needs an assembled matrix", name());
+  return report;
+}
+
+const std::vector<std::string>& linear_solver_kinds() {
+  static const std::vector<std::string> kinds{"lu", "bicgstab", "bicgstab-ilut", "gmres-amg", "gmres-ilu", "gmres-ilut"};
+  return kinds;
+}
+
+std::unique_ptr<LinearSolver> make_linear_solver(std::string_view kind, double tolerance, int max_iterations,
+                                                 PreconditionerOptions amg) {
   if (kind == "lu") return std::make_unique<SparseLuSolver>();
   if (kind == "bicgstab") return std::make_unique<BicgstabSolver<SparseLu>>("bicgstab", tolerance, max_iterations);
   if (kind == "bicgstab-ilut") {
     return std::make_unique<BicgstabSolver<Ilut>>("bicgstab-ilut", tolerance, max_iterations);
   }
-  throw std::invalid_argument(
-      fmt::format("unknown linear solver '{}' (expected 'lu', 'bicgstab' or 'bicgstab-ilut')", kind));
+  if (kind == "gmres-amg") return make_gmres_amg(tolerance, max_iterations, amg);
+  if (kind == "gmres-ilu" || kind == "gmres-ilut") {
+    PreconditionerOptions ilu = amg;
+    ilu.ilu_type = kind == "gmres-ilu" ? 0 : 1;
+    ilu.ilu_level = 0;
+    return make_gmres_ilu(std::string(kind), tolerance, max_iterations, ilu);
+  }
+  throw std::invalid_argument(fmt::format(
+      "unknown linear solver '{}' (expected 'lu', 'bicgstab', 'bicgstab-ilut', 'gmres-amg', 'gmres-ilu' or 'gmres-ilut')", kind));
 }
 
 }  // namespace mfsoil::solve

@@ -1,22 +1,30 @@
 // Sparse linear solves behind one small interface, so that the schemes do not depend on which solver
-// runs (Eigen's today; PETSc's KSP with hypre when clouds outgrow one machine).
+// runs: Eigen's direct and incomplete factorisations, and restarted GMRES with hypre's algebraic
+// multigrid (BoomerAMG) for the clouds that outgrow them.
 #pragma once
 
 #include <Eigen/SparseCore>
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace mfsoil::solve {
 
 using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
+
+// y = A x, for a matrix known only by its action (SPARC's exact Jacobian, whose assembled form couples
+// the neighbours of the neighbours).
+using LinearOperator = std::function<void(const Eigen::VectorXd& x, Eigen::VectorXd& y)>;
 
 struct SolveReport {
   bool ok = false;
   int iterations = 0;         // 0 for a direct solver
   double relative_residual = 0.0;  // |A x - b| / |b| of the returned x
   std::string message;        // why it failed, for the caller's error
+  double setup_seconds = 0.0; // of the preconditioner, included in the solve's time (benchmarks)
 };
 
 class LinearSolver {
@@ -29,15 +37,54 @@ class LinearSolver {
   // so, and the caller decides (e.g. a smaller time step).
   virtual SolveReport solve(const SparseMatrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x,
                             const SparseMatrix* preconditioner = nullptr) = 0;
+
+  // Whether solve_operator works: a Krylov solver needs A only through its action.
+  virtual bool matrix_free() const { return false; }
+  // Solves A x = b with A given by its action and preconditioned from the matrix `preconditioner`
+  // (close to A, e.g. compact). reuse_preconditioner: it is the matrix of the previous call (the same
+  // operator with a new right-hand side), so its setup is kept. The default reports that the solver
+  // needs the matrix itself.
+  virtual SolveReport solve_operator(const LinearOperator& a, const Eigen::VectorXd& b, Eigen::VectorXd& x,
+                                     const SparseMatrix& preconditioner, bool reuse_preconditioner = false);
+};
+
+// How BoomerAMG treats the unknowns: several per point, stored point by point (x y z [p] of point 0,
+// then of point 1, ...). nodal = 0: the unknown-based approach (each field coarsened and interpolated
+// on its own); > 0: hypre's nodal coarsening with that block norm (1 Frobenius, 4 row sum, ...).
+struct PreconditionerOptions {
+  int unknowns_per_point = 1;
+  int nodal = 0;
+  double strong_threshold = 0.5;  // hypre's advice for 3D (its default 0.25 is for 2D)
+  // GMRES's Krylov space before a restart: 300, because with the compact preconditioner SPARC needs
+  // 200-400 iterations and restarting every 60 stagnated (docs/benchmarks.md).
+  int restart = 300;
+  // hypre's numbers (HYPRE_BoomerAMGSetRelaxType, SetCoarsenType, SetInterpType); -1 keeps hypre's default.
+  int relax_type = -1;
+  int coarsen_type = -1;
+  int interp_type = -1;
+  int sweeps = -1;  // relaxation sweeps per level, down and up
+  int smooth_type = -1;   // a complex smoother (5 ILU, 6 Schwarz, ...) on the finest smooth_levels
+  int smooth_levels = 1;
+  // hypre's ILU, as the preconditioner ("gmres-ilu") or smoother: 0 ILU(k), 1 ILUT; fill level k;
+  // ILUT's drop threshold.
+  int ilu_type = 0;
+  int ilu_level = 1;
+  double ilu_drop = 1e-4;
 };
 
 // "lu": Eigen's SparseLU with COLAMD ordering of A (direct and robust; its fill-in grows fast in 3D,
 // so it suits small clouds). "bicgstab": BiCGSTAB on A, preconditioned by the sparse LU of the
 // preconditioner matrix (of A when none is given); tolerance is its relative residual target.
 // "bicgstab-ilut": the same with an incomplete LU (IncompleteLUT, drop tolerance 1e-4, fill factor 4)
-// instead of the full LU of the preconditioner, for the largest clouds.
+// instead of the full LU of the preconditioner. "gmres-amg": restarted GMRES, right-preconditioned by
+// one BoomerAMG V-cycle of the preconditioner matrix; matrix-free (solve_operator). "gmres-ilu": the same
+// GMRES with hypre's ILU(0) of that matrix (reverse Cuthill-McKee order), "gmres-ilut": with its ILUT
+// (drop tolerance ilu_drop). Which of them converges on the schemes' systems: docs/benchmarks.md.
 // Throws std::invalid_argument naming an unknown kind.
 std::unique_ptr<LinearSolver> make_linear_solver(std::string_view kind, double tolerance = 1e-10,
-                                                 int max_iterations = 500);
+                                                 int max_iterations = 500, PreconditionerOptions amg = {});
+
+// The kinds make_linear_solver knows, for the checks of configuration files.
+const std::vector<std::string>& linear_solver_kinds();
 
 }  // namespace mfsoil::solve

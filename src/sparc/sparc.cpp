@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <span>
 #include <utility>
 #include <vector>
@@ -31,14 +32,27 @@ Matrix99 stress_derivative(const Jacobian6& dh_dd, const Tensor& t, double dt, b
   return dt * scenario::stress_rate_by_velocity_gradient(dh_dd, t, jaumann);
 }
 
+// Which derivatives an evaluation keeps: none (a line-search trial), dT_j/dL_j of every point (enough
+// for the Jacobian's action and the compact matrix, O(N)), or also dT_j/dv_k for every neighbour k
+// (the assembled exact Jacobian, O(N x neighbours) 9 x 3 blocks).
+enum class Derivatives { none, gradient, full };
+
 // Everything one Newton iterate needs, for all points.
 struct Iterate {
   std::vector<Tensor> velocity_gradient;  // L_i = grad v at v
   std::vector<Tensor> stress;             // T_i^{n+1}(v)
   std::vector<Matrix93> stress_by_velocity;  // dT_j/dv_k for k in the stencil of j (CSR by offsets)
-  std::vector<Matrix99> stress_by_gradient;  // dT_j/dL_j, for the compact preconditioner
+  std::vector<Matrix99> stress_by_gradient;  // dT_j/dL_j
   Eigen::VectorXd residual;               // 3 rows per point, in the point's condition directions
 };
+
+// The 9 components of a second-order tensor in the order (3a + c) of stress_rate_by_velocity_gradient.
+Eigen::Matrix<double, 9, 1> components(const Tensor& t) {
+  Eigen::Matrix<double, 9, 1> out;
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 3; ++c) out[3 * a + c] = t(a, c);
+  return out;
+}
 
 class Step {
  public:
@@ -79,15 +93,13 @@ class Step {
     return v;
   }
 
-  // L, T^{n+1} and the residual at v; with_derivative: also dT/dv for the Jacobian. Throws StepFailure
-  // at the first point whose state is not finite.
-  void evaluate(const Eigen::VectorXd& v, bool with_derivative, Iterate& it) const {
+  // L, T^{n+1} and the residual at v, with the derivatives asked for. Throws StepFailure at the first
+  // point whose state is not finite.
+  void evaluate(const Eigen::VectorXd& v, Derivatives derivatives, Iterate& it) const {
     it.velocity_gradient.resize(n_);
     it.stress.resize(n_);
-    if (with_derivative) {
-      it.stress_by_velocity.resize(offsets_[n_]);
-      it.stress_by_gradient.resize(n_);
-    }
+    if (derivatives != Derivatives::none) it.stress_by_gradient.resize(n_);
+    if (derivatives == Derivatives::full) it.stress_by_velocity.resize(offsets_[n_]);
     const auto& rows = scenario::Discretisation::gradient_rows;
     for (std::size_t j = 0; j < n_; ++j) {
       const wmls::Stencil& s = ops_.stencils[j];
@@ -105,9 +117,10 @@ class Step {
         throw scenario::StepFailure(static_cast<wmls::PointIndex>(j),
                                     fmt::format("SPARC: non-finite stress or velocity gradient at point {}", j));
       }
-      if (!with_derivative) continue;
+      if (derivatives == Derivatives::none) continue;
       const Matrix99 m = stress_derivative(dh_dd, t, dt_, settings_.jaumann);
       it.stress_by_gradient[j] = m;
+      if (derivatives == Derivatives::gradient) continue;
       for (int kk = 0; kk < s.size(); ++kk) {
         Matrix93& g = it.stress_by_velocity[offsets_[j] + static_cast<std::size_t>(kk)];
         for (int b = 0; b < 3; ++b) {
@@ -119,7 +132,8 @@ class Step {
     residual(v, it);
   }
 
-  // The Jacobian of the residual at the iterate (evaluated with_derivative). compact: the momentum rows
+  // The Jacobian of the residual at the iterate (evaluated with full derivatives; with gradient ones
+  // when compact). compact: the momentum rows
   // with the stress derivative frozen at the point, div(dT/dL : grad dv) ~ dT_i/dL_i : grad grad dv with
   // second-derivative stencils, so that a row couples only the point's own neighbours (the exact rows
   // reach the neighbours of the neighbours, about five times as many): the preconditioner of the
@@ -170,7 +184,7 @@ class Step {
           const Vector3& n = pc.normal;
           const Tensor shifted = cloud_.stress[i] + pc.pressure * Tensor::Identity();
           for (int kk = 0; kk < si.size(); ++kk) {
-            const Matrix93& g = it.stress_by_velocity[offsets_[i] + static_cast<std::size_t>(kk)];
+            const Matrix93 g = stress_by_neighbour(it, i, kk);
             Tensor& bk = at(static_cast<std::size_t>(si.neighbours[static_cast<std::size_t>(kk)]));
             for (int a = 0; a < 3; ++a) bk.row(a) += n[0] * g.row(3 * a) + n[1] * g.row(3 * a + 1) + n[2] * g.row(3 * a + 2);
             if (pc.balance == Balance::membrane) {
@@ -205,6 +219,68 @@ class Step {
     solve::SparseMatrix jac(static_cast<int>(3 * n_), static_cast<int>(3 * n_));
     jac.setFromTriplets(entries.begin(), entries.end());
     return jac;
+  }
+
+  // y = J x with the exact Jacobian at the iterate (evaluated with at least gradient derivatives),
+  // without assembling it: dL_j = G_j x and dT_j = dT_j/dL_j : dL_j at every point, then the rows
+  // apply the divergence stencils to dT (6.1), or the normal and n' to it at the boundary. O(N x
+  // neighbours) time and O(N) memory, where the assembled rows reach the neighbours' neighbours.
+  void apply_jacobian(const Iterate& it, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+    const auto& rows = scenario::Discretisation::gradient_rows;
+    gradient_change_.resize(n_);
+    stress_change_.resize(n_);
+    for (std::size_t j = 0; j < n_; ++j) {
+      const Tensor dl = scenario::velocity_gradient(
+          ops_.stencils[j], [&](std::size_t k) -> Vector3 { return x.segment<3>(3 * static_cast<Eigen::Index>(k)); });
+      gradient_change_[j] = dl;
+      const Eigen::Matrix<double, 9, 1> dt9 = it.stress_by_gradient[j] * components(dl);
+      Tensor& dt = stress_change_[j];
+      for (int a = 0; a < 3; ++a)
+        for (int c = 0; c < 3; ++c) dt(a, c) = dt9[3 * a + c];
+    }
+    y.resize(x.size());
+    for (std::size_t i = 0; i < n_; ++i) {
+      const PointConditions& pc = conditions_[i];
+      const auto xi = x.segment<3>(3 * static_cast<Eigen::Index>(i));
+      Vector3 r = Vector3::Zero();
+      if (pc.balance == Balance::momentum) {
+        const wmls::Stencil& s = ops_.stencils[i];
+        Vector3 div = Vector3::Zero();
+        for (int jj = 0; jj < s.size(); ++jj) {
+          const Tensor& dtj = stress_change_[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(jj)])];
+          for (int c = 0; c < 3; ++c) div += s.coefficients(rows[static_cast<std::size_t>(c)], jj) * dtj.col(c);
+        }
+        r = cloud_.smoothing_length[i] * (cloud_.density[i] / dt_ * xi - div);
+      } else {
+        const Vector3& n = pc.normal;
+        r = stress_change_[i] * n;
+        if (pc.balance == Balance::membrane) {
+          r += dt_ * (cloud_.stress[i] + pc.pressure * Tensor::Identity()) * scenario::normal_rate(gradient_change_[i], n);
+        }
+      }
+      for (std::size_t m = 0; m < 3; ++m) {
+        const auto row = static_cast<Eigen::Index>(3 * i + m);
+        y[row] = static_cast<int>(m) < pc.kinematic ? kinematic_scale_ * pc.direction[m].dot(xi) : pc.direction[m].dot(r);
+      }
+    }
+  }
+
+  // Q, block diagonal with the condition directions of each point as columns: in the unknowns u = Q^T v
+  // a prescribed component's row is kinematic_scale u_m and an equation's diagonal entry is that of its
+  // own direction, so the relaxation of AMG meets no zero diagonal (the rows are in the directions, the
+  // Cartesian unknowns are not).
+  solve::SparseMatrix rotation() const {
+    std::vector<Eigen::Triplet<double, int>> entries;
+    entries.reserve(9 * n_);
+    for (std::size_t i = 0; i < n_; ++i)
+      for (int m = 0; m < 3; ++m)
+        for (int c = 0; c < 3; ++c) {
+          const double q = conditions_[i].direction[static_cast<std::size_t>(m)][c];
+          if (q != 0.0) entries.emplace_back(static_cast<int>(3 * i) + c, static_cast<int>(3 * i) + m, q);
+        }
+    solve::SparseMatrix q(static_cast<int>(3 * n_), static_cast<int>(3 * n_));
+    q.setFromTriplets(entries.begin(), entries.end());
+    return q;
   }
 
   // Largest equation residual in kPa (kinematic rows are satisfied exactly from the start), and where.
@@ -267,6 +343,18 @@ class Step {
   double stress_scale_ = 1.0;
   double kinematic_scale_ = 1.0;
   mutable std::vector<wmls::Stencil> second_derivatives_;
+  mutable std::vector<Tensor> gradient_change_, stress_change_;  // apply_jacobian's dL, dT, kept for reuse
+
+  // dT_i/dv_k for neighbour kk of i, from dT_i/dL_i and i's gradient stencil.
+  Matrix93 stress_by_neighbour(const Iterate& it, std::size_t i, int kk) const {
+    const auto& rows = scenario::Discretisation::gradient_rows;
+    const Matrix99& m = it.stress_by_gradient[i];
+    const wmls::Stencil& s = ops_.stencils[i];
+    Matrix93 g = Matrix93::Zero();
+    for (int b = 0; b < 3; ++b)
+      for (int q = 0; q < 3; ++q) g.col(b) += m.col(3 * b + q) * s.coefficients(rows[static_cast<std::size_t>(q)], kk);
+    return g;
+  }
 
   // Second-derivative stencils (rows in the order of kComponent) on each point's own neighbours, with a
   // support just beyond the farthest of them.
@@ -292,18 +380,22 @@ class Step {
 StepSystem step_system(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
                        const scenario::Discretisation& operators, const scenario::BoundaryConditions& bc, double dt,
                        const Eigen::VectorXd& velocity) {
-  const Step step(material, settings, cloud, operators, bc, dt);
-  Iterate it;
-  step.evaluate(velocity, true, it);
+  const auto step = std::make_shared<const Step>(material, settings, cloud, operators, bc, dt);
+  const auto it = std::make_shared<Iterate>();
+  step->evaluate(velocity, Derivatives::full, *it);
   StepSystem system;
-  system.jacobian = step.jacobian(it);
-  system.residual = it.residual;
+  system.jacobian = step->jacobian(*it);
+  system.compact = step->jacobian(*it, true);
+  system.rotation = step->rotation();
+  system.residual = it->residual;
+  system.action = [step, it](const Eigen::VectorXd& x, Eigen::VectorXd& y) { step->apply_jacobian(*it, x, y); };
   return system;
 }
 
 Sparc::Sparc(const Material& material, SparcSettings settings)
     : material_(material), settings_(std::move(settings)),
-      solver_(solve::make_linear_solver(settings_.linear_solver, settings_.linear_tolerance)) {
+      solver_(solve::make_linear_solver(settings_.linear_solver, settings_.linear_tolerance, 3000,
+                                          {.unknowns_per_point = 3})) {
   if (!(settings_.tolerance > 0.0)) throw std::invalid_argument("SPARC: tolerance must be positive");
   if (settings_.max_iterations < 1) throw std::invalid_argument("SPARC: max_iterations must be at least 1");
   if (settings_.max_halvings < 0) throw std::invalid_argument("SPARC: max_halvings must be >= 0");
@@ -321,10 +413,17 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
 
   Step step(material_, settings_, cloud, operators, bc, dt);
   const double target = settings_.tolerance * step.stress_scale();
+  // A matrix-free solver gets the exact Jacobian as an operator and the compact matrix for its
+  // preconditioner, in the unknowns of the condition directions (Step::rotation); the others the
+  // assembled Jacobian.
+  const bool matrix_free = solver_->matrix_free();
+  const bool iterative = solver_->name() != "lu";
+  const Derivatives derivatives = matrix_free ? Derivatives::gradient : Derivatives::full;
+  const solve::SparseMatrix q = matrix_free ? step.rotation() : solve::SparseMatrix();
   Eigen::VectorXd v = step.initial_guess();
   Iterate it, trial;
   auto start = clock::now();
-  step.evaluate(v, true, it);
+  step.evaluate(v, derivatives, it);
   t_residual += seconds_since(start);
   wmls::PointIndex worst_point = -1;
   double worst = step.equation_residual(it, &worst_point);
@@ -336,13 +435,28 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
     }
     ++report.iterations;
     start = clock::now();
-    const solve::SparseMatrix jac = step.jacobian(it);
-    const bool iterative = solver_->name() != "lu";
-    const solve::SparseMatrix pre = iterative ? step.jacobian(it, true) : solve::SparseMatrix();
-    t_jacobian += seconds_since(start);
-    start = clock::now();
     Eigen::VectorXd dv = Eigen::VectorXd::Zero(v.size());
-    const solve::SolveReport solved = solver_->solve(jac, -it.residual, dv, iterative ? &pre : nullptr);
+    solve::SolveReport solved;
+    if (matrix_free) {
+      const solve::SparseMatrix pre = step.jacobian(it, true) * q;
+      t_jacobian += seconds_since(start);
+      start = clock::now();
+      Eigen::VectorXd x(v.size());
+      const solve::LinearOperator jq = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) {
+        x.noalias() = q * u;
+        step.apply_jacobian(it, x, y);
+      };
+      Eigen::VectorXd u = Eigen::VectorXd::Zero(v.size());
+      solved = solver_->solve_operator(jq, -it.residual, u, pre);
+      report.seconds["preconditioner setup"] += solved.setup_seconds;
+      dv.noalias() = q * u;
+    } else {
+      const solve::SparseMatrix jac = step.jacobian(it);
+      const solve::SparseMatrix pre = iterative ? step.jacobian(it, true) : solve::SparseMatrix();
+      t_jacobian += seconds_since(start);
+      start = clock::now();
+      solved = solver_->solve(jac, -it.residual, dv, iterative ? &pre : nullptr);
+    }
     t_solve += seconds_since(start);
     report.linear_iterations += solved.iterations;
     if (!solved.ok) throw scenario::StepFailure(-1, "SPARC: " + solved.message);
@@ -355,7 +469,7 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
       const Eigen::VectorXd candidate = v + alpha * dv;
       bool finite = true;
       try {
-        step.evaluate(candidate, true, trial);
+        step.evaluate(candidate, derivatives, trial);
       } catch (const scenario::StepFailure&) {
         finite = false;
       }

@@ -33,16 +33,27 @@ struct SparcSettings {
   // Backtracking line search: the Newton step is halved until the residual norm falls (Armijo, 1e-4),
   // at most this many times; a step still not accepted ends the step with StepFailure.
   int max_halvings = 10;
-  std::string linear_solver = "lu";  // solve::make_linear_solver: "lu" or "bicgstab"
+  // solve::make_linear_solver: "lu", "bicgstab", "bicgstab-ilut" or "gmres-amg"; the last gets the exact
+  // Jacobian as an operator (never assembled) and BoomerAMG of the compact matrix as preconditioner.
+  std::string linear_solver = "lu";
   double linear_tolerance = 1e-10;   // relative residual target of an iterative linear solver
 };
 
 // The step's nonlinear system at a velocity field v (3 entries per point, x y z): its residual, one row
 // per point and condition direction (scenario::point_conditions), and the exact Jacobian that Newton
-// uses. Exposed for tests that check the Jacobian against finite differences.
+// uses. Exposed for tests that check the Jacobian against finite differences and the solvers on it.
 struct StepSystem {
   Eigen::VectorXd residual;
   solve::SparseMatrix jacobian;
+  // The compact approximation (momentum rows with dT/dL frozen at the point, second-derivative
+  // stencils), the preconditioner's matrix.
+  solve::SparseMatrix compact;
+  // Q: the condition directions of each point as columns of a 3 x 3 block; the iterative solvers work
+  // in the unknowns u = Q^T v, on J Q and the compact matrix times Q.
+  solve::SparseMatrix rotation;
+  // y = J x without the assembled matrix (the matrix-free Newton); refers to the cloud, operators and
+  // conditions passed to step_system, which must outlive it.
+  solve::LinearOperator action;
 };
 StepSystem step_system(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
                        const scenario::Discretisation& operators, const scenario::BoundaryConditions& bc, double dt,

@@ -3,12 +3,17 @@
 // velocity field with spin, every kind of boundary point).
 #include <gtest/gtest.h>
 
+// GCC 12 reports a null dereference inside Eigen's sparse product after inlining (a false positive, as
+// in src/solve/linear_solver.cpp).
+#pragma GCC diagnostic ignored "-Wnull-dereference"
+
 #include <cmath>
 #include <cstdio>
 #include <random>
 
 #include "cloud/generators.hpp"
 #include "cloud/neighbour_search.hpp"
+#include "../general_state.hpp"
 #include "sparc/sparc.hpp"
 
 namespace {
@@ -79,6 +84,31 @@ TEST_P(SparcJacobian, AgreesWithCentralFiniteDifferences) {
   }
   std::printf("worst relative column difference %.2e\n", worst);
   EXPECT_LT(worst, 1e-6);
+}
+
+// The matrix-free action that the iterative Newton uses is the assembled Jacobian: the same sums in
+// another order, so they agree to rounding (1e-12 of |J x|, about 1e4 times the unit roundoff).
+TEST_P(SparcJacobian, ActionEqualsTheAssembledJacobian) {
+  const auto s = test_support::general_state(0.025, GetParam().plates);
+  const auto m = make_material("hostun");
+  sparc::SparcSettings settings;
+  settings.jaumann = GetParam().jaumann;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::VectorXd v(3 * static_cast<Eigen::Index>(s.cloud.size()));
+  for (std::size_t i = 0; i < s.cloud.size(); ++i)
+    v.segment<3>(3 * static_cast<Eigen::Index>(i)) = s.cloud.velocity[i] + Vector3(2e-4 * u(rng), 2e-4 * u(rng), 2e-4 * u(rng));
+  const auto sys = sparc::step_system(*m, settings, s.cloud, s.ops, s.bc, 0.5, v);
+  for (int trial = 0; trial < 3; ++trial) {
+    Eigen::VectorXd x(v.size());
+    for (Eigen::Index k = 0; k < x.size(); ++k) x[k] = u(rng);
+    Eigen::VectorXd y;
+    sys.action(x, y);
+    const Eigen::VectorXd jx = sys.jacobian * x;
+    const double difference = (y - jx).norm() / jx.norm();
+    std::printf("relative difference of the action %.2e\n", difference);
+    EXPECT_LT(difference, 1e-12);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Conditions, SparcJacobian,

@@ -1,0 +1,69 @@
+// One FPM step on the triaxial cylinder of bench_sparc.cpp (bench/step_case.hpp), split the same way:
+// neighbour search, stencils, FPM's assembly (moduli and the velocity-pressure matrix) and its linear
+// solves (the first solve and the defect corrections, each with its residual), with the number of solves
+// and the linear solver's iterations. Peak memory as in bench_sparc.cpp: one size per process.
+#include <benchmark/benchmark.h>
+
+#include "fpm/fpm.hpp"
+#include "material/material.hpp"
+#include "step_case.hpp"
+
+namespace {
+
+using namespace mfsoil;
+
+double seconds_of(const scenario::StepReport& r, const char* key) {
+  const auto it = r.seconds.find(key);
+  return it == r.seconds.end() ? 0.0 : it->second;
+}
+
+// range(0): spacing in 0.1 mm; range(1): 0 = one sparse LU per step (reused by the corrections),
+// 3, 4, 5 = GMRES with BoomerAMG, ILU(0), ILUT of the matrix (set up once per step and kept for the
+// corrections), numbered as in bench_sparc.cpp.
+void BM_FpmStep(benchmark::State& state) {
+  const double spacing = static_cast<double>(state.range(0)) * 1e-4;
+  fpm::FpmSettings settings;
+  static const char* const kinds[] = {"lu", "bicgstab", "bicgstab-ilut", "gmres-amg", "gmres-ilu", "gmres-ilut"};
+  settings.linear_solver = kinds[state.range(1)];
+  settings.linear_tolerance = state.range(1) >= 3 ? 1e-8 : 1e-10;  // as in bench_sparc.cpp
+  const auto material = make_material("hostun");
+  const cloud::PointCloud initial = bench::sample(spacing);
+  const scenario::BoundaryConditions bc = bench::conditions();
+  fpm::Fpm scheme(*material, settings);
+  double t_search = 0, t_stencils = 0, t_assembly = 0, t_solve = 0, t_setup = 0, solves = 0, linear = 0, neighbours = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    cloud::PointCloud c = initial;
+    state.ResumeTiming();
+    const bench::Discretised d = bench::discretise(c);
+    t_search += d.search_seconds;
+    t_stencils += d.stencil_seconds;
+    neighbours = d.neighbours;
+    scenario::StepReport report;
+    try {
+      report = scheme.step(c, d.ops, bc, 0.1);
+    } catch (const scenario::StepFailure& e) {
+      state.SkipWithError(e.what());
+      break;
+    }
+    t_assembly += seconds_of(report, "assembly");
+    t_solve += seconds_of(report, "linear solve") + seconds_of(report, "corrections");
+    t_setup += seconds_of(report, "preconditioner setup");
+    solves += report.iterations;
+    linear += report.linear_iterations;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["points"] = static_cast<double>(initial.size());
+  state.counters["neighbours"] = neighbours;
+  state.counters["search_s"] = t_search / n;
+  state.counters["stencils_s"] = t_stencils / n;
+  state.counters["assembly_s"] = t_assembly / n;
+  state.counters["solve_s"] = t_solve / n;
+  state.counters["amg_setup_s"] = t_setup / n;
+  state.counters["solves"] = solves / n;
+  state.counters["linear_its"] = linear / n;
+  state.counters["peak_rss_MiB"] = bench::peak_rss_mib();
+}
+BENCHMARK(BM_FpmStep)->ArgsProduct({{95, 44, 20}, {0, 3, 4, 5}})->Unit(benchmark::kMillisecond)->Iterations(1);
+
+}  // namespace

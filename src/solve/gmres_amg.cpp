@@ -1,0 +1,317 @@
+// "gmres-amg", "gmres-ilu", "gmres-ilut": restarted GMRES on an operator, right-preconditioned by one
+// V-cycle of hypre's BoomerAMG or one application of hypre's incomplete LU, built from a (compact)
+// matrix. Right preconditioning keeps GMRES's residual that of the original system, so the tolerance
+// means the same as for the other solvers.
+#include <HYPRE.h>
+#include <HYPRE_parcsr_ls.h>
+#include <HYPRE_utilities.h>
+#include <mpi.h>
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <mutex>
+#include <numeric>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "solve/linear_solver.hpp"
+
+namespace mfsoil::solve {
+namespace {
+
+// hypre needs MPI (Debian builds it with OpenMPI) and its own initialisation, once per process: done
+// here on first use, so that programs and tests that never use AMG do not pay for it and run without
+// mpirun (one rank, MPI's singleton start). MPI is finalised at exit only if it was started here.
+void start_hypre() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    int started = 0;
+    MPI_Initialized(&started);
+    if (!started) {
+      MPI_Init(nullptr, nullptr);
+      std::atexit([] {
+        int finalised = 0;
+        MPI_Finalized(&finalised);
+        if (finalised) return;
+        HYPRE_Finalize();
+        MPI_Finalize();
+      });
+    }
+    HYPRE_Init();
+  });
+}
+
+bool mpi_running() {
+  int finalised = 0;
+  MPI_Finalized(&finalised);
+  return !finalised;
+}
+
+// The preconditioners of hypre that GMRES can use: one V-cycle of BoomerAMG, or one application of
+// hypre's (global, on one rank) incomplete LU.
+enum class Preconditioner { amg, ilu };
+
+class GmresAmg final : public LinearSolver {
+ public:
+  GmresAmg(Preconditioner kind, std::string name, double tolerance, int max_iterations,
+           const PreconditionerOptions& amg)
+      : kind_(kind), name_(std::move(name)), tolerance_(tolerance), max_iterations_(max_iterations), options_(amg) {
+    start_hypre();
+  }
+  ~GmresAmg() override { release(); }
+  GmresAmg(const GmresAmg&) = delete;
+  GmresAmg& operator=(const GmresAmg&) = delete;
+
+  std::string_view name() const override { return name_; }
+  bool matrix_free() const override { return true; }
+
+  SolveReport solve(const SparseMatrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x,
+                    const SparseMatrix* preconditioner) override {
+    const LinearOperator op = [&a](const Eigen::VectorXd& in, Eigen::VectorXd& out) { out.noalias() = a * in; };
+    return solve_operator(op, b, x, preconditioner != nullptr ? *preconditioner : a, false);
+  }
+
+  SolveReport solve_operator(const LinearOperator& a, const Eigen::VectorXd& b, Eigen::VectorXd& x,
+                             const SparseMatrix& preconditioner, bool reuse_preconditioner) override {
+    SolveReport report;
+    if (!reuse_preconditioner || !ready_ || size_ != preconditioner.rows()) {
+      const auto start = std::chrono::steady_clock::now();
+      const bool ok = setup(preconditioner, report.message);
+      report.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (!ok) return report;
+    }
+    if (x.size() != b.size()) x = Eigen::VectorXd::Zero(b.size());
+    gmres(a, b, x, report);
+    return report;
+  }
+
+ private:
+  bool setup(const SparseMatrix& p, std::string& message) {
+    release();
+    if (p.rows() != p.cols()) {
+      message = "the AMG preconditioner's matrix is not square";
+      return false;
+    }
+    size_ = static_cast<int>(p.rows());
+    // Rows whose diagonal is negative (traction conditions, FPM's pressure rows) are turned over: AMG's
+    // strength of connection and its smoothers assume a positive diagonal; the sign changes neither the
+    // solution nor the residual's norm.
+    sign_ = Eigen::VectorXd::Ones(size_);
+    for (int i = 0; i < size_; ++i)
+      if (p.coeff(i, i) < 0.0) sign_[i] = -1.0;
+    const Eigen::SparseMatrix<double, Eigen::RowMajor, int> rows = sign_.asDiagonal() * p;
+    std::vector<HYPRE_Int> row_index(static_cast<std::size_t>(size_)), counts(static_cast<std::size_t>(size_));
+    std::iota(row_index.begin(), row_index.end(), 0);
+    for (int i = 0; i < size_; ++i) counts[static_cast<std::size_t>(i)] = rows.outerIndexPtr()[i + 1] - rows.outerIndexPtr()[i];
+    const MPI_Comm comm = MPI_COMM_SELF;
+    HYPRE_IJMatrixCreate(comm, 0, size_ - 1, 0, size_ - 1, &matrix_);
+    HYPRE_IJMatrixSetObjectType(matrix_, HYPRE_PARCSR);
+    HYPRE_IJMatrixSetRowSizes(matrix_, counts.data());
+    HYPRE_IJMatrixInitialize(matrix_);
+    HYPRE_IJMatrixSetValues(matrix_, size_, counts.data(), row_index.data(), rows.innerIndexPtr(), rows.valuePtr());
+    HYPRE_IJMatrixAssemble(matrix_);
+    HYPRE_IJMatrixGetObject(matrix_, reinterpret_cast<void**>(&parcsr_));
+    for (HYPRE_IJVector* v : {&rhs_, &sol_}) {
+      HYPRE_IJVectorCreate(comm, 0, size_ - 1, v);
+      HYPRE_IJVectorSetObjectType(*v, HYPRE_PARCSR);
+      HYPRE_IJVectorInitialize(*v);
+      HYPRE_IJVectorAssemble(*v);
+    }
+    HYPRE_IJVectorGetObject(rhs_, reinterpret_cast<void**>(&par_rhs_));
+    HYPRE_IJVectorGetObject(sol_, reinterpret_cast<void**>(&par_sol_));
+    indices_ = std::move(row_index);
+    zeros_.assign(static_cast<std::size_t>(size_), 0.0);
+
+    if (kind_ == Preconditioner::ilu) {
+      HYPRE_ILUCreate(&amg_);
+      HYPRE_ILUSetType(amg_, options_.ilu_type);
+      HYPRE_ILUSetLevelOfFill(amg_, options_.ilu_level);
+      HYPRE_ILUSetDropThreshold(amg_, options_.ilu_drop);
+      HYPRE_ILUSetMaxIter(amg_, 1);
+      HYPRE_ILUSetTol(amg_, 0.0);
+      HYPRE_ILUSetLocalReordering(amg_, 1);  // reverse Cuthill-McKee: less fill, a better factor
+      const HYPRE_Int error = HYPRE_ILUSetup(amg_, parcsr_, par_rhs_, par_sol_);
+      if (error != 0) {
+        HYPRE_ClearAllErrors();
+        message = fmt::format("hypre's ILU setup failed (hypre error {})", error);
+        release();
+        return false;
+      }
+      ready_ = true;
+      return true;
+    }
+    HYPRE_BoomerAMGCreate(&amg_);
+    HYPRE_BoomerAMGSetPrintLevel(amg_, 0);
+    // A preconditioner: one V-cycle from a zero guess, a fixed linear operator, so plain (not flexible)
+    // GMRES applies.
+    HYPRE_BoomerAMGSetMaxIter(amg_, 1);
+    HYPRE_BoomerAMGSetTol(amg_, 0.0);
+    HYPRE_BoomerAMGSetStrongThreshold(amg_, options_.strong_threshold);
+    if (options_.unknowns_per_point > 1) {
+      HYPRE_BoomerAMGSetNumFunctions(amg_, options_.unknowns_per_point);
+      if (options_.nodal > 0) HYPRE_BoomerAMGSetNodal(amg_, options_.nodal);
+    }
+    if (options_.relax_type >= 0) HYPRE_BoomerAMGSetRelaxType(amg_, options_.relax_type);
+    if (options_.coarsen_type >= 0) HYPRE_BoomerAMGSetCoarsenType(amg_, options_.coarsen_type);
+    if (options_.interp_type >= 0) HYPRE_BoomerAMGSetInterpType(amg_, options_.interp_type);
+    if (options_.sweeps >= 0) HYPRE_BoomerAMGSetNumSweeps(amg_, options_.sweeps);
+    if (options_.smooth_type >= 0) {
+      HYPRE_BoomerAMGSetSmoothType(amg_, options_.smooth_type);
+      HYPRE_BoomerAMGSetSmoothNumLevels(amg_, options_.smooth_levels);
+      if (options_.smooth_type == 5) {
+        HYPRE_BoomerAMGSetILUType(amg_, options_.ilu_type);
+        HYPRE_BoomerAMGSetILULevel(amg_, options_.ilu_level);
+      }
+    }
+    const HYPRE_Int error = HYPRE_BoomerAMGSetup(amg_, parcsr_, par_rhs_, par_sol_);
+    if (error != 0) {
+      HYPRE_ClearAllErrors();
+      message = fmt::format("BoomerAMG setup failed (hypre error {})", error);
+      release();
+      return false;
+    }
+    ready_ = true;
+    return true;
+  }
+
+  // z = M^{-1} y: one V-cycle from zero on the turned-over rows.
+  void precondition(const Eigen::VectorXd& y, Eigen::VectorXd& z) {
+    turned_ = sign_.cwiseProduct(y);
+    // Values reach an assembled IJ vector only through a new Initialize ... Assemble.
+    for (auto [v, values] : {std::pair{rhs_, turned_.data()}, std::pair{sol_, zeros_.data()}}) {
+      HYPRE_IJVectorInitialize(v);
+      HYPRE_IJVectorSetValues(v, size_, indices_.data(), values);
+      HYPRE_IJVectorAssemble(v);
+    }
+    HYPRE_IJVectorGetObject(rhs_, reinterpret_cast<void**>(&par_rhs_));
+    HYPRE_IJVectorGetObject(sol_, reinterpret_cast<void**>(&par_sol_));
+    if (kind_ == Preconditioner::amg) HYPRE_BoomerAMGSolve(amg_, parcsr_, par_rhs_, par_sol_);
+    else HYPRE_ILUSolve(amg_, parcsr_, par_rhs_, par_sol_);
+    // A V-cycle that reports not reaching tolerance 0 in one iteration is the normal case here.
+    HYPRE_ClearAllErrors();
+    z.resize(size_);
+    HYPRE_IJVectorGetValues(sol_, size_, indices_.data(), z.data());
+  }
+
+  // GMRES(m) with Givens rotations (Saad, Iterative Methods, Alg. 6.9/6.11),
+  // right-preconditioned: A M^{-1} u = b, x = M^{-1} u.
+  void gmres(const LinearOperator& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, SolveReport& report) {
+    const Eigen::Index n = b.size();
+    const int m = std::max(1, options_.restart);
+    const double b_norm = b.norm();
+    if (b_norm == 0.0) {
+      x.setZero();
+      report.ok = true;
+      return;
+    }
+    const double target = tolerance_ * b_norm;
+    Eigen::VectorXd r(n), w(n), z(n);
+    a(x, w);
+    r = b - w;
+    double beta = r.norm();
+    Eigen::MatrixXd v(n, m + 1);
+    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(m + 1, m);
+    Eigen::VectorXd cs(m), sn(m), g(m + 1);
+    int iterations = 0;
+    while (std::isfinite(beta) && beta > target && iterations < max_iterations_) {
+      v.col(0) = r / beta;
+      g.setZero();
+      h.setZero();
+      g[0] = beta;
+      int k = 0;
+      while (k < m && iterations < max_iterations_) {
+        precondition(v.col(k), z);
+        a(z, w);
+        ++iterations;
+        // Classical Gram-Schmidt twice: as orthogonal as modified Gram-Schmidt's (more, when the
+        // preconditioner is far from A^{-1} and the Krylov basis nearly dependent), and two
+        // matrix-vector products instead of k + 1 dot products.
+        for (int pass = 0; pass < 2; ++pass) {
+          const Eigen::VectorXd c = v.leftCols(k + 1).transpose() * w;
+          w.noalias() -= v.leftCols(k + 1) * c;
+          h.col(k).head(k + 1) += c;
+        }
+        h(k + 1, k) = w.norm();
+        const bool breakdown = !(h(k + 1, k) > 1e-300);
+        if (!breakdown) v.col(k + 1) = w / h(k + 1, k);
+        for (int i = 0; i < k; ++i) {
+          const double t = cs[i] * h(i, k) + sn[i] * h(i + 1, k);
+          h(i + 1, k) = -sn[i] * h(i, k) + cs[i] * h(i + 1, k);
+          h(i, k) = t;
+        }
+        const double rho = std::hypot(h(k, k), h(k + 1, k));
+        cs[k] = rho > 0.0 ? h(k, k) / rho : 1.0;
+        sn[k] = rho > 0.0 ? h(k + 1, k) / rho : 0.0;
+        h(k, k) = rho;
+        h(k + 1, k) = 0.0;
+        g[k + 1] = -sn[k] * g[k];
+        g[k] = cs[k] * g[k];
+        ++k;
+        if (std::abs(g[k]) <= target || breakdown || !std::isfinite(g[k])) break;
+      }
+      const Eigen::VectorXd y = h.topLeftCorner(k, k).triangularView<Eigen::Upper>().solve(g.head(k));
+      precondition(v.leftCols(k) * y, z);
+      x += z;
+      a(x, w);
+      r = b - w;
+      const double previous = beta;
+      beta = r.norm();
+      // A whole cycle without progress: restarting again would repeat it.
+      if (!(beta < previous)) break;
+    }
+    report.iterations = iterations;
+    report.relative_residual = beta / b_norm;
+    report.ok = beta <= target && x.allFinite();
+    if (!report.ok) {
+      report.message = fmt::format("GMRES with AMG did not converge in {} iterations (relative residual {:.3g})",
+                                   iterations, report.relative_residual);
+    }
+  }
+
+  void release() {
+    if (!mpi_running()) return;
+    if (amg_ != nullptr) {
+      if (kind_ == Preconditioner::amg) HYPRE_BoomerAMGDestroy(amg_);
+      else HYPRE_ILUDestroy(amg_);
+    }
+    if (matrix_ != nullptr) HYPRE_IJMatrixDestroy(matrix_);
+    if (rhs_ != nullptr) HYPRE_IJVectorDestroy(rhs_);
+    if (sol_ != nullptr) HYPRE_IJVectorDestroy(sol_);
+    amg_ = nullptr;
+    matrix_ = nullptr;
+    rhs_ = sol_ = nullptr;
+    ready_ = false;
+  }
+
+  Preconditioner kind_;
+  std::string name_;
+  double tolerance_;
+  int max_iterations_;
+  PreconditionerOptions options_;
+  int size_ = 0;
+  bool ready_ = false;
+  HYPRE_IJMatrix matrix_ = nullptr;
+  HYPRE_ParCSRMatrix parcsr_ = nullptr;
+  HYPRE_IJVector rhs_ = nullptr, sol_ = nullptr;
+  HYPRE_ParVector par_rhs_ = nullptr, par_sol_ = nullptr;
+  HYPRE_Solver amg_ = nullptr;
+  std::vector<HYPRE_Int> indices_;
+  std::vector<double> zeros_;
+  Eigen::VectorXd sign_, turned_;
+};
+
+}  // namespace
+
+std::unique_ptr<LinearSolver> make_gmres_amg(double tolerance, int max_iterations, const PreconditionerOptions& amg) {
+  return std::make_unique<GmresAmg>(Preconditioner::amg, "gmres-amg", tolerance, max_iterations, amg);
+}
+std::unique_ptr<LinearSolver> make_gmres_ilu(std::string name, double tolerance, int max_iterations,
+                                             const PreconditionerOptions& options) {
+  return std::make_unique<GmresAmg>(Preconditioner::ilu, std::move(name), tolerance, max_iterations, options);
+}
+
+}  // namespace mfsoil::solve

@@ -1,0 +1,55 @@
+// A jittered cylinder in a general state (shear stresses, a velocity field with spin) with its gradient
+// stencils: the systems of SPARC and FPM on it have every kind of row (interior, plates, membrane, rim).
+#pragma once
+
+#include <random>
+#include <vector>
+
+#include "cloud/generators.hpp"
+#include "cloud/neighbour_search.hpp"
+#include "scenario/scheme.hpp"
+#include "wmls/stencil.hpp"
+
+namespace mfsoil::test_support {
+
+struct GeneralState {
+  cloud::PointCloud cloud;
+  scenario::Discretisation ops;
+  scenario::BoundaryConditions bc;
+};
+
+inline GeneralState general_state(double spacing, scenario::Plates plates, unsigned seed = 7) {
+  cloud::CylinderSpec spec;
+  spec.height = spec.diameter = 0.1;
+  spec.spacing = spacing;
+  spec.jitter = 0.2;
+  spec.smoothing_ratio = 2.2;
+  GeneralState s{cloud::make_cylinder(spec), {}, {}};
+  cloud::PointCloud& c = s.cloud;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    Tensor t;
+    t << -150 + 20 * u(rng), 10 * u(rng), 5 * u(rng), 0, -90 + 10 * u(rng), 8 * u(rng), 0, 0, -100 + 10 * u(rng);
+    t(1, 0) = t(0, 1);
+    t(2, 0) = t(0, 2);
+    t(2, 1) = t(1, 2);
+    c.stress[i] = t;
+    c.void_ratio[i] = 0.7;
+    c.density[i] = 1.6;
+    c.velocity[i] = Vector3(-1e-3 * c.position[i][0], 1e-4 * u(rng), 1e-4 * u(rng));
+  }
+  s.bc.plate_velocity = -1e-3;
+  s.bc.confining_pressure = 100;
+  s.bc.plates = plates;
+  s.bc.gravity = Vector3(-9.81, 0, 0);
+  wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
+                               {wmls::DifferentialOperator::first(0), wmls::DifferentialOperator::first(1),
+                                wmls::DifferentialOperator::first(2)});
+  cloud::NeighbourSearch search(c.position);
+  std::vector<double> h = c.smoothing_length;
+  s.ops.stencils = cloud::build_all_stencils(search, c.position, h, builder);
+  return s;
+}
+
+}  // namespace mfsoil::test_support

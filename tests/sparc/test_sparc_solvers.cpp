@@ -1,0 +1,63 @@
+// One SPARC step with the matrix-free Newton ("gmres-ilut": the exact Jacobian as an operator, GMRES
+// preconditioned by hypre's ILUT of the compact matrix) gives the velocities of the assembled Jacobian
+// and the sparse LU.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "../general_state.hpp"
+#include "material/material.hpp"
+#include "sparc/sparc.hpp"
+
+namespace {
+
+using namespace mfsoil;
+
+TEST(SparcSolvers, GmresIlutStepGivesTheVelocitiesOfLu) {
+  // The triaxial cylinder of the benchmarks, jittered, moving with the homogeneous field: a step that
+  // Newton solves from v^n (the general state of the Jacobian tests is not one the step can reach).
+  auto s = test_support::general_state(0.0167, scenario::Plates::smooth);
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+    s.cloud.stress[i] = -100.0 * Tensor::Identity();
+    s.cloud.void_ratio[i] = 0.67;
+    s.cloud.density[i] = 2.65 / 1.67;
+    const Vector3& x = s.cloud.position[i];
+    s.cloud.velocity[i] = Vector3(-1e-3 * x[0], 0.3e-3 * x[1], 0.3e-3 * x[2]);
+  }
+  s.bc.plate_velocity = -1e-4;
+  s.bc.gravity = Vector3::Zero();
+  const auto m = make_material("hostun");
+  auto run = [&](const char* kind, scenario::StepReport& report) {
+    sparc::SparcSettings settings;
+    settings.linear_solver = kind;
+    // Above the accuracy GMRES reaches with ILUT on this cloud (tests/solve/test_gmres_amg.cpp).
+    settings.linear_tolerance = 1e-8;
+    sparc::Sparc scheme(*m, settings);
+    cloud::PointCloud c = s.cloud;
+    report = scheme.step(c, s.ops, s.bc, 0.1);
+    return c;
+  };
+  scenario::StepReport lu_report, ilut_report;
+  const cloud::PointCloud lu = run("lu", lu_report);
+  const cloud::PointCloud amg = run("gmres-ilut", ilut_report);
+  double worst = 0, scale = 0, stress = 0;
+  for (std::size_t i = 0; i < lu.size(); ++i) {
+    worst = std::max(worst, (amg.velocity[i] - lu.velocity[i]).norm());
+    scale = std::max(scale, lu.velocity[i].norm());
+    stress = std::max(stress, (amg.stress[i] - lu.stress[i]).norm() / lu.stress[i].norm());
+  }
+  std::printf("%zu points: Newton %d / %d iterations (lu / gmres-ilut), %d linear iterations; largest velocity "
+              "difference %.2e of the largest velocity, stress %.2e\n",
+              lu.size(), lu_report.iterations, ilut_report.iterations, ilut_report.linear_iterations, worst / scale, stress);
+  // Both Newton runs stop at the same residual target (1e-9 of the stress scale) on the same root. An
+  // inexact linear solve (linear_tolerance = 1e-8 relative) changes a Newton step by that fraction of
+  // the correction, which the next iteration removes; it does not accumulate. What remains is the
+  // distance of two iterates inside the Newton target (measured: 3.4e-9 of the largest velocity); a
+  // wrong Jacobian action would give an O(1) difference or no convergence in 3 iterations.
+  EXPECT_LT(worst, 1e-6 * scale);
+  EXPECT_LT(stress, 1e-8);
+  // Quadratic convergence is kept: the matrix-free Newton takes the iterations of the exact one.
+  EXPECT_LE(ilut_report.iterations, lu_report.iterations + 1);
+}
+
+}  // namespace
