@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <utility>
@@ -94,6 +95,52 @@ inline TriaxialErrors triaxial_errors(const Csv& c, const Reference& ref) {
     worst.eps_v = std::max(worst.eps_v, std::abs(row[eps_v] - ref.at(ref.eps_v, 0, row[eps1])) / largest_eps_v);
   }
   return worst;
+}
+
+// The oedometer program of the shipped example (10 kPa, e0 = 0.8, to 400, 100 and 800 kPa) run by
+// `method` on a 27-point cloud with a slow plate at two strain increments, coarse and coarse / 2: the
+// explicit stress update errs at first order, most after a reversal, where the unloading branch is stiff
+// (a small strain offset is a large stress error). The bar: the worst sigma1 error over every step below
+// 0.5 % at the finer increment, and halving with the step (ratio within 15 % of 2).
+inline void expect_oedometer_at_first_order(const std::string& method, double coarse_increment) {
+  const Reference ref(element::oedometer_test(0.8, 10.0, 1.0,
+                                              {element::StressTarget{400}, element::StressTarget{100},
+                                               element::StressTarget{800}}));
+  const std::string cloud = "--set geometry.spacing=0.034 --set loading.plate_velocity=1e-4 --set output.field_interval=0";
+  const auto run = [&](double increment, const std::string& name) {
+    return oedometer_error(run_example(method, "oedometer.toml", method + "-oed-" + name,
+                                       cloud + " --set time.strain_increment=" + std::to_string(increment)),
+                           ref);
+  };
+  const double coarse = run(coarse_increment, "1"), fine = run(coarse_increment / 2, "2");
+  std::printf("%s oedometer: worst sigma1 error %.4f (%g per step), %.4f (%g), ratio %.3f\n", method.c_str(), coarse,
+              coarse_increment, fine, coarse_increment / 2, coarse / fine);
+  EXPECT_LT(fine, 0.005);
+  EXPECT_GT(coarse / fine, 1.7);
+  EXPECT_LT(coarse / fine, 2.3);
+}
+
+// The lubricated triaxial test (the shipped example on 100 points, slow plate) stays homogeneous, so a
+// method must follow the drained element test: q within 2 % at every step and eps_v within 2 % of its
+// largest magnitude (eps_v passes through zero for the dense sample, where a relative error means
+// nothing), up to eps1_max.
+struct TriaxialCase {
+  double e0, eps1_max, strain_increment;
+};
+inline void expect_drained_triaxial(const std::string& method, const TriaxialCase& tc) {
+  const Reference ref(element::triaxial_test(tc.e0, 100.0, tc.eps1_max + 0.001));
+  const Csv c = run_example(method, "triaxial.toml", method + "-tri-" + std::to_string(tc.e0),
+                            "--set geometry.spacing=0.025 --set loading.plate_velocity=1e-4 --set output.field_interval=0"
+                            " --set initial.e0=" + std::to_string(tc.e0) + " --set loading.eps1_max=" +
+                                std::to_string(tc.eps1_max) + " --set time.strain_increment=" +
+                                std::to_string(tc.strain_increment));
+  const auto worst = triaxial_errors(c, ref);
+  std::printf("%s triaxial e0 = %.2f to %.2f: worst q error %.4f, eps_v error %.4f of its largest\n", method.c_str(),
+              tc.e0, tc.eps1_max, worst.q, worst.eps_v);
+  ASSERT_FALSE(c.rows.empty());
+  ASSERT_NEAR(c.rows.back()[c.column("eps1")], tc.eps1_max, 1e-9);
+  EXPECT_LT(worst.q, 0.02);
+  EXPECT_LT(worst.eps_v, 0.02);
 }
 
 // A run that had to fail: exit 1, one line naming step 1 and containing `why`, no curves.csv that looks

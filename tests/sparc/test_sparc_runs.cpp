@@ -3,68 +3,26 @@
 // of docs/sparc.md), everything else as shipped.
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <cmath>
-#include <cstdio>
 #include <string>
-#include <vector>
 
 #include "../lab_reference.hpp"
-#include "element/element_test.hpp"
-#include "element/lab_tests.hpp"
-#include "material/material.hpp"
 
 namespace {
 
 using namespace mfsoil;
-using test::Csv;
-using test::oedometer_error;
-using test::run_example;
-using test::Reference;
-using test::scratch;
+using test::TriaxialCase;
 
-// Loading to 400 kPa, unloading to 100 kPa, reloading to 800 kPa from 10 kPa (e0 = 0.8). The explicit
-// stress update errs at first order in the strain increment, most after a reversal, where the
-// unloading branch is stiff (a small strain offset is a large stress error): 1e-5 per step gives
-// 0.50 %, 5e-6 gives 0.25 % (measured). The bar: 0.5 % at every step, and the error halving with the
-// step (within 15 %).
+// The bar of test::expect_oedometer_at_first_order. Measured: 0.50 % at 1e-5 per step, 0.25 % at 5e-6
+// (ratio 1.99).
 TEST(SparcRun, OedometerLoadingAndUnloadingFollowsTheElementTestAtFirstOrder) {
-  const Reference ref(element::oedometer_test(0.8, 10.0, 1.0,
-                                              {element::StressTarget{400}, element::StressTarget{100},
-                                               element::StressTarget{800}}));
-  const std::string cloud = "--set geometry.spacing=0.034 --set loading.plate_velocity=1e-4 --set output.field_interval=0";
-  const double coarse = oedometer_error(run_example("sparc", "oedometer.toml", "sparc-oed-1", cloud + " --set time.strain_increment=1e-5"), ref);
-  const double fine = oedometer_error(run_example("sparc", "oedometer.toml", "sparc-oed-2", cloud + " --set time.strain_increment=5e-6"), ref);
-  std::printf("oedometer: worst sigma1 error %.4f (1e-5 per step), %.4f (5e-6), ratio %.3f\n", coarse, fine, coarse / fine);
-  EXPECT_LT(fine, 0.005);
-  EXPECT_GT(coarse / fine, 1.7);
-  EXPECT_LT(coarse / fine, 2.3);
+  test::expect_oedometer_at_first_order("sparc", 1e-5);
 }
 
-struct TriaxialCase {
-  double e0, eps1_max, strain_increment;
-};
-
-// The lubricated triaxial test stays homogeneous, so SPARC must follow the drained element test: q
-// within 2 % at every step and eps_v within 2 % of its largest magnitude (eps_v passes through zero for
-// the dense sample, where a relative error means nothing), dense to the peak (eps1 = 0.04) and loose to
-// eps1 = 0.1. Measured: q 0.61 % and 1.44 %, eps_v 0.2 % and 0.13 %, largest at the first step.
+// Dense to the peak (eps1 = 0.04) and loose to eps1 = 0.1 (test::expect_drained_triaxial). Measured:
+// q 0.61 % and 1.44 %, eps_v 0.2 % and 0.13 %, largest at the first step.
 class SparcTriaxialRun : public ::testing::TestWithParam<TriaxialCase> {};
 
-TEST_P(SparcTriaxialRun, FollowsTheDrainedElementTest) {
-  const auto [e0, eps1_max, increment] = GetParam();
-  const Reference ref(element::triaxial_test(e0, 100.0, eps1_max + 0.001));
-  const Csv c = run_example("sparc", "triaxial.toml", "sparc-tri-" + std::to_string(e0),
-                            "--set geometry.spacing=0.025 --set loading.plate_velocity=1e-4 --set output.field_interval=0"
-                            " --set initial.e0=" + std::to_string(e0) + " --set loading.eps1_max=" +
-                                std::to_string(eps1_max) + " --set time.strain_increment=" + std::to_string(increment));
-  const auto worst = test::triaxial_errors(c, ref);
-  std::printf("triaxial e0 = %.2f to %.2f: worst q error %.4f, eps_v error %.4f of its largest\n", e0, eps1_max,
-              worst.q, worst.eps_v);
-  ASSERT_NEAR(c.rows.back()[c.column("eps1")], eps1_max, 1e-9);
-  EXPECT_LT(worst.q, 0.02);
-  EXPECT_LT(worst.eps_v, 0.02);
-}
+TEST_P(SparcTriaxialRun, FollowsTheDrainedElementTest) { test::expect_drained_triaxial("sparc", GetParam()); }
 
 INSTANTIATE_TEST_SUITE_P(DenseAndLoose, SparcTriaxialRun,
                          ::testing::Values(TriaxialCase{0.67, 0.04, 1e-4}, TriaxialCase{0.9, 0.1, 2e-4}),
@@ -73,7 +31,7 @@ INSTANTIATE_TEST_SUITE_P(DenseAndLoose, SparcTriaxialRun,
 // A Newton solve that cannot converge (one iteration allowed) stops the run cleanly: exit 1, a message
 // naming the step, the curves so far marked incomplete, no NaN anywhere.
 TEST(SparcRun, ANewtonSolveThatFailsStopsCleanly) {
-  const auto dir = scratch("sparc-fail");
+  const auto dir = test::scratch("sparc-fail");
   const auto r = test::mfsoil("run " + std::string(MFSOIL_SOURCE_DIR) +
                                   "/examples/triaxial.toml --method sparc --quiet --out " + (dir / "out").string() +
                                   " --set geometry.spacing=0.025 --set sparc.max_iterations=1"
