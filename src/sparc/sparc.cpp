@@ -141,7 +141,8 @@ class Step {
   solve::SparseMatrix jacobian(const Iterate& it, bool compact = false) const {
     if (compact && second_derivatives_.empty()) build_second_derivatives();
     std::vector<Eigen::Triplet<double, int>> entries;
-    entries.reserve(offsets_[n_] * 9 * 8);
+    // The compact rows touch the point's own neighbours, the exact ones about 8 times as many.
+    entries.reserve(offsets_[n_] * 9 * (compact ? 1 : 8));
     scenario::BlockRow<Tensor> row(n_);  // d(vector residual at i)/dv_k, before projection on the directions
     std::vector<std::size_t> kinematic_rows;
     for (std::size_t i = 0; i < n_; ++i) {

@@ -247,6 +247,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadRun{"bad_material", "[time]", "[material]\nc3 = 2\n[time]", "", "test.toml:12: key 'material.c3' = 2"},
         BadRun{"bad_degree", "[output]", "[wmls]\ndegree = 2.5\n[output]", "", "key 'wmls.degree' = 2.5: must be a whole number"},
         BadRun{"dt_and_increment", "[time]", "[time]\ndt = 0.1", "", "give either dt or strain_increment"},
+        BadRun{"bad_linear_solver", "", "", "--set sparc.linear_solver=amg",
+               "key 'sparc.linear_solver' = \"amg\": must be \"lu\", \"bicgstab\", \"bicgstab-ilut\", \"gmres-amg\", "
+               "\"gmres-ilu\" or \"gmres-ilut\""},
         BadRun{"set_out_of_range", "", "", "--set geometry.spacing=-1",
                "--set geometry.spacing=-1: key 'geometry.spacing' = -1: must be > 0"},
         BadRun{"set_unknown_key", "", "", "--set geometry.spacng=0.01", "--set geometry.spacng=0.01: unknown key 'geometry.spacng'"},
