@@ -267,7 +267,7 @@ class GmresAmg final : public LinearSolver {
     report.relative_residual = beta / b_norm;
     report.ok = beta <= target && x.allFinite();
     if (!report.ok) {
-      report.message = fmt::format("GMRES with AMG did not converge in {} iterations (relative residual {:.3g})",
+      report.message = fmt::format("{} did not converge in {} iterations (relative residual {:.3g})", name_,
                                    iterations, report.relative_residual);
     }
   }

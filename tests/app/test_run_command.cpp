@@ -247,7 +247,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadRun{"bad_material", "[time]", "[material]\nc3 = 2\n[time]", "", "test.toml:12: key 'material.c3' = 2"},
         BadRun{"bad_degree", "[output]", "[wmls]\ndegree = 2.5\n[output]", "", "key 'wmls.degree' = 2.5: must be a whole number"},
         BadRun{"dt_and_increment", "[time]", "[time]\ndt = 0.1", "", "give either dt or strain_increment"},
-        BadRun{"bad_linear_solver", "", "", "--set sparc.linear_solver=amg",
+        BadRun{"bad_linear_solver", "", "", "--method sparc --set sparc.linear_solver=amg",
                "key 'sparc.linear_solver' = \"amg\": must be \"lu\", \"bicgstab\", \"bicgstab-ilut\", \"gmres-amg\", "
                "\"gmres-ilu\" or \"gmres-ilut\""},
         BadRun{"set_out_of_range", "", "", "--set geometry.spacing=-1",
