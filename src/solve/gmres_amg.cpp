@@ -6,6 +6,9 @@
 #include <HYPRE_parcsr_ls.h>
 #include <HYPRE_utilities.h>
 #include <mpi.h>
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#endif
 
 #include <fmt/format.h>
 
@@ -26,9 +29,24 @@ namespace {
 // hypre needs MPI (Debian builds it with OpenMPI) and its own initialisation, once per process: done
 // here on first use, so that programs and tests that never use AMG do not pay for it and run without
 // mpirun (one rank, MPI's singleton start). MPI is finalised at exit only if it was started here.
+//
+// Under AddressSanitizer the allocations of MPI_Init and MPI_Finalize are hidden from LeakSanitizer:
+// OpenMPI keeps them until exit by design, and many come from its plug-ins, which MPI_Finalize unloads
+// before the leak check, so that no suppression by library name can match them (scripts/lsan.supp
+// covers the rest).
+#if defined(__SANITIZE_ADDRESS__)
+struct HiddenFromLeakCheck {
+  HiddenFromLeakCheck() { __lsan_disable(); }
+  ~HiddenFromLeakCheck() { __lsan_enable(); }
+};
+#else
+struct HiddenFromLeakCheck {};
+#endif
+
 void start_hypre() {
   static std::once_flag once;
   std::call_once(once, [] {
+    [[maybe_unused]] const HiddenFromLeakCheck hidden;
     int started = 0;
     MPI_Initialized(&started);
     if (!started) {
@@ -37,6 +55,7 @@ void start_hypre() {
         int finalised = 0;
         MPI_Finalized(&finalised);
         if (finalised) return;
+        [[maybe_unused]] const HiddenFromLeakCheck hidden_at_exit;
         HYPRE_Finalize();
         MPI_Finalize();
       });
