@@ -33,8 +33,10 @@ struct SparcSettings {
   // Backtracking line search: the Newton step is halved until the residual norm falls (Armijo, 1e-4),
   // at most this many times; a step still not accepted ends the step with StepFailure.
   int max_halvings = 10;
-  // solve::make_linear_solver: "lu", "bicgstab", "bicgstab-ilut" or "gmres-amg"; the last gets the exact
-  // Jacobian as an operator (never assembled) and BoomerAMG of the compact matrix as preconditioner.
+  // One of solve::linear_solver_kinds(): "lu" (default), "bicgstab", "bicgstab-ilut", or a "gmres-*"
+  // kind, which gets the exact Jacobian as an operator (never assembled) and hypre's BoomerAMG, ILU(0)
+  // or ILUT of the compact matrix as preconditioner ("gmres-ilu" is the one that converges at 1e4-1e5
+  // points: docs/benchmarks.md).
   std::string linear_solver = "lu";
   double linear_tolerance = 1e-10;   // relative residual target of an iterative linear solver
 };
