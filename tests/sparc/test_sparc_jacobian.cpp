@@ -11,8 +11,6 @@
 #include <cstdio>
 #include <random>
 
-#include "cloud/generators.hpp"
-#include "cloud/neighbour_search.hpp"
 #include "../general_state.hpp"
 #include "sparc/sparc.hpp"
 
@@ -28,40 +26,15 @@ struct Case {
 class SparcJacobian : public ::testing::TestWithParam<Case> {};
 
 TEST_P(SparcJacobian, AgreesWithCentralFiniteDifferences) {
-  cloud::CylinderSpec spec;
-  spec.height = spec.diameter = 0.1;
-  spec.spacing = 0.025;
-  spec.jitter = 0.2;
-  spec.smoothing_ratio = 2.2;
-  cloud::PointCloud c = cloud::make_cylinder(spec);
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    Tensor t;
-    t << -150 + 20 * u(rng), 10 * u(rng), 5 * u(rng), 0, -90 + 10 * u(rng), 8 * u(rng), 0, 0, -100 + 10 * u(rng);
-    t(1, 0) = t(0, 1);
-    t(2, 0) = t(0, 2);
-    t(2, 1) = t(1, 2);
-    c.stress[i] = t;
-    c.void_ratio[i] = 0.7;
-    c.density[i] = 1.6;
-    c.velocity[i] = Vector3(-1e-3 * c.position[i][0], 1e-4 * u(rng), 1e-4 * u(rng));
-  }
+  const auto s = test_support::general_state(0.025, GetParam().plates);
+  const cloud::PointCloud& c = s.cloud;
+  const scenario::Discretisation& ops = s.ops;
+  const scenario::BoundaryConditions& bc = s.bc;
   const auto m = make_material("hostun");
   sparc::SparcSettings settings;
   settings.jaumann = GetParam().jaumann;
-  scenario::BoundaryConditions bc;
-  bc.plate_velocity = -1e-3;
-  bc.confining_pressure = 100;
-  bc.plates = GetParam().plates;
-  bc.gravity = Vector3(-9.81, 0, 0);
-  wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
-                               {wmls::DifferentialOperator::first(0), wmls::DifferentialOperator::first(1),
-                                wmls::DifferentialOperator::first(2)});
-  cloud::NeighbourSearch search(c.position);
-  scenario::Discretisation ops;
-  std::vector<double> h = c.smoothing_length;
-  ops.stencils = cloud::build_all_stencils(search, c.position, h, builder);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
   const double dt = 0.5;
 
   Eigen::VectorXd v(3 * static_cast<Eigen::Index>(c.size()));
