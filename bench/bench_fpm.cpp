@@ -12,20 +12,14 @@ namespace {
 
 using namespace mfsoil;
 
-double seconds_of(const scenario::StepReport& r, const char* key) {
-  const auto it = r.seconds.find(key);
-  return it == r.seconds.end() ? 0.0 : it->second;
-}
-
 // range(0): spacing in 0.1 mm; range(1): 0 = one sparse LU per step (reused by the corrections),
 // 3, 4, 5 = GMRES with BoomerAMG, ILU(0), ILUT of the matrix (set up once per step and kept for the
 // corrections), numbered as in bench_sparc.cpp.
 void BM_FpmStep(benchmark::State& state) {
   const double spacing = static_cast<double>(state.range(0)) * 1e-4;
   fpm::FpmSettings settings;
-  static const char* const kinds[] = {"lu", "bicgstab", "bicgstab-ilut", "gmres-amg", "gmres-ilu", "gmres-ilut"};
-  settings.linear_solver = kinds[state.range(1)];
-  settings.linear_tolerance = state.range(1) >= 3 ? 1e-8 : 1e-10;  // as in bench_sparc.cpp
+  settings.linear_solver = bench::solver_kind(state.range(1));
+  settings.linear_tolerance = bench::solver_tolerance(state.range(1));
   const auto material = make_material("hostun");
   const cloud::PointCloud initial = bench::sample(spacing);
   const scenario::BoundaryConditions bc = bench::conditions();
@@ -46,9 +40,9 @@ void BM_FpmStep(benchmark::State& state) {
       state.SkipWithError(e.what());
       break;
     }
-    t_assembly += seconds_of(report, "assembly");
-    t_solve += seconds_of(report, "linear solve") + seconds_of(report, "corrections");
-    t_setup += seconds_of(report, "preconditioner setup");
+    t_assembly += bench::seconds_of(report, "assembly");
+    t_solve += bench::seconds_of(report, "linear solve") + bench::seconds_of(report, "corrections");
+    t_setup += bench::seconds_of(report, "preconditioner setup");
     solves += report.iterations;
     linear += report.linear_iterations;
   }

@@ -15,11 +15,6 @@ namespace {
 
 using namespace mfsoil;
 
-double seconds_of(const scenario::StepReport& r, const char* key) {
-  const auto it = r.seconds.find(key);
-  return it == r.seconds.end() ? 0.0 : it->second;
-}
-
 // range(0): spacing in units of 0.1 mm; range(1): linear solver, 0 = sparse LU of the assembled
 // Jacobian, 1 = BiCGSTAB with the sparse LU of the compact preconditioner, 2 = BiCGSTAB with its
 // incomplete LU, 3 = GMRES on the matrix-free Jacobian with BoomerAMG of the compact matrix, 4 = the same
@@ -27,11 +22,8 @@ double seconds_of(const scenario::StepReport& r, const char* key) {
 void BM_SparcStep(benchmark::State& state) {
   const double spacing = static_cast<double>(state.range(0)) * 1e-4;
   sparc::SparcSettings settings;
-  static const char* const kinds[] = {"lu", "bicgstab", "bicgstab-ilut", "gmres-amg", "gmres-ilu", "gmres-ilut"};
-  settings.linear_solver = kinds[state.range(1)];
-  // GMRES with these preconditioners stalls near 1e-10 (docs/benchmarks.md); Newton's own target is
-  // unchanged, an inexact solve only costs it iterations, which the figures show.
-  settings.linear_tolerance = state.range(1) >= 3 ? 1e-8 : 1e-10;
+  settings.linear_solver = bench::solver_kind(state.range(1));
+  settings.linear_tolerance = bench::solver_tolerance(state.range(1));
   const auto material = make_material("hostun");
   const cloud::PointCloud initial = bench::sample(spacing);
   const scenario::BoundaryConditions bc = bench::conditions();
@@ -53,10 +45,10 @@ void BM_SparcStep(benchmark::State& state) {
       state.SkipWithError(e.what());
       break;
     }
-    t_assembly += seconds_of(report, "assembly");
-    t_solve += seconds_of(report, "linear solve");
-    t_setup += seconds_of(report, "preconditioner setup");
-    t_residual += seconds_of(report, "residual");
+    t_assembly += bench::seconds_of(report, "assembly");
+    t_solve += bench::seconds_of(report, "linear solve");
+    t_setup += bench::seconds_of(report, "preconditioner setup");
+    t_residual += bench::seconds_of(report, "residual");
     newton += report.iterations;
     linear += report.linear_iterations;
   }

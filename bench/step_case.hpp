@@ -7,11 +7,13 @@
 
 #include <chrono>
 #include <cstddef>
+#include <string>
 #include <vector>
 
 #include "cloud/generators.hpp"
 #include "cloud/neighbour_search.hpp"
 #include "scenario/scheme.hpp"
+#include "solve/linear_solver.hpp"
 #include "wmls/stencil.hpp"
 
 namespace mfsoil::bench {
@@ -40,6 +42,19 @@ inline scenario::BoundaryConditions conditions() {
   bc.confining_pressure = 100.0;
   return bc;
 }
+
+// A part's time from a step's report, 0 where the scheme did not report it.
+inline double seconds_of(const scenario::StepReport& r, const char* key) {
+  const auto it = r.seconds.find(key);
+  return it == r.seconds.end() ? 0.0 : it->second;
+}
+
+// The benchmarks' solver argument: the index into solve::linear_solver_kinds() ("lu", "bicgstab",
+// "bicgstab-ilut", "gmres-amg", "gmres-ilu", "gmres-ilut"), and the linear tolerance used with it:
+// GMRES with these preconditioners stalls near 1e-10 (docs/benchmarks.md); Newton's own target is
+// unchanged, an inexact solve only costs it iterations, which the figures show.
+inline const std::string& solver_kind(long index) { return solve::linear_solver_kinds().at(static_cast<std::size_t>(index)); }
+inline double solver_tolerance(long index) { return index >= 3 ? 1e-8 : 1e-10; }
 
 inline double seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -236,13 +236,8 @@ class Step {
   // v^n with the prescribed components of v^{n+1}, eps = 0: the iterative solvers' start.
   Eigen::VectorXd initial_guess() const {
     Eigen::VectorXd x = Eigen::VectorXd::Zero(4 * static_cast<Eigen::Index>(n_));
-    for (std::size_t i = 0; i < n_; ++i) {
-      Vector3 vi = cloud_.velocity[i];
-      const PointConditions& pc = conditions_[i];
-      for (std::size_t m = 0; m < static_cast<std::size_t>(pc.kinematic); ++m)
-        vi += (pc.velocity[m] - pc.direction[m].dot(vi)) * pc.direction[m];
-      x.segment<3>(4 * static_cast<Eigen::Index>(i)) = vi;
-    }
+    for (std::size_t i = 0; i < n_; ++i)
+      x.segment<3>(4 * static_cast<Eigen::Index>(i)) = scenario::with_prescribed_velocity(cloud_.velocity[i], conditions_[i]);
     return x;
   }
 

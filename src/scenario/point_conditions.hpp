@@ -34,4 +34,12 @@ struct PointConditions {
 // under sigma_c; at other edges they take the traction of the governing surface (docs/cloud.md).
 PointConditions point_conditions(const cloud::PointCloud& cloud, std::size_t i, const BoundaryConditions& bc);
 
+// v with its prescribed components (direction[m] . v = velocity[m], m < kinematic) imposed and the free
+// ones kept: the start of both schemes' solves from v^n.
+inline Vector3 with_prescribed_velocity(Vector3 v, const PointConditions& pc) {
+  for (std::size_t m = 0; m < static_cast<std::size_t>(pc.kinematic); ++m)
+    v += (pc.velocity[m] - pc.direction[m].dot(v)) * pc.direction[m];
+  return v;
+}
+
 }  // namespace mfsoil::scenario
