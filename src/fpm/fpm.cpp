@@ -226,12 +226,8 @@ class Step {
     return worst;
   }
 
-  // The stress scale of the convergence test: max(|T|/sqrt 3, sigma_c, 1 kPa), as SPARC's.
-  double stress_scale() const {
-    double scale = std::max(1.0, bc_.confining_pressure);
-    for (const Tensor& t : cloud_.stress) scale = std::max(scale, t.norm() / std::sqrt(3.0));
-    return scale;
-  }
+  // The stress scale of the convergence test (scenario::stress_scale), the same as SPARC's.
+  double stress_scale() const { return scenario::stress_scale(cloud_, bc_); }
 
   // v^n with the prescribed components of v^{n+1}, eps = 0: the iterative solvers' start.
   Eigen::VectorXd initial_guess() const {

@@ -5,7 +5,9 @@
 // "which condition wins at edges and corners" rule of docs/cloud.md, so FPM and SPARC cannot disagree.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 
 #include "cloud/point_cloud.hpp"
 #include "scenario/scheme.hpp"
@@ -33,6 +35,13 @@ struct PointConditions {
 // directions are in the plate's plane and take the membrane condition: the rim may expand radially
 // under sigma_c; at other edges they take the traction of the governing surface (docs/cloud.md).
 PointConditions point_conditions(const cloud::PointCloud& cloud, std::size_t i, const BoundaryConditions& bc);
+
+// The scale of the schemes' residual tolerances, kPa: max(|T|/sqrt 3 over the cloud, sigma_c, 1 kPa).
+inline double stress_scale(const cloud::PointCloud& cloud, const BoundaryConditions& bc) {
+  double scale = std::max(1.0, bc.confining_pressure);
+  for (const Tensor& t : cloud.stress) scale = std::max(scale, t.norm() / std::sqrt(3.0));
+  return scale;
+}
 
 // v with its prescribed components (direction[m] . v = velocity[m], m < kinematic) imposed and the free
 // ones kept: the start of both schemes' solves from v^n.

@@ -63,8 +63,7 @@ class Step {
     for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
     offsets_.assign(n_ + 1, 0);
     for (std::size_t i = 0; i < n_; ++i) offsets_[i + 1] = offsets_[i] + ops.stencils[i].neighbours.size();
-    stress_scale_ = std::max(1.0, bc.confining_pressure);
-    for (const Tensor& t : cloud.stress) stress_scale_ = std::max(stress_scale_, t.norm() / std::sqrt(3.0));
+    stress_scale_ = scenario::stress_scale(cloud, bc);
     // Prescribed components are rows d . v = value, scaled like the diagonal of the equations
     // (rho h / dt + dt E / h, with E the material's stiffness under isotropic compression) so that
     // pivoting treats both alike. From the state only, not from v: the residual stays a fixed function.
