@@ -67,6 +67,9 @@ std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Mat
                                                     [](double x) { return x >= 0 && x <= 1000 && x == std::floor(x); },
                                                     "must be a whole number in [0, 1000]"));
       s.tolerance = t.number("tolerance", s.tolerance, [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
+      s.max_newton_iterations = static_cast<int>(t.number("max_newton_iterations", s.max_newton_iterations,
+                                                          [](double x) { return x >= 0 && x <= 1000 && x == std::floor(x); },
+                                                          "must be a whole number in [0, 1000]"));
       s.linear_solver = t.string("linear_solver", s.linear_solver);
       check_linear_solver(t, s.linear_solver);
       s.linear_tolerance = t.number("linear_tolerance", s.linear_tolerance,

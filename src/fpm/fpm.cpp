@@ -7,11 +7,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <utility>
 #include <vector>
 
 #include "scenario/kinematics.hpp"
+#include "solve/gmres.hpp"
 #include "scenario/point_conditions.hpp"
 
 namespace mfsoil::fpm {
@@ -411,6 +413,161 @@ class Step {
   double kinematic_scale_ = 1.0;
 };
 
+// The corrections after the first solve (docs/fpm.md): iterates x of the step's equations R(x) = 0
+// with the law's stress of (5.11), each needing solves with the step's linear operator A. First the
+// defect correction A dx = -R(x), Anderson-mixed; where that stalls (A, with isotropic moduli, misses
+// the law's anisotropic tangent, e.g. past the peak and beside rough plates), Newton's method from the
+// best iterate, with A as the preconditioner of its Krylov solves.
+class Corrections {
+ public:
+  using Solve = std::function<void(const Eigen::VectorXd& rhs, Eigen::VectorXd& out)>;  // out = A^{-1} rhs
+
+  Corrections(const Step& step, Solve solve, double target, Eigen::VectorXd x)
+      : step_(step), solve_(std::move(solve)), target_(target), x_(std::move(x)) {
+    worst_ = step_.residual(x_, state_, r_, &worst_point_);
+  }
+
+  bool converged() const { return worst_ <= target_; }
+  const Eigen::VectorXd& x() const { return x_; }
+  const Step::State& state() const { return state_; }
+  double worst() const { return worst_; }
+  wmls::PointIndex worst_point() const { return worst_point_; }
+  // Why the last phase stopped short of the target, for the step's error.
+  const std::string& failure() const { return failure_; }
+
+  // At most `max` defect corrections, Anderson-mixed over the last 6 (a small least-squares problem per
+  // correction, which turns the linear convergence of the plain correction into that of a Krylov
+  // method); where the mixed step does not reduce |R|, the plain correction is halved until it does (at
+  // most 10 times). If no halving does, the full correction is taken once; a second time in a row stops.
+  void defect_corrections(int max) {
+    constexpr int kDepth = 6;
+    std::vector<Eigen::VectorXd> xs, fs;  // history of iterates and their corrections
+    bool nonmonotone = false;  // the last correction was taken without reducing |R|
+    for (int k = 0; k < max && !converged(); ++k) {
+      Eigen::VectorXd f;
+      solve_(-r_, f);
+      const double norm0 = r_.norm();
+      bool accepted = false;
+      if (!xs.empty()) {
+        const auto m = static_cast<Eigen::Index>(xs.size());
+        Eigen::MatrixXd df(x_.size(), m), dxx(x_.size(), m);
+        for (Eigen::Index j = 0; j < m; ++j) {
+          df.col(j) = f - fs[static_cast<std::size_t>(j)];
+          dxx.col(j) = x_ - xs[static_cast<std::size_t>(j)];
+        }
+        const Eigen::VectorXd gamma = df.colPivHouseholderQr().solve(f);
+        accepted = gamma.allFinite() && try_candidate(x_ + f - (dxx + df) * gamma, norm0);
+      }
+      const Eigen::VectorXd x_old = x_;
+      if (!accepted) {
+        xs.clear();
+        fs.clear();
+        double alpha = 1.0;
+        for (int halving = 0; !try_candidate(x_ + alpha * f, norm0); ++halving) {
+          if (halving == 10) {
+            if (nonmonotone || !try_candidate(x_ + f, std::numeric_limits<double>::infinity())) {
+              failure_ = fmt::format("FPM: correction {} does not reduce the residual (largest {:.3g} kPa at point {})",
+                                     k + 1, worst_, worst_point_);
+              return;
+            }
+            nonmonotone = true;
+            break;
+          }
+          alpha *= 0.5;
+        }
+        if (r_.norm() < norm0) nonmonotone = false;
+      }
+      xs.push_back(x_old);
+      fs.push_back(f);
+      if (static_cast<int>(xs.size()) > kDepth) {
+        xs.erase(xs.begin());
+        fs.erase(fs.begin());
+      }
+    }
+    if (!converged()) failure_ = fmt::format("FPM: the corrections did not converge in {} solves", max);
+  }
+
+  // Newton's method from the best iterate, at most `max` steps: J dx = -R by GMRES to a relative
+  // residual of 1e-3 (an inexact Newton step: the line search and the next step absorb the rest),
+  // right-preconditioned by A, with J w = (R(x + delta w) - R(x)) / delta (a forward difference:
+  // R is smooth in v away from D = 0, and delta = 1e-7 |v| / |w| in the velocities balances truncation
+  // and rounding); then |R| is reduced by backtracking (Armijo, at most 10 halvings).
+  void newton_krylov(int max) {
+    constexpr double kForcing = 1e-3;
+    const std::string stalled = failure_;
+    Step::State probe;
+    Eigen::VectorXd probe_r;
+    for (int k = 0; k < max && !converged(); ++k) {
+      const double scale = velocity_norm(x_);
+      const solve::LinearOperator jacobian = [&](const Eigen::VectorXd& w, Eigen::VectorXd& y) {
+        const double wn = velocity_norm(w);
+        if (!(wn > 0.0)) {
+          y = Eigen::VectorXd::Zero(w.size());
+          return;
+        }
+        const double delta = 1e-7 * std::max(scale, std::numeric_limits<double>::min()) / wn;
+        step_.residual(x_ + delta * w, probe, probe_r, nullptr);
+        y = (probe_r - r_) / delta;
+      };
+      const solve::LinearOperator precondition = [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) { solve_(y, z); };
+      Eigen::VectorXd dx = Eigen::VectorXd::Zero(x_.size());
+      const solve::SolveReport krylov =
+          solve::gmres(jacobian, precondition, -r_, dx, {.tolerance = kForcing, .max_iterations = 200, .restart = 200},
+                       "FPM's Newton-Krylov solve");
+      const double norm0 = r_.norm();
+      double alpha = 1.0;
+      for (int halving = 0; !try_candidate(x_ + alpha * dx, (1.0 - 1e-4 * alpha) * norm0); ++halving) {
+        if (halving == 10) {
+          failure_ = fmt::format("{}; then Newton step {} does not reduce the residual (largest {:.3g} kPa at point {}, "
+                                 "GMRES {} iterations to {:.2g})", stalled, k + 1, worst_, worst_point_,
+                                 krylov.iterations, krylov.relative_residual);
+          return;
+        }
+        alpha *= 0.5;
+      }
+    }
+    if (!converged()) {
+      failure_ = fmt::format("{}; then Newton did not converge in {} steps (largest residual {:.3g} kPa at point {}, "
+                             "target {:.3g} kPa)", stalled, max, worst_, worst_point_, target_);
+    }
+  }
+
+ private:
+  static double velocity_norm(const Eigen::VectorXd& x) {
+    double sum = 0.0;
+    for (Eigen::Index i = 0; i < x.size(); ++i)
+      if (i % 4 != 3) sum += x[i] * x[i];
+    return std::sqrt(sum);
+  }
+
+  // Takes the candidate if its residual norm is below `bound` (and its state acceptable).
+  bool try_candidate(const Eigen::VectorXd& candidate, double bound) {
+    wmls::PointIndex point = -1;
+    double worst = 0.0;
+    try {
+      worst = step_.residual(candidate, trial_state_, trial_r_, &point);
+    } catch (const scenario::StepFailure&) {
+      return false;
+    }
+    if (!(trial_r_.norm() < bound)) return false;
+    x_ = candidate;
+    std::swap(state_, trial_state_);
+    std::swap(r_, trial_r_);
+    worst_ = worst;
+    worst_point_ = point;
+    return true;
+  }
+
+  const Step& step_;
+  Solve solve_;
+  double target_;
+  Eigen::VectorXd x_, r_, trial_r_;
+  Step::State state_, trial_state_;
+  double worst_ = 0.0;
+  wmls::PointIndex worst_point_ = -1;
+  std::string failure_;
+};
+
 }  // namespace
 
 FpmSystem step_system(const Material& material, const FpmSettings& settings, const cloud::PointCloud& cloud,
@@ -502,90 +659,26 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   // sample. Corrections with the same linear operator (a defect correction: A dx = -R(v)) remove it
   // until the step's equations hold with the law's stress (docs/fpm.md); max_corrections = 0 is the
   // paper's single solve.
-  Step::State state;
-  Eigen::VectorXd r;
-  wmls::PointIndex worst_point = -1;
-  const double target = settings_.tolerance * step.stress_scale();
-  double worst = step.residual(x, state, r, &worst_point);
-  report.seconds["linear solve"] = seconds_since(start);
-  // Anderson mixing of the last few corrections (a small least-squares problem per correction) turns the
-  // linear convergence of the plain defect correction into that of a Krylov method; where its step
-  // does not reduce the residual norm, the plain correction is halved until it does.
-  constexpr int kDepth = 6;
-  std::vector<Eigen::VectorXd> xs, fs;  // history of iterates and their corrections
-  Step::State trial_state;
-  Eigen::VectorXd trial_r;
-  auto try_candidate = [&](const Eigen::VectorXd& candidate, double norm0) {
-    wmls::PointIndex trial_point = -1;
-    double trial_worst = 0.0;
-    try {
-      trial_worst = step.residual(candidate, trial_state, trial_r, &trial_point);
-    } catch (const scenario::StepFailure&) {
-      return false;
-    }
-    if (!(trial_r.norm() < norm0)) return false;
-    x = candidate;
-    std::swap(state, trial_state);
-    std::swap(r, trial_r);
-    worst = trial_worst;
-    worst_point = trial_point;
-    return true;
-  };
-  bool nonmonotone = false;  // the last correction was taken without reducing |R|
-  for (int k = 0; k < settings_.max_corrections && !(worst <= target); ++k) {
-    start = clock::now();
-    Eigen::VectorXd f = Eigen::VectorXd::Zero(x.size());
-    const solve::SolveReport corrected = solve(-r, f);
+  const Corrections::Solve apply_inverse = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
+    out = Eigen::VectorXd::Zero(rhs.size());
+    const solve::SolveReport corrected = solve(rhs, out);
     if (!corrected.ok) throw scenario::StepFailure(-1, "FPM: a correction solve: " + corrected.message);
     ++report.iterations;
     report.linear_iterations += corrected.iterations;
-    const double norm0 = r.norm();
-    bool accepted = false;
-    if (!xs.empty()) {
-      const auto m = static_cast<Eigen::Index>(xs.size());
-      Eigen::MatrixXd df(x.size(), m), dxx(x.size(), m);
-      for (Eigen::Index j = 0; j < m; ++j) {
-        df.col(j) = f - fs[static_cast<std::size_t>(j)];
-        dxx.col(j) = x - xs[static_cast<std::size_t>(j)];
-      }
-      const Eigen::VectorXd gamma = df.colPivHouseholderQr().solve(f);
-      accepted = gamma.allFinite() && try_candidate(x + f - (dxx + df) * gamma, norm0);
-    }
-    const Eigen::VectorXd x_old = x;
-    if (!accepted) {
-      xs.clear();
-      fs.clear();
-      double alpha = 1.0;
-      for (int halving = 0; !try_candidate(x + alpha * f, norm0); ++halving) {
-        if (halving == 10) {
-          // No halving reduces |R| (the law's Jacobian jumps where a point's stretching turns, and A
-          // misses that): take the full correction all the same, once in a row, and let the next
-          // corrections (or max_corrections) decide.
-          if (nonmonotone || !try_candidate(x + f, std::numeric_limits<double>::infinity())) {
-            throw scenario::StepFailure(worst_point, fmt::format("FPM: correction {} does not reduce the residual "
-                                                                 "(largest {:.3g} kPa at point {})", k + 1, worst, worst_point));
-          }
-          nonmonotone = true;
-          break;
-        }
-        alpha *= 0.5;
-      }
-      if (r.norm() < norm0) nonmonotone = false;
-    }
-    xs.push_back(x_old);
-    fs.push_back(f);
-    if (static_cast<int>(xs.size()) > kDepth) {
-      xs.erase(xs.begin());
-      fs.erase(fs.begin());
-    }
-    report.seconds["corrections"] += seconds_since(start);
+  };
+  Corrections corrections(step, apply_inverse, settings_.tolerance * step.stress_scale(), std::move(x));
+  report.seconds["linear solve"] = seconds_since(start);
+  start = clock::now();
+  if (settings_.max_corrections > 0) {
+    corrections.defect_corrections(settings_.max_corrections);
+    if (!corrections.converged() && settings_.max_newton_iterations > 0)
+      corrections.newton_krylov(settings_.max_newton_iterations);
+    if (!corrections.converged()) throw scenario::StepFailure(corrections.worst_point(), corrections.failure());
   }
-  if (settings_.max_corrections > 0 && !(worst <= target)) {
-    throw scenario::StepFailure(worst_point, fmt::format("FPM: the corrections did not converge in {} solves (largest "
-                                                         "residual {:.3g} kPa at point {}, target {:.3g} kPa)",
-                                                         report.iterations, worst, worst_point, target));
-  }
-  report.residual = worst;
+  report.seconds["corrections"] = seconds_since(start);
+  const Step::State& state = corrections.state();
+  x = corrections.x();
+  report.residual = corrections.worst();
   refactor_ = report.iterations > settings_.refactor_after;
 
   start = clock::now();

@@ -16,8 +16,9 @@
 // with D, W from grad v^{n+1} on the gradient stencils of configuration n. The moduli come from the
 // checking deformations of (5.13) and (5.15) built from the stretching of the previous step, bounded
 // below by the law's tangent. After the first solve, corrections with the same matrix (Anderson-mixed
-// defect correction) make the equations hold with the law's stress of (5.11): the single solve of the
-// paper is unstable in the quasi-static regime (measured, docs/fpm.md).
+// defect correction, and where it stalls Newton-Krylov preconditioned by it) make the equations hold
+// with the law's stress of (5.11): the single solve of the paper is unstable in the quasi-static regime
+// (measured, docs/fpm.md).
 #pragma once
 
 #include <Eigen/SparseLU>
@@ -53,9 +54,17 @@ struct FpmSettings {
   // Defect corrections after the first solve (A dx = -R(v) with the step's linear operator A) until
   // every equation holds with the law's stress of (5.11) to tolerance x max(|T|/sqrt 3, sigma_c, 1 kPa);
   // a step that needs more fails. 0: the paper's single solve, unstable in the quasi-static regime
-  // (docs/fpm.md). 1e-8: 2e-6 kPa at 200 kPa, far below any physical effect.
+  // (docs/fpm.md). 1e-9, as SPARC's Newton: 2e-7 kPa at 200 kPa. Not 1e-8: past the peak between rough
+  // plates the discrete problem is nearly singular and amplifies what the corrections leave (273 points,
+  // q at eps1 = 0.05: 501.46 kPa with 1e-8, 505.92 with 1e-9 and 1e-10, SPARC 506.69; docs/fpm.md).
   int max_corrections = 100;
-  double tolerance = 1e-8;
+  double tolerance = 1e-9;
+  // Where the defect corrections stall (A, with isotropic moduli, misses the law's anisotropic tangent:
+  // past the peak, beside rough plates), at most this many Newton steps from the best iterate: the
+  // exact Jacobian of the step's equations applied by finite differences, GMRES preconditioned by A,
+  // a backtracking line search (docs/fpm.md). 30: on the shipped rough-plate case (273 points) 3-8 were
+  // needed. 0: the defect corrections alone.
+  int max_newton_iterations = 30;
   // solve::make_linear_solver: "lu", "bicgstab", "bicgstab-ilut" or "gmres-amg" (BoomerAMG of A itself,
   // set up once per step and kept for the corrections)
   std::string linear_solver = "lu";

@@ -1,7 +1,6 @@
-// "gmres-amg", "gmres-ilu", "gmres-ilut": restarted GMRES on an operator, right-preconditioned by one
-// V-cycle of hypre's BoomerAMG or one application of hypre's incomplete LU, built from a (compact)
-// matrix. Right preconditioning keeps GMRES's residual that of the original system, so the tolerance
-// means the same as for the other solvers.
+// "gmres-amg", "gmres-ilu", "gmres-ilut": restarted GMRES (solve/gmres.hpp) on an operator,
+// right-preconditioned by one V-cycle of hypre's BoomerAMG or one application of hypre's incomplete LU,
+// built from a (compact) matrix.
 #include <HYPRE.h>
 #include <HYPRE_parcsr_ls.h>
 #include <HYPRE_utilities.h>
@@ -21,6 +20,7 @@
 #include <utility>
 #include <vector>
 
+#include "solve/gmres.hpp"
 #include "solve/linear_solver.hpp"
 
 namespace mfsoil::solve {
@@ -103,9 +103,10 @@ class GmresAmg final : public LinearSolver {
       report.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (!ok) return report;
     }
-    if (x.size() != b.size()) x = Eigen::VectorXd::Zero(b.size());
-    gmres(a, b, x, report);
-    return report;
+    const LinearOperator m = [this](const Eigen::VectorXd& y, Eigen::VectorXd& z) { precondition(y, z); };
+    SolveReport solved = gmres(a, m, b, x, {tolerance_, max_iterations_, options_.restart}, name_);
+    solved.setup_seconds = report.setup_seconds;
+    return solved;
   }
 
  private:
@@ -214,81 +215,6 @@ class GmresAmg final : public LinearSolver {
     HYPRE_ClearAllErrors();
     z.resize(size_);
     HYPRE_IJVectorGetValues(sol_, size_, indices_.data(), z.data());
-  }
-
-  // GMRES(m) with Givens rotations (Saad, Iterative Methods, Alg. 6.9/6.11),
-  // right-preconditioned: A M^{-1} u = b, x = M^{-1} u.
-  void gmres(const LinearOperator& a, const Eigen::VectorXd& b, Eigen::VectorXd& x, SolveReport& report) {
-    const Eigen::Index n = b.size();
-    const int m = std::max(1, options_.restart);
-    const double b_norm = b.norm();
-    if (b_norm == 0.0) {
-      x.setZero();
-      report.ok = true;
-      return;
-    }
-    const double target = tolerance_ * b_norm;
-    Eigen::VectorXd r(n), w(n), z(n);
-    a(x, w);
-    r = b - w;
-    double beta = r.norm();
-    Eigen::MatrixXd v(n, m + 1);
-    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(m + 1, m);
-    Eigen::VectorXd cs(m), sn(m), g(m + 1);
-    int iterations = 0;
-    while (std::isfinite(beta) && beta > target && iterations < max_iterations_) {
-      v.col(0) = r / beta;
-      g.setZero();
-      h.setZero();
-      g[0] = beta;
-      int k = 0;
-      while (k < m && iterations < max_iterations_) {
-        precondition(v.col(k), z);
-        a(z, w);
-        ++iterations;
-        // Classical Gram-Schmidt twice: as orthogonal as modified Gram-Schmidt's (more, when the
-        // preconditioner is far from A^{-1} and the Krylov basis nearly dependent), and two
-        // matrix-vector products instead of k + 1 dot products.
-        for (int pass = 0; pass < 2; ++pass) {
-          const Eigen::VectorXd c = v.leftCols(k + 1).transpose() * w;
-          w.noalias() -= v.leftCols(k + 1) * c;
-          h.col(k).head(k + 1) += c;
-        }
-        h(k + 1, k) = w.norm();
-        const bool breakdown = !(h(k + 1, k) > 1e-300);
-        if (!breakdown) v.col(k + 1) = w / h(k + 1, k);
-        for (int i = 0; i < k; ++i) {
-          const double t = cs[i] * h(i, k) + sn[i] * h(i + 1, k);
-          h(i + 1, k) = -sn[i] * h(i, k) + cs[i] * h(i + 1, k);
-          h(i, k) = t;
-        }
-        const double rho = std::hypot(h(k, k), h(k + 1, k));
-        cs[k] = rho > 0.0 ? h(k, k) / rho : 1.0;
-        sn[k] = rho > 0.0 ? h(k + 1, k) / rho : 0.0;
-        h(k, k) = rho;
-        h(k + 1, k) = 0.0;
-        g[k + 1] = -sn[k] * g[k];
-        g[k] = cs[k] * g[k];
-        ++k;
-        if (std::abs(g[k]) <= target || breakdown || !std::isfinite(g[k])) break;
-      }
-      const Eigen::VectorXd y = h.topLeftCorner(k, k).triangularView<Eigen::Upper>().solve(g.head(k));
-      precondition(v.leftCols(k) * y, z);
-      x += z;
-      a(x, w);
-      r = b - w;
-      const double previous = beta;
-      beta = r.norm();
-      // A whole cycle without progress: restarting again would repeat it.
-      if (!(beta < previous)) break;
-    }
-    report.iterations = iterations;
-    report.relative_residual = beta / b_norm;
-    report.ok = beta <= target && x.allFinite();
-    if (!report.ok) {
-      report.message = fmt::format("{} did not converge in {} iterations (relative residual {:.3g})", name_,
-                                   iterations, report.relative_residual);
-    }
   }
 
   void release() {

@@ -36,7 +36,8 @@ TEST(FpmRun, CorrectionsThatDoNotConvergeStopCleanly) {
   const auto dir = test::scratch("fpm-fail");
   const auto r = test::mfsoil("run " + std::string(MFSOIL_SOURCE_DIR) +
                                   "/examples/triaxial.toml --method fpm --quiet --out " + (dir / "out").string() +
-                                  " --set geometry.spacing=0.025 --set fpm.max_corrections=1 --set fpm.tolerance=1e-14",
+                                  " --set geometry.spacing=0.025 --set fpm.max_corrections=1 --set fpm.max_newton_iterations=1 "
+                                  "--set fpm.tolerance=1e-14",
                               dir);
   test::expect_clean_failure(r, dir / "out", "FPM: the corrections did not converge");
 }

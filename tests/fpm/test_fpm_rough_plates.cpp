@@ -1,0 +1,54 @@
+// FPM against SPARC between rough end plates without the Jaumann terms, where the paper finds the two
+// "almost exactly the same" (Sect. 6.3), on the shipped example's cloud (273 points, dense). Both solve
+// the same momentum balance with the law's stress; they differ in H at e^{n+1} (FPM's (5.11)) against
+// e^n (SPARC), a first-order difference in the time step, measured at 0.1 % of q. The run stops at
+// eps1 = 0.025, past the step where FPM's defect corrections alone stall (step 79, eps1 = 0.0198), so
+// that the Newton-Krylov corrections are needed; the comparison to eps1 = 0.05, with and without the
+// Jaumann terms, is in docs/fpm.md (scripts/compare-rough-plates).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "../lab_reference.hpp"
+
+namespace {
+
+using namespace mfsoil;
+
+const std::string kRough =
+    "--set loading.plates=rough --set jaumann=false --set loading.eps1_max=0.025 --set loading.plate_velocity=1e-4 "
+    "--set time.strain_increment=2.5e-4 --set output.field_interval=0";
+
+TEST(FpmRoughPlates, FollowsSparcWithoutJaumannTerms) {
+  const test::Csv fpm = test::run_example("fpm", "triaxial.toml", "fpm-rough", kRough);
+  const test::Csv sparc = test::run_example("sparc", "triaxial.toml", "sparc-rough", kRough);
+  ASSERT_EQ(fpm.rows.size(), sparc.rows.size());
+  ASSERT_FALSE(fpm.rows.empty());
+  ASSERT_NEAR(fpm.rows.back()[fpm.column("eps1")], 0.025, 1e-9);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < fpm.rows.size(); ++k) {
+    ASSERT_NEAR(fpm.rows[k][fpm.column("eps1")], sparc.rows[k][sparc.column("eps1")], 1e-12);
+    const double qs = sparc.rows[k][sparc.column("q")];
+    if (qs > 10.0) worst = std::max(worst, std::abs(fpm.rows[k][fpm.column("q")] / qs - 1.0));
+  }
+  std::printf("rough plates, 273 points, no Jaumann terms, to eps1 = 0.025: FPM's q within %.4f of SPARC's\n", worst);
+  // Measured 7e-4 (largest at the end); the bar is 2 %, and the methods' first-order difference
+  // in the time step leaves far less.
+  EXPECT_LT(worst, 0.005);
+}
+
+// Without Newton's method the defect corrections stall on the same run: what the test above guards.
+TEST(FpmRoughPlates, TheDefectCorrectionsAloneStall) {
+  const auto dir = test::scratch("fpm-rough-defect");
+  const auto r = test::mfsoil("run " + std::string(MFSOIL_SOURCE_DIR) + "/examples/triaxial.toml --method fpm --quiet --out " +
+                                  (dir / "out").string() + " " + kRough + " --set fpm.max_newton_iterations=0 "
+                                  "--set time.max_step_halvings=0",
+                              dir);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("does not reduce the residual"), std::string::npos) << r.err;
+}
+
+}  // namespace
