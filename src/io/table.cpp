@@ -3,7 +3,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include "io/atomic_file.hpp"
@@ -47,6 +50,44 @@ void write_csv(const Table& table, const std::filesystem::path& path) {
     out << line << '\n';
   }
   file.commit();
+}
+
+Table read_csv(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument(fmt::format("cannot read '{}'", path.string()));
+  auto fields = [](const std::string& line) {
+    std::vector<std::string> out;
+    std::stringstream ss(line);
+    std::string f;
+    while (std::getline(ss, f, ',')) out.push_back(f);
+    return out;
+  };
+  std::string line;
+  if (!std::getline(in, line) || line.empty())
+    throw std::invalid_argument(fmt::format("'{}': no header line", path.string()));
+  Table table(fields(line));
+  std::vector<double> values;
+  for (int number = 2; std::getline(in, line); ++number) {
+    if (line.empty()) continue;
+    const auto row = fields(line);
+    if (row.size() != table.names().size()) {
+      throw std::invalid_argument(fmt::format("'{}' line {}: {} values for {} columns", path.string(), number,
+                                              row.size(), table.names().size()));
+    }
+    values.clear();
+    for (std::size_t c = 0; c < row.size(); ++c) {
+      double v = 0.0;
+      const char* end = row[c].data() + row[c].size();
+      const auto [ptr, ec] = std::from_chars(row[c].data(), end, v);
+      if (ec != std::errc() || ptr != end) {
+        throw std::invalid_argument(fmt::format("'{}' line {}, column '{}': '{}' is not a number", path.string(), number,
+                                                table.names()[c], row[c]));
+      }
+      values.push_back(v);
+    }
+    table.add_row(values);
+  }
+  return table;
 }
 
 }  // namespace mfsoil::io

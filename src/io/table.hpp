@@ -26,4 +26,8 @@ class Table {
 // value is refused (std::runtime_error naming the column and row): results never carry NaN silently.
 void write_csv(const Table& table, const std::filesystem::path& path);
 
+// Reads such a file back (e.g. a run's curves.csv). Throws std::invalid_argument naming the file and the
+// line of an unreadable or missing file, a row of the wrong length or a field that is not a number.
+Table read_csv(const std::filesystem::path& path);
+
 }  // namespace mfsoil::io
