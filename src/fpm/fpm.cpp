@@ -422,8 +422,9 @@ class Corrections {
  public:
   using Solve = std::function<void(const Eigen::VectorXd& rhs, Eigen::VectorXd& out)>;  // out = A^{-1} rhs
 
-  Corrections(const Step& step, Solve solve, double target, Eigen::VectorXd x)
-      : step_(step), solve_(std::move(solve)), target_(target), x_(std::move(x)) {
+  // krylov: the GMRES of the Newton steps (its tolerance is the forcing term).
+  Corrections(const Step& step, Solve solve, double target, Eigen::VectorXd x, solve::GmresSettings krylov)
+      : step_(step), solve_(std::move(solve)), target_(target), x_(std::move(x)), krylov_(krylov) {
     worst_ = step_.residual(x_, state_, r_, &worst_point_);
   }
 
@@ -432,6 +433,8 @@ class Corrections {
   const Step::State& state() const { return state_; }
   double worst() const { return worst_; }
   wmls::PointIndex worst_point() const { return worst_point_; }
+  int newton_steps() const { return newton_steps_; }
+  int krylov_iterations() const { return krylov_iterations_; }
   // Why the last phase stopped short of the target, for the step's error.
   const std::string& failure() const { return failure_; }
 
@@ -488,13 +491,12 @@ class Corrections {
   }
 
   // Newton's method from the best iterate, at most `max` steps: J dx = -R by GMRES to a relative
-  // residual of 1e-3 (an inexact Newton step: the line search and the next step absorb the rest),
-  // right-preconditioned by A, with J w = (R(x + delta w) - R(x)) / delta (a forward difference:
+  // residual of krylov.tolerance (1e-3: an inexact Newton step, the line search and the next step absorb
+  // the rest), right-preconditioned by `solve` (A's LU, or an incomplete factorisation of A), with J w = (R(x + delta w) - R(x)) / delta (a forward difference:
   // R is smooth in v away from D = 0, and delta = 1e-7 |v| / |w| in the velocities balances truncation
   // and rounding); then |R| is reduced by backtracking (Armijo, at most 10 halvings).
   void newton_krylov(int max) {
-    constexpr double kForcing = 1e-3;
-    const std::string stalled = failure_;
+    const std::string stalled = failure_.empty() ? std::string("FPM:") : failure_ + "; then";
     Step::State probe;
     Eigen::VectorXd probe_r;
     for (int k = 0; k < max && !converged(); ++k) {
@@ -511,14 +513,14 @@ class Corrections {
       };
       const solve::LinearOperator precondition = [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) { solve_(y, z); };
       Eigen::VectorXd dx = Eigen::VectorXd::Zero(x_.size());
-      const solve::SolveReport krylov =
-          solve::gmres(jacobian, precondition, -r_, dx, {.tolerance = kForcing, .max_iterations = 200, .restart = 200},
-                       "FPM's Newton-Krylov solve");
+      const solve::SolveReport krylov = solve::gmres(jacobian, precondition, -r_, dx, krylov_, "FPM's Newton-Krylov solve");
+      ++newton_steps_;
+      krylov_iterations_ += krylov.iterations;
       const double norm0 = r_.norm();
       double alpha = 1.0;
       for (int halving = 0; !try_candidate(x_ + alpha * dx, (1.0 - 1e-4 * alpha) * norm0); ++halving) {
         if (halving == 10) {
-          failure_ = fmt::format("{}; then Newton step {} does not reduce the residual (largest {:.3g} kPa at point {}, "
+          failure_ = fmt::format("{} Newton step {} does not reduce the residual (largest {:.3g} kPa at point {}, "
                                  "GMRES {} iterations to {:.2g})", stalled, k + 1, worst_, worst_point_,
                                  krylov.iterations, krylov.relative_residual);
           return;
@@ -527,7 +529,7 @@ class Corrections {
       }
     }
     if (!converged()) {
-      failure_ = fmt::format("{}; then Newton did not converge in {} steps (largest residual {:.3g} kPa at point {}, "
+      failure_ = fmt::format("{} Newton did not converge in {} steps (largest residual {:.3g} kPa at point {}, "
                              "target {:.3g} kPa)", stalled, max, worst_, worst_point_, target_);
     }
   }
@@ -562,6 +564,8 @@ class Corrections {
   Solve solve_;
   double target_;
   Eigen::VectorXd x_, r_, trial_r_;
+  solve::GmresSettings krylov_;
+  int newton_steps_ = 0, krylov_iterations_ = 0;
   Step::State state_, trial_state_;
   double worst_ = 0.0;
   wmls::PointIndex worst_point_ = -1;
@@ -586,6 +590,10 @@ Fpm::Fpm(const Material& material, FpmSettings settings)
   if (!(settings_.dt_virt_factor >= 0.0)) throw std::invalid_argument("FPM: dt_virt_factor must be >= 0");
   if (!(settings_.moduli_floor > 0.0 && settings_.moduli_floor < 1.0))
     throw std::invalid_argument("FPM: moduli_floor must lie in (0, 1)");
+  if (solver_->matrix_free() && (settings_.max_corrections == 0 || settings_.max_newton_iterations == 0)) {
+    throw std::invalid_argument(fmt::format("FPM: linear_solver '{}' works through the Newton-Krylov corrections: "
+                                            "max_corrections and max_newton_iterations must be > 0", settings_.linear_solver));
+  }
 }
 
 scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
@@ -611,46 +619,58 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   start = clock::now();
   Eigen::VectorXd x = step.initial_guess();
   // "lu": the factors of A are reused by every correction (the corrections are the same operator with
-  // new right-hand sides) and, with refactor_after, by the next steps; the iterative kinds go through
-  // solve::LinearSolver, and the AMG one gets A Q (Step::rotation) and keeps its setup for the
-  // corrections.
+  // new right-hand sides) and, with refactor_after, by the next steps. "bicgstab*": each solve through
+  // solve::LinearSolver. The gmres-* kinds, for clouds beyond the LU: their preconditioner of A Q
+  // (Step::rotation: a positive diagonal in every row) serves as the preconditioner of the Newton-Krylov
+  // corrections straight from v^n, with no solve of A itself (no iterative solver converges on A at
+  // 1e4 points, docs/benchmarks.md, and the corrections reach the same fixed point whatever
+  // approximation of A they use).
   const bool matrix_free = solver_->matrix_free();
+  Corrections::Solve apply_inverse;
+  solve::GmresSettings krylov{.tolerance = 1e-3, .max_iterations = 200, .restart = 200};
   solve::SparseMatrix q, aq;
   if (matrix_free) {
     q = step.rotation();
     aq = a * q;
-  }
-  bool prepared = false;
-  auto solve = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
-    if (matrix_free) {
-      const solve::LinearOperator op = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) { y.noalias() = aq * u; };
-      Eigen::VectorXd u = q.transpose() * out;
-      const solve::SolveReport rep = solver_->solve_operator(op, rhs, u, aq, prepared);
-      prepared = true;
-      report.seconds["preconditioner setup"] += rep.setup_seconds;
+    const solve::SolveReport set = solver_->setup_preconditioner(aq);
+    report.seconds["preconditioner setup"] = set.setup_seconds;
+    if (!set.ok) throw scenario::StepFailure(-1, "FPM: " + set.message);
+    apply_inverse = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
+      Eigen::VectorXd u;
+      solver_->apply_preconditioner(rhs, u);
       out.noalias() = q * u;
+    };
+    krylov = {.tolerance = 1e-3, .max_iterations = 3000, .restart = 300};
+  } else {
+    auto solve = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
+      if (iterative) return solver_->solve(a, rhs, out, &a);
+      solve::SolveReport rep;
+      out = lu_->solve(rhs);
+      rep.ok = lu_->info() == Eigen::Success && out.allFinite();
+      if (!rep.ok) rep.message = "the sparse LU solve failed";
       return rep;
+    };
+    if (!iterative && fresh) {
+      lu_ = std::make_unique<Eigen::SparseLU<solve::SparseMatrix, Eigen::COLAMDOrdering<int>>>();
+      lu_->analyzePattern(a);
+      lu_->factorize(a);
+      if (lu_->info() != Eigen::Success)
+        throw scenario::StepFailure(-1, "FPM: sparse LU factorisation failed: " + lu_->lastErrorMessage());
+      report.seconds["factorisation"] = seconds_since(start);
     }
-    if (iterative) return solver_->solve(a, rhs, out, &a);
-    solve::SolveReport rep;
-    out = lu_->solve(rhs);
-    rep.ok = lu_->info() == Eigen::Success && out.allFinite();
-    if (!rep.ok) rep.message = "the sparse LU solve failed";
-    return rep;
-  };
-  if (!iterative && fresh) {
-    lu_ = std::make_unique<Eigen::SparseLU<solve::SparseMatrix, Eigen::COLAMDOrdering<int>>>();
-    lu_->analyzePattern(a);
-    lu_->factorize(a);
-    if (lu_->info() != Eigen::Success)
-      throw scenario::StepFailure(-1, "FPM: sparse LU factorisation failed: " + lu_->lastErrorMessage());
-    report.seconds["factorisation"] = seconds_since(start);
-  }
-  if (fresh || iterative) {
-    const solve::SolveReport solved = solve(b, x);
-    if (!solved.ok) throw scenario::StepFailure(-1, "FPM: the velocity-pressure system: " + solved.message);
-    report.iterations = 1;
-    report.linear_iterations = solved.iterations;
+    if (fresh || iterative) {
+      const solve::SolveReport solved = solve(b, x);
+      if (!solved.ok) throw scenario::StepFailure(-1, "FPM: the velocity-pressure system: " + solved.message);
+      report.iterations = 1;
+      report.linear_iterations = solved.iterations;
+    }
+    apply_inverse = [&, solve](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
+      out = Eigen::VectorXd::Zero(rhs.size());
+      const solve::SolveReport corrected = solve(rhs, out);
+      if (!corrected.ok) throw scenario::StepFailure(-1, "FPM: a correction solve: " + corrected.message);
+      ++report.iterations;
+      report.linear_iterations += corrected.iterations;
+    };
   }
 
   // The stress of (5.11) is the law's, not the linearised one that the solve balanced: the difference
@@ -659,21 +679,18 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   // sample. Corrections with the same linear operator (a defect correction: A dx = -R(v)) remove it
   // until the step's equations hold with the law's stress (docs/fpm.md); max_corrections = 0 is the
   // paper's single solve.
-  const Corrections::Solve apply_inverse = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
-    out = Eigen::VectorXd::Zero(rhs.size());
-    const solve::SolveReport corrected = solve(rhs, out);
-    if (!corrected.ok) throw scenario::StepFailure(-1, "FPM: a correction solve: " + corrected.message);
-    ++report.iterations;
-    report.linear_iterations += corrected.iterations;
-  };
-  Corrections corrections(step, apply_inverse, settings_.tolerance * step.stress_scale(), std::move(x));
+  Corrections corrections(step, apply_inverse, settings_.tolerance * step.stress_scale(), std::move(x), krylov);
   report.seconds["linear solve"] = seconds_since(start);
   start = clock::now();
   if (settings_.max_corrections > 0) {
-    corrections.defect_corrections(settings_.max_corrections);
+    if (!matrix_free) corrections.defect_corrections(settings_.max_corrections);
     if (!corrections.converged() && settings_.max_newton_iterations > 0)
       corrections.newton_krylov(settings_.max_newton_iterations);
     if (!corrections.converged()) throw scenario::StepFailure(corrections.worst_point(), corrections.failure());
+  }
+  if (matrix_free) {
+    report.iterations = corrections.newton_steps();
+    report.linear_iterations = corrections.krylov_iterations();
   }
   report.seconds["corrections"] = seconds_since(start);
   const Step::State& state = corrections.state();

@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <mutex>
 #include <numeric>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -107,6 +108,18 @@ class GmresAmg final : public LinearSolver {
     SolveReport solved = gmres(a, m, b, x, {tolerance_, max_iterations_, options_.restart}, name_);
     solved.setup_seconds = report.setup_seconds;
     return solved;
+  }
+
+  SolveReport setup_preconditioner(const SparseMatrix& matrix) override {
+    SolveReport report;
+    const auto start = std::chrono::steady_clock::now();
+    report.ok = setup(matrix, report.message);
+    report.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return report;
+  }
+  void apply_preconditioner(const Eigen::VectorXd& y, Eigen::VectorXd& z) override {
+    if (!ready_) throw std::logic_error(name_ + ": apply_preconditioner before setup_preconditioner");
+    precondition(y, z);
   }
 
  private:

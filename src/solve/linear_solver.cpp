@@ -120,6 +120,16 @@ SolveReport LinearSolver::solve_operator(const LinearOperator&, const Eigen::Vec
   return report;
 }
 
+SolveReport LinearSolver::setup_preconditioner(const SparseMatrix&) {
+  SolveReport report;
+  report.message = fmt::format("the linear solver '{}' has no preconditioner of its own", name());
+  return report;
+}
+
+void LinearSolver::apply_preconditioner(const Eigen::VectorXd&, Eigen::VectorXd&) {
+  throw std::logic_error(fmt::format("the linear solver '{}' has no preconditioner of its own", name()));
+}
+
 const std::vector<std::string>& linear_solver_kinds() {
   static const std::vector<std::string> kinds{"lu", "bicgstab", "bicgstab-ilut", "gmres-amg", "gmres-ilu", "gmres-ilut"};
   return kinds;

@@ -46,6 +46,12 @@ class LinearSolver {
   // needs the matrix itself.
   virtual SolveReport solve_operator(const LinearOperator& a, const Eigen::VectorXd& b, Eigen::VectorXd& x,
                                      const SparseMatrix& preconditioner, bool reuse_preconditioner = false);
+
+  // The preconditioner alone, for a caller's own Krylov method (a fixed linear operator M^{-1} close to
+  // matrix^{-1}): set it up from `matrix` (the report says whether that worked), then apply z = M^{-1} y
+  // as often as needed. The default reports that the kind has none (the direct solver: use solve).
+  virtual SolveReport setup_preconditioner(const SparseMatrix& matrix);
+  virtual void apply_preconditioner(const Eigen::VectorXd& y, Eigen::VectorXd& z);
 };
 
 // How BoomerAMG treats the unknowns: several per point, stored point by point (x y z [p] of point 0,
@@ -63,7 +69,12 @@ struct PreconditionerOptions {
   int coarsen_type = -1;
   int interp_type = -1;
   int sweeps = -1;  // relaxation sweeps per level, down and up
-  int smooth_type = -1;   // a complex smoother (5 ILU, 6 Schwarz, ...) on the finest smooth_levels
+  // A complex smoother on the finest smooth_levels levels (hypre's SetSmoothType: 5 ILU, 6 Schwarz;
+  // -1 none). 5 on the finest level: BoomerAMG's point smoothers diverge on the WMLS rows (not
+  // diagonally dominant), the ILU smoother does not; with it GMRES needs 249 / 435 iterations for SPARC's
+  // step at 1 140 / 9 984 points, against 530 / >1 000 with the default smoother and 441 / 1 370 with
+  // ILU(0) alone (docs/benchmarks.md). Schwarz (6) did not converge.
+  int smooth_type = 5;
   int smooth_levels = 1;
   // hypre's ILU, as the preconditioner ("gmres-ilu") or smoother: 0 ILU(k), 1 ILUT; fill level k;
   // ILUT's drop threshold.
