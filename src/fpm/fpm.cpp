@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <span>
 #include <limits>
 #include <utility>
 #include <vector>
@@ -15,6 +16,7 @@
 #include "scenario/kinematics.hpp"
 #include "solve/gmres.hpp"
 #include "scenario/point_conditions.hpp"
+#include "scenario/step_jacobian.hpp"
 
 namespace mfsoil::fpm {
 namespace {
@@ -226,6 +228,23 @@ class Step {
       }
     }
     return worst;
+  }
+
+  // dT_j/dL_j of (5.11) at a state: dt d(W T^n - T^n W + H(T^n, D, e^{n+1}))/dL with the law's tangent
+  // at the state's D and e^{n+1}. Left out: the change of e^{n+1} with tr D, a term of order dt in H, so
+  // that Newton with it is an inexact Newton (it converges linearly at a fast rate, within the line search).
+  std::vector<scenario::StressByGradient> stress_by_gradient(const State& s) const {
+    std::vector<scenario::StressByGradient> m(n_);
+    for (std::size_t i = 0; i < n_; ++i) {
+      const Jacobian6 dh_dd = material_.stress_rate_tangent(cloud_.stress[i], stretching(s.gradient[i]), s.void_ratio[i]);
+      m[i] = dt_ * scenario::stress_rate_by_velocity_gradient(dh_dd, cloud_.stress[i], settings_.jaumann);
+    }
+    return m;
+  }
+
+  // y = J x for the rows of residual(), J from stress_by_gradient (scenario/step_jacobian.hpp, SPARC's).
+  void apply_jacobian(std::span<const scenario::StressByGradient> m, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+    scenario::apply_step_jacobian(cloud_, ops_, conditions_, m, kinematic_scale_, dt_, 4, x, y);
   }
 
   // The stress scale of the convergence test (scenario::stress_scale), the same as SPARC's.
@@ -492,25 +511,14 @@ class Corrections {
 
   // Newton's method from the best iterate, at most `max` steps: J dx = -R by GMRES to a relative
   // residual of krylov.tolerance (1e-3: an inexact Newton step, the line search and the next step absorb
-  // the rest), right-preconditioned by `solve` (A's LU, or an incomplete factorisation of A), with J w = (R(x + delta w) - R(x)) / delta (a forward difference:
-  // R is smooth in v away from D = 0, and delta = 1e-7 |v| / |w| in the velocities balances truncation
-  // and rounding); then |R| is reduced by backtracking (Armijo, at most 10 halvings).
+  // the rest), right-preconditioned by `solve` (A's LU, or an incomplete factorisation of A), with J
+  // applied from the law's tangent (Step::apply_jacobian, the action SPARC's Newton uses); then |R| is
+  // reduced by backtracking (Armijo, at most 10 halvings).
   void newton_krylov(int max) {
     const std::string stalled = failure_.empty() ? std::string("FPM:") : failure_ + "; then";
-    Step::State probe;
-    Eigen::VectorXd probe_r;
     for (int k = 0; k < max && !converged(); ++k) {
-      const double scale = velocity_norm(x_);
-      const solve::LinearOperator jacobian = [&](const Eigen::VectorXd& w, Eigen::VectorXd& y) {
-        const double wn = velocity_norm(w);
-        if (!(wn > 0.0)) {
-          y = Eigen::VectorXd::Zero(w.size());
-          return;
-        }
-        const double delta = 1e-7 * std::max(scale, std::numeric_limits<double>::min()) / wn;
-        step_.residual(x_ + delta * w, probe, probe_r, nullptr);
-        y = (probe_r - r_) / delta;
-      };
+      const std::vector<scenario::StressByGradient> m = step_.stress_by_gradient(state_);
+      const solve::LinearOperator jacobian = [&](const Eigen::VectorXd& w, Eigen::VectorXd& y) { step_.apply_jacobian(m, w, y); };
       const solve::LinearOperator precondition = [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) { solve_(y, z); };
       Eigen::VectorXd dx = Eigen::VectorXd::Zero(x_.size());
       const solve::SolveReport krylov = solve::gmres(jacobian, precondition, -r_, dx, krylov_, "FPM's Newton-Krylov solve");
@@ -535,13 +543,6 @@ class Corrections {
   }
 
  private:
-  static double velocity_norm(const Eigen::VectorXd& x) {
-    double sum = 0.0;
-    for (Eigen::Index i = 0; i < x.size(); ++i)
-      if (i % 4 != 3) sum += x[i] * x[i];
-    return std::sqrt(sum);
-  }
-
   // Takes the candidate if its residual norm is below `bound` (and its state acceptable).
   bool try_candidate(const Eigen::VectorXd& candidate, double bound) {
     wmls::PointIndex point = -1;

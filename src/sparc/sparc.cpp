@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "scenario/kinematics.hpp"
+#include "scenario/step_jacobian.hpp"
 #include "scenario/point_conditions.hpp"
 
 namespace mfsoil::sparc {
@@ -45,14 +46,6 @@ struct Iterate {
   std::vector<Matrix99> stress_by_gradient;  // dT_j/dL_j
   Eigen::VectorXd residual;               // 3 rows per point, in the point's condition directions
 };
-
-// The 9 components of a second-order tensor in the order (3a + c) of stress_rate_by_velocity_gradient.
-Eigen::Matrix<double, 9, 1> components(const Tensor& t) {
-  Eigen::Matrix<double, 9, 1> out;
-  for (int a = 0; a < 3; ++a)
-    for (int c = 0; c < 3; ++c) out[3 * a + c] = t(a, c);
-  return out;
-}
 
 class Step {
  public:
@@ -221,43 +214,7 @@ class Step {
   // apply the divergence stencils to dT (6.1), or the normal and n' to it at the boundary. O(N x
   // neighbours) time and O(N) memory, where the assembled rows reach the neighbours' neighbours.
   void apply_jacobian(const Iterate& it, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-    const auto& rows = scenario::Discretisation::gradient_rows;
-    gradient_change_.resize(n_);
-    stress_change_.resize(n_);
-    for (std::size_t j = 0; j < n_; ++j) {
-      const Tensor dl = scenario::velocity_gradient(
-          ops_.stencils[j], [&](std::size_t k) -> Vector3 { return x.segment<3>(3 * static_cast<Eigen::Index>(k)); });
-      gradient_change_[j] = dl;
-      const Eigen::Matrix<double, 9, 1> dt9 = it.stress_by_gradient[j] * components(dl);
-      Tensor& dt = stress_change_[j];
-      for (int a = 0; a < 3; ++a)
-        for (int c = 0; c < 3; ++c) dt(a, c) = dt9[3 * a + c];
-    }
-    y.resize(x.size());
-    for (std::size_t i = 0; i < n_; ++i) {
-      const PointConditions& pc = conditions_[i];
-      const auto xi = x.segment<3>(3 * static_cast<Eigen::Index>(i));
-      Vector3 r = Vector3::Zero();
-      if (pc.balance == Balance::momentum) {
-        const wmls::Stencil& s = ops_.stencils[i];
-        Vector3 div = Vector3::Zero();
-        for (int jj = 0; jj < s.size(); ++jj) {
-          const Tensor& dtj = stress_change_[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(jj)])];
-          for (int c = 0; c < 3; ++c) div += s.coefficients(rows[static_cast<std::size_t>(c)], jj) * dtj.col(c);
-        }
-        r = cloud_.smoothing_length[i] * (cloud_.density[i] / dt_ * xi - div);
-      } else {
-        const Vector3& n = pc.normal;
-        r = stress_change_[i] * n;
-        if (pc.balance == Balance::membrane) {
-          r += dt_ * (cloud_.stress[i] + pc.pressure * Tensor::Identity()) * scenario::normal_rate(gradient_change_[i], n);
-        }
-      }
-      for (std::size_t m = 0; m < 3; ++m) {
-        const auto row = static_cast<Eigen::Index>(3 * i + m);
-        y[row] = static_cast<int>(m) < pc.kinematic ? kinematic_scale_ * pc.direction[m].dot(xi) : pc.direction[m].dot(r);
-      }
-    }
+    scenario::apply_step_jacobian(cloud_, ops_, conditions_, it.stress_by_gradient, kinematic_scale_, dt_, 3, x, y);
   }
 
   // Q, block diagonal with the condition directions of each point as columns: in the unknowns u = Q^T v
@@ -338,7 +295,6 @@ class Step {
   double stress_scale_ = 1.0;
   double kinematic_scale_ = 1.0;
   mutable std::vector<wmls::Stencil> second_derivatives_;
-  mutable std::vector<Tensor> gradient_change_, stress_change_;  // apply_jacobian's dL, dT, kept for reuse
 
   // dT_i/dv_k for neighbour kk of i, from dT_i/dL_i and i's gradient stencil.
   Matrix93 stress_by_neighbour(const Iterate& it, std::size_t i, int kk) const {

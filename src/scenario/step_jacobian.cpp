@@ -1,0 +1,59 @@
+#include "scenario/step_jacobian.hpp"
+
+#include "scenario/kinematics.hpp"
+
+namespace mfsoil::scenario {
+namespace {
+
+// The 9 components of a second-order tensor in the order (3a + c) of stress_rate_by_velocity_gradient.
+Eigen::Matrix<double, 9, 1> components(const Tensor& t) {
+  Eigen::Matrix<double, 9, 1> out;
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 3; ++c) out[3 * a + c] = t(a, c);
+  return out;
+}
+
+}  // namespace
+
+void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& ops,
+                         std::span<const PointConditions> conditions, std::span<const StressByGradient> stress_by_gradient,
+                         double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
+  using Balance = PointConditions::Balance;
+  const auto& rows = Discretisation::gradient_rows;
+  const std::size_t n = cloud.size();
+  auto velocity = [&](std::size_t k) -> Vector3 { return x.segment<3>(stride * static_cast<Eigen::Index>(k)); };
+  std::vector<Tensor> gradient_change(n), stress_change(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    const Tensor dl = velocity_gradient(ops.stencils[j], velocity);
+    gradient_change[j] = dl;
+    const Eigen::Matrix<double, 9, 1> dt9 = stress_by_gradient[j] * components(dl);
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < 3; ++c) stress_change[j](a, c) = dt9[3 * a + c];
+  }
+  y = Eigen::VectorXd::Zero(x.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const PointConditions& pc = conditions[i];
+    const Vector3 xi = velocity(i);
+    Vector3 r = Vector3::Zero();
+    if (pc.balance == Balance::momentum) {
+      const wmls::Stencil& s = ops.stencils[i];
+      Vector3 div = Vector3::Zero();
+      for (int jj = 0; jj < s.size(); ++jj) {
+        const Tensor& dtj = stress_change[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(jj)])];
+        for (int c = 0; c < 3; ++c) div += s.coefficients(rows[static_cast<std::size_t>(c)], jj) * dtj.col(c);
+      }
+      r = cloud.smoothing_length[i] * (cloud.density[i] / dt * xi - div);
+    } else {
+      const Vector3& nrm = pc.normal;
+      r = stress_change[i] * nrm;
+      if (pc.balance == Balance::membrane)
+        r += dt * (cloud.stress[i] + pc.pressure * Tensor::Identity()) * normal_rate(gradient_change[i], nrm);
+    }
+    for (std::size_t m = 0; m < 3; ++m) {
+      const auto row = static_cast<Eigen::Index>(stride * static_cast<Eigen::Index>(i) + static_cast<Eigen::Index>(m));
+      y[row] = static_cast<int>(m) < pc.kinematic ? kinematic_scale * pc.direction[m].dot(xi) : pc.direction[m].dot(r);
+    }
+  }
+}
+
+}  // namespace mfsoil::scenario

@@ -1,0 +1,64 @@
+// One FPM step with an iterative kind ("gmres-ilut": no solve of A itself; hypre's ILUT of A
+// preconditions the Newton-Krylov corrections from v^n) gives the velocities and stresses of the sparse
+// LU path (first solve, defect corrections): both stop at the same residual target on the same root of
+// the step's equations with the law's stress.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+
+#include "../general_state.hpp"
+#include "fpm/fpm.hpp"
+#include "material/material.hpp"
+
+namespace {
+
+using namespace mfsoil;
+
+TEST(FpmSolvers, GmresIlutStepGivesTheVelocitiesOfLu) {
+  // The triaxial cylinder of the benchmarks, jittered, moving with the homogeneous field of the plate.
+  auto s = test_support::general_state(0.0167, scenario::Plates::smooth);
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+    s.cloud.stress[i] = -100.0 * Tensor::Identity();
+    s.cloud.void_ratio[i] = 0.67;
+    s.cloud.density[i] = 2.65 / 1.67;
+    const Vector3& x = s.cloud.position[i];
+    s.cloud.velocity[i] = Vector3(-1e-3 * x[0], 0.3e-3 * x[1], 0.3e-3 * x[2]);
+  }
+  s.bc.plate_velocity = -1e-4;
+  s.bc.gravity = Vector3::Zero();
+  const auto m = make_material("hostun");
+  auto run = [&](const char* kind, scenario::StepReport& report) {
+    fpm::FpmSettings settings;
+    settings.linear_solver = kind;
+    // The lubricated plates leave the lateral translations and the rotation about the axis held only by
+    // inertia (rho h / dt = 0.27 kPa s/m): at the default target (2e-7 kPa) two converged steps may
+    // differ in them by 1e-6 m/s, 1 % of the largest velocity. 1e-12 of the stress scale pins them.
+    settings.tolerance = 1e-12;
+    fpm::Fpm scheme(*m, settings);
+    cloud::PointCloud c = s.cloud;
+    report = scheme.step(c, s.ops, s.bc, 0.1);
+    return c;
+  };
+  scenario::StepReport lu_report, ilut_report;
+  const cloud::PointCloud lu = run("lu", lu_report);
+  const cloud::PointCloud ilut = run("gmres-ilut", ilut_report);
+  double worst = 0, scale = 0, stress = 0;
+  for (std::size_t i = 0; i < lu.size(); ++i) {
+    worst = std::max(worst, (ilut.velocity[i] - lu.velocity[i]).norm());
+    scale = std::max(scale, lu.velocity[i].norm());
+    stress = std::max(stress, (ilut.stress[i] - lu.stress[i]).norm() / lu.stress[i].norm());
+  }
+  std::printf("%zu points: lu %d solves, gmres-ilut %d Newton steps with %d GMRES iterations; largest velocity "
+              "difference %.2e of the largest velocity, stress %.2e\n",
+              lu.size(), lu_report.iterations, ilut_report.iterations, ilut_report.linear_iterations, worst / scale,
+              stress);
+  EXPECT_GT(ilut_report.iterations, 0);
+  EXPECT_GT(ilut_report.linear_iterations, 0);
+  // Two iterates inside the residual target of the same root (measured 5e-9 and 3e-13); a wrong
+  // preconditioned Newton would not converge, or to another state by O(1). Bars as SPARC's solver test.
+  EXPECT_LT(worst, 1e-6 * scale);
+  EXPECT_LT(stress, 1e-8);
+}
+
+}  // namespace
