@@ -61,12 +61,14 @@ struct FpmSettings {
   double tolerance = 1e-9;
   // Where the defect corrections stall (A, with isotropic moduli, misses the law's anisotropic tangent:
   // past the peak, beside rough plates), at most this many Newton steps from the best iterate: the
-  // exact Jacobian of the step's equations applied by finite differences, GMRES preconditioned by A,
-  // a backtracking line search (docs/fpm.md). 30: on the shipped rough-plate case (273 points) 3-8 were
-  // needed. 0: the defect corrections alone.
+  // Jacobian of the step's equations applied from the law's tangent (as SPARC's), GMRES preconditioned
+  // by A, a backtracking line search (docs/fpm.md). The gmres-* linear solvers go straight to these
+  // steps. 30: on the shipped rough-plate case (273 points) 3-8 were needed. 0: the defect corrections
+  // alone.
   int max_newton_iterations = 30;
-  // solve::make_linear_solver: "lu", "bicgstab", "bicgstab-ilut" or "gmres-amg" (BoomerAMG of A itself,
-  // set up once per step and kept for the corrections)
+  // solve::make_linear_solver: "lu", "bicgstab", "bicgstab-ilut" (solves with A), or "gmres-amg",
+  // "gmres-ilu", "gmres-ilut", whose preconditioner of A (set up once per step) preconditions the
+  // Newton-Krylov corrections; of these only "gmres-ilut" suits FPM's matrix (docs/benchmarks.md)
   std::string linear_solver = "lu";
   double linear_tolerance = 1e-10;   // relative residual target of an iterative linear solver
   // "lu" with corrections: the LU factors of A are kept from step to step, and a step with kept factors

@@ -2,7 +2,7 @@
 // for Sparse Linear Systems, Alg. 6.9/6.11 with Givens rotations). Right preconditioning keeps the
 // residual GMRES minimises that of the original system, so the tolerance means |b - A x| <= tol |b|
 // whatever the preconditioner. Used by the hypre-preconditioned solvers and by FPM's Newton-Krylov
-// corrections (the exact Jacobian by finite differences, preconditioned by FPM's own linear operator).
+// corrections (the Jacobian from the law's tangent, preconditioned by FPM's own linear operator).
 #pragma once
 
 #include <string_view>
