@@ -74,6 +74,10 @@ std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Mat
       check_linear_solver(t, s.linear_solver);
       s.linear_tolerance = t.number("linear_tolerance", s.linear_tolerance,
                                     [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
+      s.ilu_drop = t.number("ilu_drop", s.ilu_drop, [](double x) { return x >= 0 && x < 1; }, "must lie in [0, 1)");
+      s.ilu_row_entries = static_cast<int>(t.number("ilu_row_entries", s.ilu_row_entries,
+                                                    [](double x) { return x >= 1 && x <= 100000 && x == std::floor(x); },
+                                                    "must be a whole number in [1, 100000]"));
       s.refactor_after = static_cast<int>(t.number("refactor_after", s.refactor_after,
                                                    [](double x) { return x >= 0 && x <= 1000 && x == std::floor(x); },
                                                    "must be a whole number in [0, 1000]"));

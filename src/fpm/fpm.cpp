@@ -587,7 +587,8 @@ FpmSystem step_system(const Material& material, const FpmSettings& settings, con
 Fpm::Fpm(const Material& material, FpmSettings settings)
     : material_(material), settings_(std::move(settings)),
       solver_(solve::make_linear_solver(settings_.linear_solver, settings_.linear_tolerance, 3000,
-                                          {.unknowns_per_point = 4})) {
+                                          {.unknowns_per_point = 4, .ilu_drop = settings_.ilu_drop,
+                                           .ilu_row_entries = settings_.ilu_row_entries})) {
   if (!(settings_.dt_virt_factor >= 0.0)) throw std::invalid_argument("FPM: dt_virt_factor must be >= 0");
   if (!(settings_.moduli_floor > 0.0 && settings_.moduli_floor < 1.0))
     throw std::invalid_argument("FPM: moduli_floor must lie in (0, 1)");

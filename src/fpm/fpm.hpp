@@ -71,6 +71,11 @@ struct FpmSettings {
   // Newton-Krylov corrections; of these only "gmres-ilut" suits FPM's matrix (docs/benchmarks.md)
   std::string linear_solver = "lu";
   double linear_tolerance = 1e-10;   // relative residual target of an iterative linear solver
+  // "gmres-ilut": hypre's ILUT of A, entries below ilu_drop dropped, at most ilu_row_entries per row of
+  // L and U (solve::PreconditionerOptions). 1e-2 and 40 make large regular clouds several times faster
+  // but are not robust on distorted ones (docs/benchmarks.md).
+  double ilu_drop = 1e-4;
+  int ilu_row_entries = 1000;
   // "lu" with corrections: the LU factors of A are kept from step to step, and a step with kept factors
   // starts straight with the corrections from v^n (A changes slowly, and the corrections converge to the
   // step's equations with the law's stress whatever A they use); a step whose corrections needed more

@@ -164,6 +164,7 @@ class GmresAmg final : public LinearSolver {
       HYPRE_ILUSetType(amg_, options_.ilu_type);
       HYPRE_ILUSetLevelOfFill(amg_, options_.ilu_level);
       HYPRE_ILUSetDropThreshold(amg_, options_.ilu_drop);
+      HYPRE_ILUSetMaxNnzPerRow(amg_, options_.ilu_row_entries);
       HYPRE_ILUSetMaxIter(amg_, 1);
       HYPRE_ILUSetTol(amg_, 0.0);
       HYPRE_ILUSetLocalReordering(amg_, 1);  // reverse Cuthill-McKee: less fill, a better factor

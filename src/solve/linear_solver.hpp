@@ -80,7 +80,15 @@ struct PreconditionerOptions {
   // ILUT's drop threshold.
   int ilu_type = 0;
   int ilu_level = 1;
+  // ILUT drops entries below ilu_drop (relative to the row) and keeps at most ilu_row_entries per row of
+  // L and of U (hypre's SetDropThreshold and SetMaxNnzPerRow; 1000 is hypre's own default). FPM's rows
+  // reach the neighbours' neighbours (about 800 entries), and uncapped hypre's ILUT fills in nearly as an
+  // LU (setup 7.5 s at 1 140 points, 394 s at 9 984). Capped at 40 with drop 1e-2 it sets up in 0.63 s
+  // and preconditions FPM's Newton-Krylov better (45 GMRES iterations instead of 90; SPARC's compact
+  // matrix: 0.46 s instead of 6.0 s, 367 instead of 237 iterations), but on the jittered clouds of the
+  // solver tests it diverges where the uncapped one converges: a choice per problem, so not the default.
   double ilu_drop = 1e-4;
+  int ilu_row_entries = 1000;
 };
 
 // "lu": Eigen's SparseLU with COLAMD ordering of A (direct and robust; its fill-in grows fast in 3D,
@@ -90,7 +98,7 @@ struct PreconditionerOptions {
 // instead of the full LU of the preconditioner. "gmres-amg": restarted GMRES, right-preconditioned by
 // one BoomerAMG V-cycle of the preconditioner matrix; matrix-free (solve_operator). "gmres-ilu": the same
 // GMRES with hypre's ILU(0) of that matrix (reverse Cuthill-McKee order), "gmres-ilut": with its ILUT
-// (drop tolerance ilu_drop). Which of them converges on the schemes' systems: docs/benchmarks.md.
+// (drop tolerance ilu_drop, at most ilu_row_entries per row). Which of them converges on the schemes' systems: docs/benchmarks.md.
 // Throws std::invalid_argument naming an unknown kind.
 std::unique_ptr<LinearSolver> make_linear_solver(std::string_view kind, double tolerance = 1e-10,
                                                  int max_iterations = 500, PreconditionerOptions amg = {});
