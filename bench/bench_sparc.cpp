@@ -18,12 +18,16 @@ using namespace mfsoil;
 // range(0): spacing in units of 0.1 mm; range(1): linear solver, 0 = sparse LU of the assembled
 // Jacobian, 1 = BiCGSTAB with the sparse LU of the compact preconditioner, 2 = BiCGSTAB with its
 // incomplete LU, 3 = GMRES on the matrix-free Jacobian with BoomerAMG of the compact matrix, 4 = the same
-// with hypre's ILU(0), 5 = with its ILUT.
+// with hypre's ILU(0), 5 = with its ILUT; range(2): 0, or ILUT's cap of entries per row (drop 1e-2).
 void BM_SparcStep(benchmark::State& state) {
   const double spacing = static_cast<double>(state.range(0)) * 1e-4;
   sparc::SparcSettings settings;
   settings.linear_solver = bench::solver_kind(state.range(1));
   settings.linear_tolerance = bench::solver_tolerance(state.range(1));
+  if (state.range(2) > 0) {  // a capped ILUT (sparc.ilu_row_entries), with drop 1e-2
+    settings.ilu_row_entries = static_cast<int>(state.range(2));
+    settings.ilu_drop = 1e-2;
+  }
   const auto material = make_material("hostun");
   const cloud::PointCloud initial = bench::sample(spacing);
   const scenario::BoundaryConditions bc = bench::conditions();
@@ -65,6 +69,7 @@ void BM_SparcStep(benchmark::State& state) {
   state.counters["linear_its"] = linear / n;
   state.counters["peak_rss_MiB"] = bench::peak_rss_mib();
 }
-BENCHMARK(BM_SparcStep)->ArgsProduct({{95, 44, 20}, {0, 1, 2, 3, 4, 5}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_SparcStep)->ArgsProduct({{95, 44, 20}, {0, 1, 2, 3, 4, 5}, {0}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_SparcStep)->ArgsProduct({{95, 44, 20}, {5}, {40}})->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace

@@ -25,6 +25,14 @@ void check_linear_solver(const io::Config& table, const std::string& kind) {
   table.fail("linear_solver", "must be " + expected);
 }
 
+// "gmres-ilut"'s fill: the ilu_drop and ilu_row_entries keys of a method's table (solve::PreconditionerOptions).
+void read_ilut(const io::Config& t, double& drop, int& row_entries) {
+  drop = t.number("ilu_drop", drop, [](double x) { return x >= 0 && x < 1; }, "must lie in [0, 1)");
+  row_entries = static_cast<int>(t.number("ilu_row_entries", row_entries,
+                                          [](double x) { return x >= 1 && x <= 100000 && x == std::floor(x); },
+                                          "must be a whole number in [1, 100000]"));
+}
+
 }  // namespace
 
 std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Material& material,
@@ -49,6 +57,7 @@ std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Mat
       check_linear_solver(t, s.linear_solver);
       s.linear_tolerance = t.number("linear_tolerance", s.linear_tolerance,
                                     [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
+      read_ilut(t, s.ilu_drop, s.ilu_row_entries);
     }
     return std::make_unique<sparc::Sparc>(material, s);
   }
@@ -74,10 +83,7 @@ std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Mat
       check_linear_solver(t, s.linear_solver);
       s.linear_tolerance = t.number("linear_tolerance", s.linear_tolerance,
                                     [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
-      s.ilu_drop = t.number("ilu_drop", s.ilu_drop, [](double x) { return x >= 0 && x < 1; }, "must lie in [0, 1)");
-      s.ilu_row_entries = static_cast<int>(t.number("ilu_row_entries", s.ilu_row_entries,
-                                                    [](double x) { return x >= 1 && x <= 100000 && x == std::floor(x); },
-                                                    "must be a whole number in [1, 100000]"));
+      read_ilut(t, s.ilu_drop, s.ilu_row_entries);
       s.refactor_after = static_cast<int>(t.number("refactor_after", s.refactor_after,
                                                    [](double x) { return x >= 0 && x <= 1000 && x == std::floor(x); },
                                                    "must be a whole number in [0, 1000]"));

@@ -346,7 +346,8 @@ StepSystem step_system(const Material& material, const SparcSettings& settings, 
 Sparc::Sparc(const Material& material, SparcSettings settings)
     : material_(material), settings_(std::move(settings)),
       solver_(solve::make_linear_solver(settings_.linear_solver, settings_.linear_tolerance, 3000,
-                                          {.unknowns_per_point = 3})) {
+                                          {.unknowns_per_point = 3, .ilu_drop = settings_.ilu_drop,
+                                           .ilu_row_entries = settings_.ilu_row_entries})) {
   if (!(settings_.tolerance > 0.0)) throw std::invalid_argument("SPARC: tolerance must be positive");
   if (settings_.max_iterations < 1) throw std::invalid_argument("SPARC: max_iterations must be at least 1");
   if (settings_.max_halvings < 0) throw std::invalid_argument("SPARC: max_halvings must be >= 0");

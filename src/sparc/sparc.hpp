@@ -39,6 +39,9 @@ struct SparcSettings {
   // points: docs/benchmarks.md).
   std::string linear_solver = "lu";
   double linear_tolerance = 1e-10;   // relative residual target of an iterative linear solver
+  // "gmres-ilut": hypre's ILUT of the compact matrix, as FPM's (fpm/fpm.hpp, solve::PreconditionerOptions)
+  double ilu_drop = 1e-4;
+  int ilu_row_entries = 1000;
 };
 
 // The step's nonlinear system at a velocity field v (3 entries per point, x y z): its residual, one row
