@@ -52,4 +52,18 @@ inline GeneralState general_state(double spacing, scenario::Plates plates, unsig
   return s;
 }
 
+// The benchmarks' state on s's cloud: dense Hostun sand at rest under 100 kPa all round, moving with the
+// homogeneous field of the top plate (v_p = -1e-4 m/s, no gravity): a step Newton solves from v^n.
+inline void moving_with_the_plate(GeneralState& s) {
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+    s.cloud.stress[i] = -100.0 * Tensor::Identity();
+    s.cloud.void_ratio[i] = 0.67;
+    s.cloud.density[i] = 2.65 / 1.67;
+    const Vector3& x = s.cloud.position[i];
+    s.cloud.velocity[i] = Vector3(-1e-3 * x[0], 0.3e-3 * x[1], 0.3e-3 * x[2]);
+  }
+  s.bc.plate_velocity = -1e-4;
+  s.bc.gravity = Vector3::Zero();
+}
+
 }  // namespace mfsoil::test_support

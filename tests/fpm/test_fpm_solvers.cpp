@@ -18,15 +18,7 @@ using namespace mfsoil;
 TEST(FpmSolvers, GmresIlutStepGivesTheVelocitiesOfLu) {
   // The triaxial cylinder of the benchmarks, jittered, moving with the homogeneous field of the plate.
   auto s = test_support::general_state(0.0167, scenario::Plates::smooth);
-  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
-    s.cloud.stress[i] = -100.0 * Tensor::Identity();
-    s.cloud.void_ratio[i] = 0.67;
-    s.cloud.density[i] = 2.65 / 1.67;
-    const Vector3& x = s.cloud.position[i];
-    s.cloud.velocity[i] = Vector3(-1e-3 * x[0], 0.3e-3 * x[1], 0.3e-3 * x[2]);
-  }
-  s.bc.plate_velocity = -1e-4;
-  s.bc.gravity = Vector3::Zero();
+  test_support::moving_with_the_plate(s);
   const auto m = make_material("hostun");
   auto run = [&](const char* kind, scenario::StepReport& report) {
     fpm::FpmSettings settings;

@@ -93,15 +93,7 @@ TEST(GmresAmg, SolvesTheCompactSparcMatrixOfARegularCloud) {
   spec.spacing = 0.0125;
   spec.smoothing_ratio = 2.2;
   s.cloud = cloud::make_cylinder(spec);
-  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
-    s.cloud.stress[i] = -100.0 * Tensor::Identity();
-    s.cloud.void_ratio[i] = 0.67;
-    s.cloud.density[i] = 2.65 / 1.67;
-    const Vector3& x = s.cloud.position[i];
-    s.cloud.velocity[i] = Vector3(-1e-3 * x[0], 0.3e-3 * x[1], 0.3e-3 * x[2]);
-  }
-  s.bc.gravity = Vector3::Zero();
-  s.bc.plate_velocity = -1e-4;
+  test_support::moving_with_the_plate(s);
   wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
                                {wmls::DifferentialOperator::first(0), wmls::DifferentialOperator::first(1),
                                 wmls::DifferentialOperator::first(2)});
