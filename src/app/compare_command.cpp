@@ -83,10 +83,12 @@ void compare(const Options& opt) {
         fmt::format("compare: {} labels for {} runs (give one per run, or none)", opt.labels.size(), opt.runs.size()));
   }
   std::vector<Run> runs;
-  for (std::size_t i = 0; i < opt.runs.size(); ++i) runs.push_back(read_run(opt.runs[i], opt.labels.empty() ? "" : opt.labels[i]));
+  for (std::size_t i = 0; i < opt.runs.size(); ++i)
+    runs.push_back(read_run(opt.runs[i], opt.labels.empty() ? "" : opt.labels[i]));
   for (const auto& q : opt.quantities)
     for (std::size_t i = 0; i < runs.size(); ++i)
-      if (!runs[i].curves.has(q)) throw std::invalid_argument(fmt::format("compare: run '{}' has no column '{}'", opt.runs[i], q));
+      if (!runs[i].curves.has(q))
+        throw std::invalid_argument(fmt::format("compare: run '{}' has no column '{}'", opt.runs[i], q));
 
   std::vector<double> at = opt.at;
   if (at.empty()) {  // every 0.01 of axial strain that the first run reaches

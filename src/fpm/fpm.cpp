@@ -518,7 +518,9 @@ class Corrections {
     const std::string stalled = failure_.empty() ? std::string("FPM:") : failure_ + "; then";
     for (int k = 0; k < max && !converged(); ++k) {
       const std::vector<scenario::StressByGradient> m = step_.stress_by_gradient(state_);
-      const solve::LinearOperator jacobian = [&](const Eigen::VectorXd& w, Eigen::VectorXd& y) { step_.apply_jacobian(m, w, y); };
+      const solve::LinearOperator jacobian = [&](const Eigen::VectorXd& w, Eigen::VectorXd& y) {
+        step_.apply_jacobian(m, w, y);
+      };
       const solve::LinearOperator precondition = [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) { solve_(y, z); };
       Eigen::VectorXd dx = Eigen::VectorXd::Zero(x_.size());
       const solve::SolveReport krylov = solve::gmres(jacobian, precondition, -r_, dx, krylov_, "FPM's Newton-Krylov solve");
@@ -594,7 +596,8 @@ Fpm::Fpm(const Material& material, FpmSettings settings)
     throw std::invalid_argument("FPM: moduli_floor must lie in (0, 1)");
   if (solver_->matrix_free() && (settings_.max_corrections == 0 || settings_.max_newton_iterations == 0)) {
     throw std::invalid_argument(fmt::format("FPM: linear_solver '{}' works through the Newton-Krylov corrections: "
-                                            "max_corrections and max_newton_iterations must be > 0", settings_.linear_solver));
+                                            "max_corrections and max_newton_iterations must be > 0",
+                                            settings_.linear_solver));
   }
 }
 

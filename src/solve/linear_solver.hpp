@@ -98,7 +98,8 @@ struct PreconditionerOptions {
 // instead of the full LU of the preconditioner. "gmres-amg": restarted GMRES, right-preconditioned by
 // one BoomerAMG V-cycle of the preconditioner matrix; matrix-free (solve_operator). "gmres-ilu": the same
 // GMRES with hypre's ILU(0) of that matrix (reverse Cuthill-McKee order), "gmres-ilut": with its ILUT
-// (drop tolerance ilu_drop, at most ilu_row_entries per row). Which of them converges on the schemes' systems: docs/benchmarks.md.
+// (drop tolerance ilu_drop, at most ilu_row_entries per row). Which of them converges on the schemes'
+// systems: docs/benchmarks.md.
 // Throws std::invalid_argument naming an unknown kind.
 std::unique_ptr<LinearSolver> make_linear_solver(std::string_view kind, double tolerance = 1e-10,
                                                  int max_iterations = 500, PreconditionerOptions amg = {});
