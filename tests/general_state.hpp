@@ -2,6 +2,7 @@
 // stencils: the systems of SPARC and FPM on it have every kind of row (interior, plates, membrane, rim).
 #pragma once
 
+#include <algorithm>
 #include <random>
 #include <vector>
 
@@ -64,6 +65,28 @@ inline void moving_with_the_plate(GeneralState& s) {
   }
   s.bc.plate_velocity = -1e-4;
   s.bc.gravity = Vector3::Zero();
+}
+
+// One step of `scheme` from s (s itself unchanged): the cloud after it.
+inline cloud::PointCloud stepped(const GeneralState& s, scenario::Scheme& scheme, double dt, scenario::StepReport& report) {
+  cloud::PointCloud c = s.cloud;
+  report = scheme.step(c, s.ops, s.bc, dt);
+  return c;
+}
+
+// How far two clouds after the same step (e.g. by two linear solvers) lie apart: the largest velocity
+// difference over the reference's largest velocity, and the largest relative stress difference.
+struct StepDifference {
+  double velocity = 0.0, stress = 0.0;
+};
+inline StepDifference step_difference(const cloud::PointCloud& reference, const cloud::PointCloud& other) {
+  double worst = 0.0, scale = 0.0, stress = 0.0;
+  for (std::size_t i = 0; i < reference.size(); ++i) {
+    worst = std::max(worst, (other.velocity[i] - reference.velocity[i]).norm());
+    scale = std::max(scale, reference.velocity[i].norm());
+    stress = std::max(stress, (other.stress[i] - reference.stress[i]).norm() / reference.stress[i].norm());
+  }
+  return {worst / scale, stress};
 }
 
 }  // namespace mfsoil::test_support

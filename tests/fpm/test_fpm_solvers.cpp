@@ -28,29 +28,21 @@ TEST(FpmSolvers, GmresIlutStepGivesTheVelocitiesOfLu) {
     // differ in them by 1e-6 m/s, 1 % of the largest velocity. 1e-12 of the stress scale pins them.
     settings.tolerance = 1e-12;
     fpm::Fpm scheme(*m, settings);
-    cloud::PointCloud c = s.cloud;
-    report = scheme.step(c, s.ops, s.bc, 0.1);
-    return c;
+    return test_support::stepped(s, scheme, 0.1, report);
   };
   scenario::StepReport lu_report, ilut_report;
   const cloud::PointCloud lu = run("lu", lu_report);
-  const cloud::PointCloud ilut = run("gmres-ilut", ilut_report);
-  double worst = 0, scale = 0, stress = 0;
-  for (std::size_t i = 0; i < lu.size(); ++i) {
-    worst = std::max(worst, (ilut.velocity[i] - lu.velocity[i]).norm());
-    scale = std::max(scale, lu.velocity[i].norm());
-    stress = std::max(stress, (ilut.stress[i] - lu.stress[i]).norm() / lu.stress[i].norm());
-  }
+  const auto d = test_support::step_difference(lu, run("gmres-ilut", ilut_report));
   std::printf("%zu points: lu %d solves, gmres-ilut %d Newton steps with %d GMRES iterations; largest velocity "
               "difference %.2e of the largest velocity, stress %.2e\n",
-              lu.size(), lu_report.iterations, ilut_report.iterations, ilut_report.linear_iterations, worst / scale,
-              stress);
+              lu.size(), lu_report.iterations, ilut_report.iterations, ilut_report.linear_iterations, d.velocity,
+              d.stress);
   EXPECT_GT(ilut_report.iterations, 0);
   EXPECT_GT(ilut_report.linear_iterations, 0);
   // Two iterates inside the residual target of the same root (measured 5e-9 and 3e-13); a wrong
   // preconditioned Newton would not converge, or to another state by O(1). Bars as SPARC's solver test.
-  EXPECT_LT(worst, 1e-6 * scale);
-  EXPECT_LT(stress, 1e-8);
+  EXPECT_LT(d.velocity, 1e-6);
+  EXPECT_LT(d.stress, 1e-8);
 }
 
 }  // namespace

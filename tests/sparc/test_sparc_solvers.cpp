@@ -25,29 +25,21 @@ TEST(SparcSolvers, GmresIlutStepGivesTheVelocitiesOfLu) {
     // Above the accuracy GMRES reaches with ILUT on this cloud (tests/solve/test_gmres_amg.cpp).
     settings.linear_tolerance = 1e-8;
     sparc::Sparc scheme(*m, settings);
-    cloud::PointCloud c = s.cloud;
-    report = scheme.step(c, s.ops, s.bc, 0.1);
-    return c;
+    return test_support::stepped(s, scheme, 0.1, report);
   };
   scenario::StepReport lu_report, ilut_report;
   const cloud::PointCloud lu = run("lu", lu_report);
-  const cloud::PointCloud amg = run("gmres-ilut", ilut_report);
-  double worst = 0, scale = 0, stress = 0;
-  for (std::size_t i = 0; i < lu.size(); ++i) {
-    worst = std::max(worst, (amg.velocity[i] - lu.velocity[i]).norm());
-    scale = std::max(scale, lu.velocity[i].norm());
-    stress = std::max(stress, (amg.stress[i] - lu.stress[i]).norm() / lu.stress[i].norm());
-  }
+  const auto d = test_support::step_difference(lu, run("gmres-ilut", ilut_report));
   std::printf("%zu points: Newton %d / %d iterations (lu / gmres-ilut), %d linear iterations; largest velocity "
               "difference %.2e of the largest velocity, stress %.2e\n",
-              lu.size(), lu_report.iterations, ilut_report.iterations, ilut_report.linear_iterations, worst / scale, stress);
+              lu.size(), lu_report.iterations, ilut_report.iterations, ilut_report.linear_iterations, d.velocity, d.stress);
   // Both Newton runs stop at the same residual target (1e-9 of the stress scale) on the same root. An
   // inexact linear solve (linear_tolerance = 1e-8 relative) changes a Newton step by that fraction of
   // the correction, which the next iteration removes; it does not accumulate. What remains is the
   // distance of two iterates inside the Newton target (measured: 3.4e-9 of the largest velocity); a
   // wrong Jacobian action would give an O(1) difference or no convergence in 3 iterations.
-  EXPECT_LT(worst, 1e-6 * scale);
-  EXPECT_LT(stress, 1e-8);
+  EXPECT_LT(d.velocity, 1e-6);
+  EXPECT_LT(d.stress, 1e-8);
   // Quadratic convergence is kept: the matrix-free Newton takes the iterations of the exact one.
   EXPECT_LE(ilut_report.iterations, lu_report.iterations + 1);
 }
