@@ -20,10 +20,7 @@ void BM_FpmStep(benchmark::State& state) {
   fpm::FpmSettings settings;
   settings.linear_solver = bench::solver_kind(state.range(1));
   settings.linear_tolerance = bench::solver_tolerance(state.range(1));
-  if (state.range(2) > 0) {  // a capped ILUT (fpm.ilu_row_entries), with drop 1e-2
-    settings.ilu_row_entries = static_cast<int>(state.range(2));
-    settings.ilu_drop = 1e-2;
-  }
+  bench::cap_ilut(settings, state.range(2));
   const auto material = make_material("hostun");
   const cloud::PointCloud initial = bench::sample(spacing);
   const scenario::BoundaryConditions bc = bench::conditions();

@@ -56,6 +56,15 @@ inline double seconds_of(const scenario::StepReport& r, const char* key) {
 inline const std::string& solver_kind(long index) { return solve::linear_solver_kinds().at(static_cast<std::size_t>(index)); }
 inline double solver_tolerance(long index) { return index >= 3 ? 1e-8 : 1e-10; }
 
+// The benchmarks' third argument: 0 (hypre's ILUT defaults), or ILUT's cap of entries per row, taken with
+// drop 1e-2 (the {sparc,fpm}.ilu_row_entries and ilu_drop of docs/benchmarks.md).
+template <class Settings>
+void cap_ilut(Settings& settings, long row_entries) {
+  if (row_entries <= 0) return;
+  settings.ilu_row_entries = static_cast<int>(row_entries);
+  settings.ilu_drop = 1e-2;
+}
+
 inline double seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
