@@ -43,7 +43,9 @@ struct Run {
 Run read_run(const std::string& where, const std::string& label) {
   Run run;
   fs::path path = where;
-  run.label = label.empty() ? fs::path(where).lexically_normal().filename().string() : label;
+  fs::path name = fs::path(where).lexically_normal();
+  if (name.filename().empty()) name = name.parent_path();  // "out/run/"
+  run.label = label.empty() ? name.filename().string() : label;
   if (run.label.empty()) run.label = where;
   if (!fs::exists(path)) throw std::invalid_argument(fmt::format("compare: run '{}' does not exist", where));
   if (fs::is_directory(path)) {
