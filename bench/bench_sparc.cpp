@@ -30,7 +30,7 @@ void BM_SparcStep(benchmark::State& state) {
   const scenario::BoundaryConditions bc = bench::conditions();
   sparc::Sparc scheme(*material, settings);
   double t_search = 0, t_stencils = 0, t_assembly = 0, t_solve = 0, t_setup = 0, t_residual = 0, newton = 0,
-         linear = 0, neighbours = 0;
+         linear = 0, inner = 0, neighbours = 0;
   for (auto _ : state) {
     state.PauseTiming();
     cloud::PointCloud c = initial;
@@ -52,6 +52,7 @@ void BM_SparcStep(benchmark::State& state) {
     t_residual += bench::seconds_of(report, "residual");
     newton += report.iterations;
     linear += report.linear_iterations;
+    inner += report.inner_iterations;
   }
   const double n = static_cast<double>(state.iterations());
   state.counters["points"] = static_cast<double>(initial.size());
@@ -64,6 +65,7 @@ void BM_SparcStep(benchmark::State& state) {
   state.counters["amg_setup_s"] = t_setup / n;
   state.counters["newton_its"] = newton / n;
   state.counters["linear_its"] = linear / n;
+  state.counters["inner_its"] = inner / n;
   state.counters["peak_rss_MiB"] = bench::peak_rss_mib();
 }
 BENCHMARK(BM_SparcStep)->ArgsProduct({{95, 44, 20}, {0, 1, 2, 3, 4, 5}, {0}})->Unit(benchmark::kMillisecond)->Iterations(1);

@@ -6,6 +6,8 @@
 #include <random>
 #include <vector>
 
+#include <Eigen/Dense>
+
 #include "cloud/generators.hpp"
 #include "cloud/neighbour_search.hpp"
 #include "scenario/scheme.hpp"
@@ -67,6 +69,25 @@ inline void moving_with_the_plate(GeneralState& s) {
   s.bc.gravity = Vector3::Zero();
 }
 
+// The benchmarks' cylinder on a regular lattice (no jitter), at rest under 100 kPa and moving with the
+// plate (moving_with_the_plate), with its gradient stencils: the cloud on which BoomerAMG converges.
+inline GeneralState regular_state(double spacing) {
+  GeneralState s = general_state(spacing, scenario::Plates::smooth);
+  cloud::CylinderSpec spec;
+  spec.height = spec.diameter = 0.1;
+  spec.spacing = spacing;
+  spec.smoothing_ratio = 2.2;
+  s.cloud = cloud::make_cylinder(spec);
+  moving_with_the_plate(s);
+  wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
+                               {wmls::DifferentialOperator::first(0), wmls::DifferentialOperator::first(1),
+                                wmls::DifferentialOperator::first(2)});
+  cloud::NeighbourSearch search(s.cloud.position);
+  std::vector<double> h = s.cloud.smoothing_length;
+  s.ops.stencils = cloud::build_all_stencils(search, s.cloud.position, h, builder);
+  return s;
+}
+
 // One step of `scheme` from s (s itself unchanged): the cloud after it.
 inline cloud::PointCloud stepped(const GeneralState& s, scenario::Scheme& scheme, double dt, scenario::StepReport& report) {
   cloud::PointCloud c = s.cloud;
@@ -75,18 +96,48 @@ inline cloud::PointCloud stepped(const GeneralState& s, scenario::Scheme& scheme
 }
 
 // How far two clouds after the same step (e.g. by two linear solvers) lie apart: the largest velocity
-// difference over the reference's largest velocity, and the largest relative stress difference.
+// difference over the reference's largest velocity, and the largest relative stress difference. The
+// velocity difference is also split into the rigid-body motion that fits it best (least squares over the
+// points) and the rest, the deformation: a residual-based Newton target hardly determines the rigid
+// motions that only inertia resists (a sample between smooth plates), so the two parts are held to
+// different bounds.
 struct StepDifference {
   double velocity = 0.0, stress = 0.0;
+  double rigid = 0.0, deformation = 0.0;  // largest of each part, over the reference's largest velocity
 };
 inline StepDifference step_difference(const cloud::PointCloud& reference, const cloud::PointCloud& other) {
+  const std::size_t n = reference.size();
   double worst = 0.0, scale = 0.0, stress = 0.0;
-  for (std::size_t i = 0; i < reference.size(); ++i) {
-    worst = std::max(worst, (other.velocity[i] - reference.velocity[i]).norm());
+  Vector3 centre = Vector3::Zero();
+  for (const Vector3& x : reference.position) centre += x;
+  centre /= static_cast<double>(n);
+  // dv_i ~ a + w x r_i = [I, -[r_i]x] (a, w): the 6 x 6 normal equations.
+  auto motion = [&](std::size_t i) {
+    const Vector3 r = reference.position[i] - centre;
+    Eigen::Matrix<double, 3, 6> m;
+    m.leftCols<3>().setIdentity();
+    m.rightCols<3>() << 0, r[2], -r[1], -r[2], 0, r[0], r[1], -r[0], 0;
+    return m;
+  };
+  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vector3 dv = other.velocity[i] - reference.velocity[i];
+    worst = std::max(worst, dv.norm());
     scale = std::max(scale, reference.velocity[i].norm());
     stress = std::max(stress, (other.stress[i] - reference.stress[i]).norm() / reference.stress[i].norm());
+    const auto m = motion(i);
+    normal += m.transpose() * m;
+    rhs += m.transpose() * dv;
   }
-  return {worst / scale, stress};
+  const Eigen::Matrix<double, 6, 1> fit = normal.ldlt().solve(rhs);
+  double rigid = 0.0, deformation = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vector3 r = motion(i) * fit;
+    rigid = std::max(rigid, r.norm());
+    deformation = std::max(deformation, (other.velocity[i] - reference.velocity[i] - r).norm());
+  }
+  return {worst / scale, stress, rigid / scale, deformation / scale};
 }
 
 }  // namespace mfsoil::test_support

@@ -58,6 +58,8 @@ std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Mat
       s.linear_tolerance = t.number("linear_tolerance", s.linear_tolerance,
                                     [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
       read_ilut(t, s.ilu_drop, s.ilu_row_entries);
+      s.amg_inner_tolerance = t.number("amg_inner_tolerance", s.amg_inner_tolerance,
+                                       [](double x) { return x >= 0 && x < 1; }, "must lie in [0, 1)");
     }
     return std::make_unique<sparc::Sparc>(material, s);
   }

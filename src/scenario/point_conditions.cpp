@@ -1,5 +1,6 @@
 #include "scenario/point_conditions.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace mfsoil::scenario {
@@ -49,6 +50,29 @@ PointConditions point_conditions(const cloud::PointCloud& cloud, std::size_t i, 
     pc.normal = cloud.normal[i];
   }
   return pc;
+}
+
+Eigen::MatrixXd rigid_body_modes(const cloud::PointCloud& cloud, const std::vector<PointConditions>& conditions,
+                                 int stride) {
+  const auto n = static_cast<Eigen::Index>(cloud.size());
+  Eigen::MatrixXd modes = Eigen::MatrixXd::Zero(stride * n, 6);
+  if (n == 0) return modes;
+  Vector3 centre = Vector3::Zero();
+  for (const Vector3& x : cloud.position) centre += x;
+  centre /= static_cast<double>(n);
+  double radius = 0.0;
+  for (const Vector3& x : cloud.position) radius = std::max(radius, (x - centre).norm());
+  if (!(radius > 0.0)) radius = 1.0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const PointConditions& pc = conditions[i];
+    const Vector3 arm = (cloud.position[i] - centre) / radius;
+    Eigen::Matrix<double, 3, 6> motion;
+    motion.leftCols<3>().setIdentity();
+    for (int a = 0; a < 3; ++a) motion.col(3 + a) = Vector3::Unit(a).cross(arm);
+    for (int m = pc.kinematic; m < 3; ++m)
+      modes.row(stride * static_cast<Eigen::Index>(i) + m) = pc.direction[static_cast<std::size_t>(m)].transpose() * motion;
+  }
+  return modes;
 }
 
 }  // namespace mfsoil::scenario

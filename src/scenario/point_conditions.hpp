@@ -9,6 +9,9 @@
 #include <array>
 #include <cmath>
 
+#include <Eigen/Core>
+#include <vector>
+
 #include "cloud/point_cloud.hpp"
 #include "scenario/scheme.hpp"
 
@@ -50,5 +53,15 @@ inline Vector3 with_prescribed_velocity(Vector3 v, const PointConditions& pc) {
     v += (pc.velocity[m] - pc.direction[m].dot(v)) * pc.direction[m];
   return v;
 }
+
+// The six rigid-body motions of the cloud (translations along e1, e2, e3, then rotations about axes
+// through its centroid, scaled by its radius so that all six have the same size), in the unknowns the
+// schemes' iterative solvers work in: per point the velocity's components along pc.direction, the
+// prescribed ones zeroed (they are not free to move), `stride` entries per point (3, or 4 with a pressure
+// left zero). The motions that no condition resists (the lateral translations and the rotation about
+// the axis of a sample between smooth plates) are resisted only by inertia: the near-null space of the
+// step's matrices (solve::LinearSolver::set_near_null_space).
+Eigen::MatrixXd rigid_body_modes(const cloud::PointCloud& cloud, const std::vector<PointConditions>& conditions,
+                                 int stride = 3);
 
 }  // namespace mfsoil::scenario

@@ -46,6 +46,7 @@ struct Discretisation {
 struct StepReport {
   int iterations = 0;          // Newton iterations (SPARC), membrane Newton / linear iterations (FPM)
   int linear_iterations = 0;   // of an iterative linear solver, 0 for a direct one
+  int inner_iterations = 0;    // of an inner solve in the preconditioner (SPARC's gmres-amg), 0 otherwise
   double residual = 0.0;       // final residual norm of the step's (non)linear system
   std::map<std::string, double> seconds;  // wall time by part, e.g. "assembly", "linear solve"
 };

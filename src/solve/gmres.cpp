@@ -25,6 +25,7 @@ SolveReport gmres(const LinearOperator& a, const LinearOperator& precondition, c
   r = b - w;
   double beta = r.norm();
   Eigen::MatrixXd v(n, m + 1);
+  Eigen::MatrixXd zs(settings.flexible ? n : 0, settings.flexible ? m : 0);
   Eigen::MatrixXd h = Eigen::MatrixXd::Zero(m + 1, m);
   Eigen::VectorXd cs(m), sn(m), g(m + 1);
   int iterations = 0;
@@ -36,6 +37,7 @@ SolveReport gmres(const LinearOperator& a, const LinearOperator& precondition, c
     int k = 0;
     while (k < m && iterations < settings.max_iterations) {
       precondition(v.col(k), z);
+      if (settings.flexible) zs.col(k) = z;
       a(z, w);
       ++iterations;
       // Classical Gram-Schmidt twice: as orthogonal as modified Gram-Schmidt's (more, when the
@@ -65,8 +67,12 @@ SolveReport gmres(const LinearOperator& a, const LinearOperator& precondition, c
       if (std::abs(g[k]) <= target || breakdown || !std::isfinite(g[k])) break;
     }
     const Eigen::VectorXd y = h.topLeftCorner(k, k).triangularView<Eigen::Upper>().solve(g.head(k));
-    precondition(v.leftCols(k) * y, z);
-    x += z;
+    if (settings.flexible) {
+      x.noalias() += zs.leftCols(k) * y;
+    } else {
+      precondition(v.leftCols(k) * y, z);
+      x += z;
+    }
     a(x, w);
     r = b - w;
     const double previous = beta;

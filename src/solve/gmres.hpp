@@ -15,6 +15,9 @@ struct GmresSettings {
   double tolerance = 1e-8;  // relative residual target
   int max_iterations = 500;
   int restart = 300;  // Krylov space before a restart
+  // Flexible GMRES (Saad, Alg. 9.6): the preconditioned vectors are kept, so the preconditioner may
+  // change from one iteration to the next (an inner iterative solve); costs n x restart more memory.
+  bool flexible = false;
 };
 
 // Solves a(x) = b from the initial guess x; precondition(y, z) sets z = M^{-1} y. Stops at the

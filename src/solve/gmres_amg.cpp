@@ -21,6 +21,8 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/QR>
+
 #include "solve/gmres.hpp"
 #include "solve/linear_solver.hpp"
 
@@ -88,6 +90,7 @@ class GmresAmg final : public LinearSolver {
 
   std::string_view name() const override { return name_; }
   bool matrix_free() const override { return true; }
+  void set_tolerance(double relative_residual) override { tolerance_ = relative_residual; }
 
   SolveReport solve(const SparseMatrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x,
                     const SparseMatrix* preconditioner) override {
@@ -105,10 +108,15 @@ class GmresAmg final : public LinearSolver {
       if (!ok) return report;
     }
     const LinearOperator m = [this](const Eigen::VectorXd& y, Eigen::VectorXd& z) { precondition(y, z); };
-    SolveReport solved = gmres(a, m, b, x, {tolerance_, max_iterations_, options_.restart}, name_);
+    const bool inner = options_.inner_tolerance > 0.0;
+    inner_iterations_ = 0;
+    SolveReport solved = gmres(a, m, b, x, {tolerance_, max_iterations_, options_.restart, inner}, name_);
     solved.setup_seconds = report.setup_seconds;
+    solved.inner_iterations = inner_iterations_;
     return solved;
   }
+
+  void set_near_null_space(Eigen::MatrixXd modes) override { modes_ = std::move(modes); }
 
   SolveReport setup_preconditioner(const SparseMatrix& matrix) override {
     SolveReport report;
@@ -130,6 +138,8 @@ class GmresAmg final : public LinearSolver {
       return false;
     }
     size_ = static_cast<int>(p.rows());
+    if (!set_up_deflation(p, message)) return false;
+    if (deflate_ || options_.inner_tolerance > 0.0) matrix_copy_ = p;
     // Rows whose diagonal is negative (traction conditions, FPM's pressure rows) are turned over: AMG's
     // strength of connection and its smoothers assume a positive diagonal; the sign changes neither the
     // solution nor the residual's norm.
@@ -199,6 +209,8 @@ class GmresAmg final : public LinearSolver {
       if (options_.smooth_type == 5) {
         HYPRE_BoomerAMGSetILUType(amg_, options_.ilu_type);
         HYPRE_BoomerAMGSetILULevel(amg_, options_.ilu_level);
+        HYPRE_BoomerAMGSetILUDroptol(amg_, options_.ilu_drop);
+        HYPRE_BoomerAMGSetILUMaxRowNnz(amg_, options_.ilu_row_entries);
       }
     }
     const HYPRE_Int error = HYPRE_BoomerAMGSetup(amg_, parcsr_, par_rhs_, par_sol_);
@@ -212,8 +224,55 @@ class GmresAmg final : public LinearSolver {
     return true;
   }
 
-  // z = M^{-1} y: one V-cycle from zero on the turned-over rows.
+  // The coarse space of the near-null modes Z: E = Z^T P Z, factored once per setup. Modes that the
+  // caller gave for another size are an error of the caller's.
+  bool set_up_deflation(const SparseMatrix& p, std::string& message) {
+    deflate_ = modes_.cols() > 0;
+    if (!deflate_) return true;
+    if (modes_.rows() != p.rows()) {
+      message = fmt::format("{}: {} near-null rows for a matrix of {}", name_, modes_.rows(), p.rows());
+      return false;
+    }
+    modes_image_ = p * modes_;
+    coarse_.compute(modes_.transpose() * modes_image_);
+    return true;
+  }
+
+  // z = M^{-1} y. Without inner iterations: one cycle, and where modes are known the deflated cycle
+  // z1 = Z E^{-1} Z^T y, z2 = z1 + B (y - P z1), z = z2 + Z E^{-1} Z^T (y - P z2) (B the V-cycle or ILU;
+  // the two coarse corrections make it the multiplicative two-level method). With them: an inner GMRES
+  // on P to inner_tolerance, preconditioned by that.
   void precondition(const Eigen::VectorXd& y, Eigen::VectorXd& z) {
+    if (options_.inner_tolerance <= 0.0) {
+      deflated_cycle(y, z);
+      return;
+    }
+    const LinearOperator p = [this](const Eigen::VectorXd& in, Eigen::VectorXd& out) { out.noalias() = matrix_copy_ * in; };
+    const LinearOperator m = [this](const Eigen::VectorXd& in, Eigen::VectorXd& out) { deflated_cycle(in, out); };
+    z = Eigen::VectorXd::Zero(y.size());
+    // Not reaching the inner tolerance only makes the outer (flexible) GMRES work more.
+    const SolveReport inner =
+        gmres(p, m, y, z, {options_.inner_tolerance, options_.inner_max_iterations, options_.inner_max_iterations});
+    inner_iterations_ += inner.iterations;
+  }
+
+  void deflated_cycle(const Eigen::VectorXd& y, Eigen::VectorXd& z) {
+    if (!deflate_) {
+      cycle(y, z);
+      return;
+    }
+    Eigen::VectorXd coarse = coarse_.solve(Eigen::VectorXd(modes_.transpose() * y));
+    z.noalias() = modes_ * coarse;
+    Eigen::VectorXd r = y - modes_image_ * coarse, dz;
+    cycle(r, dz);
+    z += dz;
+    r = y - matrix_copy_ * z;
+    coarse = coarse_.solve(Eigen::VectorXd(modes_.transpose() * r));
+    z.noalias() += modes_ * coarse;
+  }
+
+  // One V-cycle from zero (or one ILU application) on the turned-over rows.
+  void cycle(const Eigen::VectorXd& y, Eigen::VectorXd& z) {
     turned_ = sign_.cwiseProduct(y);
     // Values reach an assembled IJ vector only through a new Initialize ... Assemble.
     for (auto [v, values] : {std::pair{rhs_, turned_.data()}, std::pair{sol_, zeros_.data()}}) {
@@ -261,6 +320,11 @@ class GmresAmg final : public LinearSolver {
   std::vector<HYPRE_Int> indices_;
   std::vector<double> zeros_;
   Eigen::VectorXd sign_, turned_;
+  SparseMatrix matrix_copy_;         // P, for the inner iterations and the deflation
+  Eigen::MatrixXd modes_, modes_image_;  // Z and P Z
+  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> coarse_;  // of E = Z^T P Z (rank-deficient allowed)
+  bool deflate_ = false;
+  int inner_iterations_ = 0;
 };
 
 }  // namespace

@@ -80,6 +80,7 @@ class BicgstabSolver final : public LinearSolver {
     solver_.setMaxIterations(max_iterations);
   }
   std::string_view name() const override { return name_; }
+  void set_tolerance(double relative_residual) override { solver_.setTolerance(relative_residual); }
   SolveReport solve(const SparseMatrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x,
                     const SparseMatrix* preconditioner) override {
     SolveReport report;

@@ -22,6 +22,7 @@ using LinearOperator = std::function<void(const Eigen::VectorXd& x, Eigen::Vecto
 struct SolveReport {
   bool ok = false;
   int iterations = 0;         // 0 for a direct solver
+  int inner_iterations = 0;   // of an inner solve inside the preconditioner (PreconditionerOptions)
   double relative_residual = 0.0;  // |A x - b| / |b| of the returned x
   std::string message;        // why it failed, for the caller's error
   double setup_seconds = 0.0; // of the preconditioner, included in the solve's time (benchmarks)
@@ -38,6 +39,10 @@ class LinearSolver {
   virtual SolveReport solve(const SparseMatrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x,
                             const SparseMatrix* preconditioner = nullptr) = 0;
 
+  // The relative residual target of an iterative solver from the next solve on (a Newton method's
+  // forcing term: no more accuracy than the next iterate needs); a direct solver ignores it.
+  virtual void set_tolerance(double /*relative_residual*/) {}
+
   // Whether solve_operator works: a Krylov solver needs A only through its action.
   virtual bool matrix_free() const { return false; }
   // Solves A x = b with A given by its action and preconditioned from the matrix `preconditioner`
@@ -52,6 +57,13 @@ class LinearSolver {
   // as often as needed. The default reports that the kind has none (the direct solver: use solve).
   virtual SolveReport setup_preconditioner(const SparseMatrix& matrix);
   virtual void apply_preconditioner(const Eigen::VectorXd& y, Eigen::VectorXd& z);
+
+  // Vectors (columns, in the unknowns of the preconditioner's matrix) on which that matrix is nearly
+  // singular: e.g. the rigid-body motions of a sample that only inertia resists, whose eigenvalues are
+  // rho h^2 / (dt^2 E) ~ 1e-8 of the rest and which no V-cycle or incomplete factor reduces. An iterative
+  // solver corrects them by a Galerkin coarse solve on their span (deflation), taken at the next setup;
+  // a direct solver needs no help and ignores them.
+  virtual void set_near_null_space(Eigen::MatrixXd /*modes*/) {}
 };
 
 // How BoomerAMG treats the unknowns: several per point, stored point by point (x y z [p] of point 0,
@@ -89,6 +101,14 @@ struct PreconditionerOptions {
   // solver tests it diverges where the uncapped one converges: a choice per problem, so not the default.
   double ilu_drop = 1e-4;
   int ilu_row_entries = 1000;
+  // inner_tolerance > 0: each application of the preconditioner is an inner GMRES on the preconditioner's
+  // matrix to this relative residual (preconditioned by the V-cycle or ILU and the deflation), and the
+  // outer GMRES is flexible. SPARC's compact matrix is an excellent preconditioner of its exact Jacobian
+  // (solved exactly it leaves 4-5 GMRES iterations at 1e3 and 1e4 points), but one V-cycle of it is not:
+  // the outer iterations then grow with the cloud (82, 138). Solved to 1e-6 (7 inner iterations with
+  // the deflation) the outer iterations stay at 5-7 (docs/benchmarks.md). 0: one application, plain GMRES.
+  double inner_tolerance = 0.0;
+  int inner_max_iterations = 200;
 };
 
 // "lu": Eigen's SparseLU with COLAMD ordering of A (direct and robust; its fill-in grows fast in 3D,

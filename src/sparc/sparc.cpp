@@ -235,6 +235,9 @@ class Step {
     return q;
   }
 
+  // The rigid-body motions in the unknowns u = Q^T v (scenario::rigid_body_modes).
+  Eigen::MatrixXd rigid_body_modes() const { return scenario::rigid_body_modes(cloud_, conditions_); }
+
   // Largest equation residual in kPa (kinematic rows are satisfied exactly from the start), and where.
   double equation_residual(const Iterate& it, wmls::PointIndex* where = nullptr) const {
     double worst = 0.0;
@@ -347,7 +350,12 @@ Sparc::Sparc(const Material& material, SparcSettings settings)
     : material_(material), settings_(std::move(settings)),
       solver_(solve::make_linear_solver(settings_.linear_solver, settings_.linear_tolerance, 3000,
                                           {.unknowns_per_point = 3, .ilu_drop = settings_.ilu_drop,
-                                           .ilu_row_entries = settings_.ilu_row_entries})) {
+                                           .ilu_row_entries = settings_.ilu_row_entries,
+                                           .inner_tolerance = settings_.linear_solver == "gmres-amg"
+                                                                  ? settings_.amg_inner_tolerance
+                                                                  : 0.0})) {
+  if (!(settings_.amg_inner_tolerance >= 0.0 && settings_.amg_inner_tolerance < 1.0))
+    throw std::invalid_argument("SPARC: amg_inner_tolerance must lie in [0, 1)");
   if (!(settings_.tolerance > 0.0)) throw std::invalid_argument("SPARC: tolerance must be positive");
   if (settings_.max_iterations < 1) throw std::invalid_argument("SPARC: max_iterations must be at least 1");
   if (settings_.max_halvings < 0) throw std::invalid_argument("SPARC: max_halvings must be >= 0");
@@ -372,6 +380,11 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
   const bool iterative = solver_->name() != "lu";
   const Derivatives derivatives = matrix_free ? Derivatives::gradient : Derivatives::full;
   const solve::SparseMatrix q = matrix_free ? step.rotation() : solve::SparseMatrix();
+  if (matrix_free) solver_->set_near_null_space(step.rigid_body_modes());
+  // With inner iterations the outer GMRES is flexible and absorbs a preconditioner a Newton iterate
+  // old: BoomerAMG is set up once per step from the first iterate's compact matrix (its setup was two
+  // thirds of the step; the iterations did not change: 15 and 16 at 1 140 and 9 984 points).
+  const bool reuse_preconditioner = settings_.linear_solver == "gmres-amg" && settings_.amg_inner_tolerance > 0.0;
   Eigen::VectorXd v = step.initial_guess();
   Iterate it, trial;
   auto start = clock::now();
@@ -389,6 +402,14 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
     start = clock::now();
     Eigen::VectorXd dv = Eigen::VectorXd::Zero(v.size());
     solve::SolveReport solved;
+    // Inexact Newton: the linear residual need only fall to a tenth of the target, since the next
+    // iterate's residual is then that of the linear model up to O(|dv|^2); the last Newton step of a
+    // tight solve otherwise spends most of the iterations (1e-8 asked where 3e-3 sufficed).
+    // The 2-norm bounds the largest row, which the target is stated for.
+    if (iterative) {
+      const double forcing = 0.1 * target / it.residual.norm();
+      solver_->set_tolerance(std::clamp(forcing, settings_.linear_tolerance, 0.1));
+    }
     if (matrix_free) {
       const solve::SparseMatrix pre = step.jacobian(it, true) * q;
       t_jacobian += seconds_since(start);
@@ -399,7 +420,7 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
         step.apply_jacobian(it, x, y);
       };
       Eigen::VectorXd u = Eigen::VectorXd::Zero(v.size());
-      solved = solver_->solve_operator(jq, -it.residual, u, pre);
+      solved = solver_->solve_operator(jq, -it.residual, u, pre, reuse_preconditioner && report.iterations > 1);
       report.seconds["preconditioner setup"] += solved.setup_seconds;
       dv.noalias() = q * u;
     } else {
@@ -411,6 +432,7 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
     }
     t_solve += seconds_since(start);
     report.linear_iterations += solved.iterations;
+    report.inner_iterations += solved.inner_iterations;
     if (!solved.ok) throw scenario::StepFailure(-1, "SPARC: " + solved.message);
     // Backtracking on the residual norm (the Jacobian of the rate-independent law jumps where a point's
     // stretching changes direction, so a full step can overshoot).

@@ -34,14 +34,22 @@ struct SparcSettings {
   // at most this many times; a step still not accepted ends the step with StepFailure.
   int max_halvings = 10;
   // One of solve::linear_solver_kinds(): "lu" (default), "bicgstab", "bicgstab-ilut", or a "gmres-*"
-  // kind, which gets the exact Jacobian as an operator (never assembled) and hypre's BoomerAMG, ILU(0)
-  // or ILUT of the compact matrix as preconditioner ("gmres-ilu" is the one that converges at 1e4-1e5
-  // points: docs/benchmarks.md).
+  // kind, which gets the exact Jacobian as an operator (never assembled), a preconditioner from the
+  // compact matrix (inner GMRES with BoomerAMG, or hypre's ILU(0) or ILUT), the rigid-body modes to
+  // deflate and Newton's forcing term as its tolerance. "gmres-amg" is the one whose iterations do not
+  // grow with the cloud, on clouds that start regular; on jittered ones only "gmres-ilut" converges
+  // (docs/benchmarks.md).
   std::string linear_solver = "lu";
-  double linear_tolerance = 1e-10;   // relative residual target of an iterative linear solver
+  // The iterative solvers' relative residual target: the tightest Newton asks for; each Newton step asks
+  // only for a tenth of its residual target (the forcing term, sparc.cpp), never less than this.
+  double linear_tolerance = 1e-10;
   // "gmres-ilut": hypre's ILUT of the compact matrix, as FPM's (fpm/fpm.hpp, solve::PreconditionerOptions)
   double ilu_drop = 1e-4;
   int ilu_row_entries = 1000;
+  // "gmres-amg": each preconditioning is an inner GMRES on the compact matrix to this relative residual,
+  // preconditioned by one V-cycle and the rigid-body deflation (solve::PreconditionerOptions); 0 gives
+  // one V-cycle. With 1e-6 the outer iterations stay at 5-7 per Newton step from 1e3 to 1e5 points.
+  double amg_inner_tolerance = 1e-6;
 };
 
 // The step's nonlinear system at a velocity field v (3 entries per point, x y z): its residual, one row

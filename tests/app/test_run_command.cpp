@@ -271,6 +271,8 @@ INSTANTIATE_TEST_SUITE_P(
                "\"gmres-ilu\" or \"gmres-ilut\""},
         BadRun{"bad_ilu_row_entries", "", "", "--method fpm --set fpm.ilu_row_entries=0",
                "--set fpm.ilu_row_entries=0: key 'fpm.ilu_row_entries' = 0: must be a whole number in [1, 100000]"},
+        BadRun{"bad_amg_inner_tolerance", "", "", "--method sparc --set sparc.amg_inner_tolerance=1",
+               "--set sparc.amg_inner_tolerance=1: key 'sparc.amg_inner_tolerance' = 1: must lie in [0, 1)"},
         BadRun{"set_out_of_range", "", "", "--set geometry.spacing=-1",
                "--set geometry.spacing=-1: key 'geometry.spacing' = -1: must be > 0"},
         BadRun{"set_unknown_key", "", "", "--set geometry.spacng=0.01", "--set geometry.spacng=0.01: unknown key 'geometry.spacng'"},

@@ -10,10 +10,13 @@
 
 #include <cstdio>
 #include <stdexcept>
+#include <vector>
 
 #include "fpm/fpm.hpp"
 #include "../general_state.hpp"
 #include "material/material.hpp"
+#include "scenario/point_conditions.hpp"
+#include "solve/gmres.hpp"
 #include "solve/linear_solver.hpp"
 #include "sparc/sparc.hpp"
 
@@ -87,19 +90,7 @@ TEST(GmresIlut, SolvesAnFpmSystem) {
 // The compact matrix of SPARC on the regular cylinder (no jitter, at rest in an isotropic state): the one
 // system here on which BoomerAMG (three unknowns per point, the unknown-based approach) converges.
 TEST(GmresAmg, SolvesTheCompactSparcMatrixOfARegularCloud) {
-  auto s = test_support::general_state(0.0167, scenario::Plates::smooth);
-  cloud::CylinderSpec spec;
-  spec.height = spec.diameter = 0.1;
-  spec.spacing = 0.0125;
-  spec.smoothing_ratio = 2.2;
-  s.cloud = cloud::make_cylinder(spec);
-  test_support::moving_with_the_plate(s);
-  wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
-                               {wmls::DifferentialOperator::first(0), wmls::DifferentialOperator::first(1),
-                                wmls::DifferentialOperator::first(2)});
-  cloud::NeighbourSearch search(s.cloud.position);
-  std::vector<double> h = s.cloud.smoothing_length;
-  s.ops.stencils = cloud::build_all_stencils(search, s.cloud.position, h, builder);
+  const auto s = test_support::regular_state(0.0125);
   const auto material = make_material("hostun");
   Eigen::VectorXd v(3 * static_cast<Eigen::Index>(s.cloud.size()));
   for (std::size_t i = 0; i < s.cloud.size(); ++i) v.segment<3>(3 * static_cast<Eigen::Index>(i)) = s.cloud.velocity[i];
@@ -117,6 +108,82 @@ TEST(GmresAmg, SolvesTheCompactSparcMatrixOfARegularCloud) {
   ASSERT_TRUE(report.ok) << report.message;
   EXPECT_LE((a * u - b).norm(), 1.0001 * tolerance * b.norm());
   EXPECT_LE((u - reference).norm(), kAgreement * reference.norm());
+}
+
+// SPARC's Newton system on the regular cloud, J given as an operator and preconditioned from the
+// compact matrix: one V-cycle leaves GMRES many iterations; the inner solve of the compact matrix with
+// the rigid-body modes deflated (what sparc::Sparc sets up for "gmres-amg") leaves a few, because the
+// compact matrix solved exactly is close to J (docs/benchmarks.md: 4-5 iterations with its LU).
+TEST(GmresAmg, InnerSolvesWithDeflationLeaveFewOuterIterations) {
+  const auto s = test_support::regular_state(0.0125);
+  const auto material = make_material("hostun");
+  Eigen::VectorXd v(3 * static_cast<Eigen::Index>(s.cloud.size()));
+  std::vector<scenario::PointConditions> conditions;
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+    conditions.push_back(scenario::point_conditions(s.cloud, i, s.bc));
+    v.segment<3>(3 * static_cast<Eigen::Index>(i)) = scenario::with_prescribed_velocity(s.cloud.velocity[i], conditions.back());
+  }
+  const auto sys = sparc::step_system(*material, sparc::SparcSettings{}, s.cloud, s.ops, s.bc, 0.1, v);
+  const solve::SparseMatrix& q = sys.rotation;
+  const solve::LinearOperator jq = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) { sys.action(q * u, y); };
+  const Eigen::VectorXd b = -sys.residual;
+  const double tolerance = 1e-8;
+  auto solve_with = [&](double inner_tolerance, bool deflate) {
+    auto solver = solve::make_linear_solver("gmres-amg", tolerance, 3000,
+                                            {.unknowns_per_point = 3, .inner_tolerance = inner_tolerance});
+    if (deflate) solver->set_near_null_space(scenario::rigid_body_modes(s.cloud, conditions));
+    Eigen::VectorXd u = Eigen::VectorXd::Zero(b.size());
+    const solve::SolveReport report = solver->solve_operator(jq, b, u, sys.compact * q);
+    Eigen::VectorXd ju;
+    jq(u, ju);
+    std::printf("%zu points, inner tolerance %g, deflation %d: %d outer, %d inner iterations, residual %.2e\n",
+                s.cloud.size(), inner_tolerance, static_cast<int>(deflate), report.iterations,
+                report.inner_iterations, (ju - b).norm() / b.norm());
+    EXPECT_TRUE(report.ok) << report.message;
+    EXPECT_LE((ju - b).norm(), 1.0001 * tolerance * b.norm());
+    return report;
+  };
+  const solve::SolveReport cycle = solve_with(0.0, false);
+  const solve::SolveReport inner = solve_with(1e-6, true);
+  EXPECT_EQ(cycle.inner_iterations, 0);
+  EXPECT_LE(inner.iterations, 10);
+  EXPECT_GT(cycle.iterations, 3 * inner.iterations);
+}
+
+// GMRES with a preconditioner that changes from one application to the next (here: a number of
+// Jacobi sweeps that grows) converges to the true residual only when flexible.
+TEST(Gmres, FlexibleAcceptsAPreconditionerThatChanges) {
+  const int n = 200;
+  solve::SparseMatrix a(n, n);
+  std::vector<Eigen::Triplet<double, int>> entries;
+  for (int i = 0; i < n; ++i) {
+    entries.emplace_back(i, i, 4.0 + 0.01 * i);
+    if (i > 0) entries.emplace_back(i, i - 1, -1.0);
+    if (i + 1 < n) entries.emplace_back(i, i + 1, -1.5);
+  }
+  a.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(n, 1.0, 2.0);
+  const solve::LinearOperator op = [&](const Eigen::VectorXd& x, Eigen::VectorXd& y) { y = a * x; };
+  int applications = 0;
+  const solve::LinearOperator jacobi = [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) {
+    z = Eigen::VectorXd::Zero(n);
+    for (int sweep = 0; sweep <= applications % 4; ++sweep) z += (y - a * z).cwiseQuotient(a.diagonal());
+    ++applications;
+  };
+  for (const bool flexible : {false, true}) {
+    applications = 0;
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+    const solve::SolveReport report = solve::gmres(op, jacobi, b, x, {1e-10, 200, 50, flexible});
+    const double residual = (a * x - b).norm() / b.norm();
+    std::printf("flexible %d: %d iterations, reported %.2e, true residual %.2e\n", static_cast<int>(flexible),
+                report.iterations, report.relative_residual, residual);
+    if (flexible) {
+      EXPECT_TRUE(report.ok) << report.message;
+      EXPECT_LE(residual, 1.0001e-10);
+    } else {
+      EXPECT_GT(residual, 1e-3);  // measured 0.57: the plain update x += M(V y) mixes the sweeps
+    }
+  }
 }
 
 TEST(GmresAmg, ReportsRatherThanThrowsWhenItDoesNotConverge) {

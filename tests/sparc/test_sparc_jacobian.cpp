@@ -10,8 +10,11 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <vector>
 
 #include "../general_state.hpp"
+#include "material/material.hpp"
+#include "scenario/point_conditions.hpp"
 #include "sparc/sparc.hpp"
 
 namespace {
@@ -91,5 +94,56 @@ INSTANTIATE_TEST_SUITE_P(Conditions, SparcJacobian,
                            return std::string(param_info.param.plates == scenario::Plates::smooth ? "Smooth" : "Rough") +
                                   (param_info.param.jaumann ? "Jaumann" : "NoJaumann");
                          });
+
+// scenario::rigid_body_modes are the near-null space that the AMG preconditioner deflates: between
+// smooth plates, at the isotropic state under sigma_c (where the Jaumann terms and the membrane's n'
+// term vanish for a rotation), the Jacobian maps the lateral translations and the rotation about the
+// axis to their inertia h rho / dt alone (WMLS reproduces linear fields exactly, so their stretching is
+// zero to rounding), and the other three, which the plates hold, to far more.
+TEST(SparcJacobianModes, RigidBodyModesAreResistedOnlyByInertiaBetweenSmoothPlates) {
+  auto s = test_support::general_state(0.025, scenario::Plates::smooth);
+  test_support::moving_with_the_plate(s);
+  const auto m = make_material("hostun");
+  const double dt = 0.1;
+  const auto n = static_cast<Eigen::Index>(s.cloud.size());
+  Eigen::VectorXd v(3 * n);
+  std::vector<scenario::PointConditions> conditions;
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+    v.segment<3>(3 * static_cast<Eigen::Index>(i)) = s.cloud.velocity[i];
+    conditions.push_back(scenario::point_conditions(s.cloud, i, s.bc));
+  }
+  const auto sys = sparc::step_system(*m, sparc::SparcSettings{}, s.cloud, s.ops, s.bc, dt, v);
+  const Eigen::MatrixXd modes = scenario::rigid_body_modes(s.cloud, conditions);
+  ASSERT_EQ(modes.rows(), 3 * n);
+  ASSERT_EQ(modes.cols(), 6);
+  // The stiffness scale: |J| on a field that deforms (a random one).
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::VectorXd random(3 * n);
+  for (Eigen::Index k = 0; k < random.size(); ++k) random[k] = u(rng);
+  const double stiffness = (sys.jacobian * random).norm() / random.norm();
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::VectorXd dv = sys.rotation * modes.col(k);
+    Eigen::VectorXd inertia = Eigen::VectorXd::Zero(3 * n);
+    for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+      const scenario::PointConditions& pc = conditions[i];
+      if (pc.balance != scenario::PointConditions::Balance::momentum) continue;
+      for (int r = pc.kinematic; r < 3; ++r) {
+        const auto row = static_cast<Eigen::Index>(3 * i) + r;
+        inertia[row] = s.cloud.smoothing_length[i] * s.cloud.density[i] / dt *
+                       pc.direction[static_cast<std::size_t>(r)].dot(dv.segment<3>(static_cast<Eigen::Index>(3 * i)));
+      }
+    }
+    const Eigen::VectorXd jz = sys.jacobian * dv;
+    const double beyond_inertia = (jz - inertia).norm() / (stiffness * dv.norm());
+    std::printf("mode %d: |J z - inertia| / (stiffness |z|) = %.2e, |inertia| / (stiffness |z|) = %.2e\n", k,
+                beyond_inertia, inertia.norm() / (stiffness * dv.norm()));
+    if (k == 1 || k == 2 || k == 3) {
+      EXPECT_LT(beyond_inertia, 1e-10) << "mode " << k;  // only inertia resists it
+    } else {
+      EXPECT_GT(beyond_inertia, 1e-3) << "mode " << k;  // the plates hold it
+    }
+  }
+}
 
 }  // namespace

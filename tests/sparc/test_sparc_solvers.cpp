@@ -1,17 +1,34 @@
-// One SPARC step with the matrix-free Newton ("gmres-ilut": the exact Jacobian as an operator, GMRES
-// preconditioned by hypre's ILUT of the compact matrix) gives the velocities of the assembled Jacobian
-// and the sparse LU.
+// One SPARC step with the matrix-free Newton (the exact Jacobian as an operator, GMRES preconditioned
+// from the compact matrix: by hypre's ILUT, or by inner GMRES iterations with BoomerAMG and the
+// rigid-body deflation) gives the velocities of the assembled Jacobian and the sparse LU.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <vector>
 
 #include "../general_state.hpp"
 #include "material/material.hpp"
+#include "scenario/point_conditions.hpp"
 #include "sparc/sparc.hpp"
 
 namespace {
 
 using namespace mfsoil;
+
+double largest_velocity(const cloud::PointCloud& c) {
+  double v = 0.0;
+  for (const Vector3& x : c.velocity) v = std::max(v, x.norm());
+  return v;
+}
+
+// The rigid velocity that no momentum row of Newton's test can see: target dt / (rho h), with the
+// target 1e-9 of the stress scale (sparc::SparcSettings::tolerance) and the largest rho h.
+double unresolved_rigid_velocity(const test_support::GeneralState& s, double dt) {
+  double rho_h = 0.0;
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) rho_h = std::max(rho_h, s.cloud.density[i] * s.cloud.smoothing_length[i]);
+  return sparc::SparcSettings{}.tolerance * scenario::stress_scale(s.cloud, s.bc) * dt / rho_h;
+}
 
 TEST(SparcSolvers, GmresIlutStepGivesTheVelocitiesOfLu) {
   // The triaxial cylinder of the benchmarks, jittered, moving with the homogeneous field: a step that
@@ -31,17 +48,53 @@ TEST(SparcSolvers, GmresIlutStepGivesTheVelocitiesOfLu) {
   const cloud::PointCloud lu = run("lu", lu_report);
   const auto d = test_support::step_difference(lu, run("gmres-ilut", ilut_report));
   std::printf("%zu points: Newton %d / %d iterations (lu / gmres-ilut), %d linear iterations; largest velocity "
-              "difference %.2e of the largest velocity, stress %.2e\n",
-              lu.size(), lu_report.iterations, ilut_report.iterations, ilut_report.linear_iterations, d.velocity, d.stress);
-  // Both Newton runs stop at the same residual target (1e-9 of the stress scale) on the same root. An
-  // inexact linear solve (linear_tolerance = 1e-8 relative) changes a Newton step by that fraction of
-  // the correction, which the next iteration removes; it does not accumulate. What remains is the
-  // distance of two iterates inside the Newton target (measured: 3.4e-9 of the largest velocity); a
-  // wrong Jacobian action would give an O(1) difference or no convergence in 3 iterations.
-  EXPECT_LT(d.velocity, 1e-6);
+              "difference %.2e of the largest velocity (rigid %.2e, deformation %.2e), stress %.2e\n",
+              lu.size(), lu_report.iterations, ilut_report.iterations, ilut_report.linear_iterations, d.velocity,
+              d.rigid, d.deformation, d.stress);
+  // Both Newton runs stop at the same residual target (1e-9 of the stress scale) on the same root, and
+  // each linear solve is inexact (Newton's forcing: its residual a tenth of that target). The
+  // deformation is pinned by the target: what differs there is the distance of two iterates inside it
+  // (measured 2.5e-8 of the largest velocity); a wrong Jacobian action would give an O(1) difference or
+  // no convergence in 3 iterations. The rigid-body motions that only inertia resists (lateral
+  // translation and rotation about the axis between smooth plates) are not: a rigid velocity w changes
+  // each momentum row by h rho w / dt only, so any w below target dt / (rho h) passes Newton's test
+  // (1.7e-3 of the largest velocity here; measured 1.25e-4, the forcing's share of it).
+  EXPECT_LT(d.deformation, 1e-6);
+  EXPECT_LT(d.rigid, unresolved_rigid_velocity(s, 0.1) / largest_velocity(lu));
   EXPECT_LT(d.stress, 1e-8);
   // Quadratic convergence is kept: the matrix-free Newton takes the iterations of the exact one.
   EXPECT_LE(ilut_report.iterations, lu_report.iterations + 1);
+}
+
+// BoomerAMG converges on the compact matrix of a regular cloud only (on a jittered one the membrane
+// rows lose their diagonal and the V-cycle diverges, docs/benchmarks.md): the benchmarks' cylinder,
+// unjittered, moving with the plate.
+TEST(SparcSolvers, GmresAmgStepGivesTheVelocitiesOfLu) {
+  const auto s = test_support::regular_state(0.0167);
+  const auto m = make_material("hostun");
+  auto run = [&](const char* kind, scenario::StepReport& report) {
+    sparc::SparcSettings settings;
+    settings.linear_solver = kind;
+    settings.linear_tolerance = 1e-8;
+    sparc::Sparc scheme(*m, settings);
+    return test_support::stepped(s, scheme, 0.1, report);
+  };
+  scenario::StepReport lu_report, amg_report;
+  const cloud::PointCloud lu = run("lu", lu_report);
+  const auto d = test_support::step_difference(lu, run("gmres-amg", amg_report));
+  std::printf("%zu points: Newton %d / %d iterations (lu / gmres-amg), %d outer and %d inner linear iterations; "
+              "largest velocity difference %.2e of the largest velocity (rigid %.2e, deformation %.2e), stress %.2e\n",
+              lu.size(), lu_report.iterations, amg_report.iterations, amg_report.linear_iterations,
+              amg_report.inner_iterations, d.velocity, d.rigid, d.deformation, d.stress);
+  // The bounds and their reasons as for ILUT above.
+  EXPECT_LT(d.deformation, 1e-6);
+  EXPECT_LT(d.rigid, unresolved_rigid_velocity(s, 0.1) / largest_velocity(lu));
+  EXPECT_LT(d.stress, 1e-8);
+  EXPECT_LE(amg_report.iterations, lu_report.iterations + 1);
+  // The preconditioner is the inner solve with the compact matrix: a few outer iterations per Newton
+  // step (measured 15 in 3 steps on the benchmark's 1 140 points, 16 on 9 984), not hundreds.
+  EXPECT_GT(amg_report.inner_iterations, amg_report.linear_iterations);
+  EXPECT_LE(amg_report.linear_iterations, 10 * amg_report.iterations);
 }
 
 }  // namespace
