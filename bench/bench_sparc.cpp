@@ -17,8 +17,9 @@ using namespace mfsoil;
 
 // range(0): spacing in units of 0.1 mm; range(1): linear solver, 0 = sparse LU of the assembled
 // Jacobian, 1 = BiCGSTAB with the sparse LU of the compact preconditioner, 2 = BiCGSTAB with its
-// incomplete LU, 3 = GMRES on the matrix-free Jacobian with BoomerAMG of the compact matrix, 4 = the same
-// with hypre's ILU(0), 5 = with its ILUT; range(2): 0, or ILUT's cap of entries per row (drop 1e-2).
+// incomplete LU, 3 = flexible GMRES on the matrix-free Jacobian preconditioned by inner GMRES on the
+// compact matrix with BoomerAMG, 4 = GMRES with hypre's ILU(0) of the compact matrix, 5 = with its ILUT;
+// range(2): 0, or ILUT's cap of entries per row (drop 1e-2). inner_its: the V-cycles of case 3.
 void BM_SparcStep(benchmark::State& state) {
   const double spacing = static_cast<double>(state.range(0)) * 1e-4;
   sparc::SparcSettings settings;
