@@ -73,6 +73,12 @@ bool mpi_running() {
   return !finalised;
 }
 
+// Thrown out of the outer GMRES when an inner solve fails (GmresAmg::precondition).
+struct InnerSolveFailed : std::runtime_error {
+  InnerSolveFailed(const std::string& what, int outer) : std::runtime_error(what), outer_iterations(outer) {}
+  int outer_iterations;
+};
+
 // The preconditioners of hypre that GMRES can use: one V-cycle of BoomerAMG, or one application of
 // hypre's (global, on one rank) incomplete LU.
 enum class Preconditioner { amg, ilu };
@@ -110,7 +116,14 @@ class GmresAmg final : public LinearSolver {
     const LinearOperator m = [this](const Eigen::VectorXd& y, Eigen::VectorXd& z) { precondition(y, z); };
     const bool inner = options_.inner_tolerance > 0.0;
     inner_iterations_ = 0;
-    SolveReport solved = gmres(a, m, b, x, {tolerance_, max_iterations_, options_.restart, inner}, name_);
+    applications_ = 0;
+    SolveReport solved;
+    try {
+      solved = gmres(a, m, b, x, {tolerance_, max_iterations_, options_.restart, inner}, name_);
+    } catch (const InnerSolveFailed& failed) {
+      solved.message = failed.what();
+      solved.iterations = failed.outer_iterations;
+    }
     solved.setup_seconds = report.setup_seconds;
     solved.inner_iterations = inner_iterations_;
     return solved;
@@ -250,10 +263,20 @@ class GmresAmg final : public LinearSolver {
     const LinearOperator p = [this](const Eigen::VectorXd& in, Eigen::VectorXd& out) { out.noalias() = matrix_copy_ * in; };
     const LinearOperator m = [this](const Eigen::VectorXd& in, Eigen::VectorXd& out) { deflated_cycle(in, out); };
     z = Eigen::VectorXd::Zero(y.size());
-    // Not reaching the inner tolerance only makes the outer (flexible) GMRES work more.
     const SolveReport inner =
         gmres(p, m, y, z, {options_.inner_tolerance, options_.inner_max_iterations, options_.inner_max_iterations});
     inner_iterations_ += inner.iterations;
+    ++applications_;
+    // Missing the inner tolerance a little only costs the outer (flexible) GMRES iterations; an inner solve
+    // that does not even reach 1e-2 means the V-cycle does not work on this matrix (a distorted cloud's
+    // compact matrix, docs/benchmarks.md), and the outer iterations would repeat it thousands of times.
+    if (!(inner.relative_residual <= 1e-2)) {
+      throw InnerSolveFailed(fmt::format("{}: the inner solve of the preconditioner's matrix did not converge (relative "
+                                         "residual {:.3g} after {} iterations): BoomerAMG does not work on this matrix; "
+                                         "on distorted clouds use gmres-ilut",
+                                         name_, inner.relative_residual, inner.iterations),
+                             applications_);
+    }
   }
 
   void deflated_cycle(const Eigen::VectorXd& y, Eigen::VectorXd& z) {
@@ -325,6 +348,7 @@ class GmresAmg final : public LinearSolver {
   Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> coarse_;  // of E = Z^T P Z (rank-deficient allowed)
   bool deflate_ = false;
   int inner_iterations_ = 0;
+  int applications_ = 0;  // of the preconditioner in this solve
 };
 
 }  // namespace

@@ -107,8 +107,10 @@ struct PreconditionerOptions {
   // (solved exactly it leaves 4-5 GMRES iterations at 1e3 and 1e4 points), but one V-cycle of it is not:
   // the outer iterations then grow with the cloud (82, 138). Solved to 1e-6 (7 inner iterations with
   // the deflation) the outer iterations stay at 5-7 (docs/benchmarks.md). 0: one application, plain GMRES.
+  // Inner iterations per application: 7-11 suffice where the V-cycle works; one that has not reached
+  // 1e-2 after them fails the solve (the V-cycle does not work on the matrix).
   double inner_tolerance = 0.0;
-  int inner_max_iterations = 200;
+  int inner_max_iterations = 50;
 };
 
 // "lu": Eigen's SparseLU with COLAMD ordering of A (direct and robust; its fill-in grows fast in 3D,

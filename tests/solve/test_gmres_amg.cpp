@@ -150,6 +150,28 @@ TEST(GmresAmg, InnerSolvesWithDeflationLeaveFewOuterIterations) {
   EXPECT_GT(cycle.iterations, 3 * inner.iterations);
 }
 
+// On a jittered cloud the V-cycle does not work (the membrane rows lose their diagonal,
+// docs/benchmarks.md): the first inner solve shows it, and the solve stops there with a message that
+// names the remedy, instead of thousands of V-cycles.
+TEST(GmresAmg, StopsAtTheFirstInnerSolveThatFails) {
+  auto s = test_support::general_state(0.0167, scenario::Plates::smooth);
+  test_support::moving_with_the_plate(s);
+  const auto material = make_material("hostun");
+  Eigen::VectorXd v(3 * static_cast<Eigen::Index>(s.cloud.size()));
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) v.segment<3>(3 * static_cast<Eigen::Index>(i)) = s.cloud.velocity[i];
+  const auto sys = sparc::step_system(*material, sparc::SparcSettings{}, s.cloud, s.ops, s.bc, 0.1, v);
+  const solve::SparseMatrix& q = sys.rotation;
+  const solve::LinearOperator jq = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) { sys.action(q * u, y); };
+  auto solver = solve::make_linear_solver("gmres-amg", 1e-8, 3000, {.unknowns_per_point = 3, .inner_tolerance = 1e-6});
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(v.size());
+  solve::SolveReport report;
+  EXPECT_NO_THROW(report = solver->solve_operator(jq, -sys.residual, u, sys.compact * q));
+  std::printf("%s (%d outer, %d inner iterations)\n", report.message.c_str(), report.iterations, report.inner_iterations);
+  EXPECT_FALSE(report.ok);
+  EXPECT_LE(report.iterations, 3);
+  EXPECT_NE(report.message.find("gmres-ilut"), std::string::npos) << report.message;
+}
+
 // GMRES with a preconditioner that changes from one application to the next (here: a number of
 // Jacobi sweeps that grows) converges to the true residual only when flexible.
 TEST(Gmres, FlexibleAcceptsAPreconditionerThatChanges) {
