@@ -60,7 +60,7 @@ class LinearSolver {
 
   // Vectors (columns, in the unknowns of the preconditioner's matrix) on which that matrix is nearly
   // singular: e.g. the rigid-body motions of a sample that only inertia resists, whose eigenvalues are
-  // rho h^2 / (dt^2 E) ~ 1e-8 of the rest and which no V-cycle or incomplete factor reduces. An iterative
+  // rho h^2 / (dt^2 E) ~ 1e-6 of the rest and which no V-cycle or incomplete factor reduces. An iterative
   // solver corrects them by a Galerkin coarse solve on their span (deflation), taken at the next setup;
   // a direct solver needs no help and ignores them.
   virtual void set_near_null_space(Eigen::MatrixXd /*modes*/) {}

@@ -404,11 +404,11 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
     solve::SolveReport solved;
     // Inexact Newton: the linear residual need only fall to a tenth of the target, since the next
     // iterate's residual is then that of the linear model up to O(|dv|^2); the last Newton step of a
-    // tight solve otherwise spends most of the iterations (1e-8 asked where 3e-3 sufficed).
+    // tight solve otherwise spends most of the iterations (1e-8 asked where 1e-4 sufficed).
     // The 2-norm bounds the largest row, which the target is stated for.
     if (iterative) {
       const double forcing = 0.1 * target / it.residual.norm();
-      solver_->set_tolerance(std::clamp(forcing, settings_.linear_tolerance, 0.1));
+      solver_->set_tolerance(std::max(settings_.linear_tolerance, std::min(forcing, 0.1)));
     }
     if (matrix_free) {
       const solve::SparseMatrix pre = step.jacobian(it, true) * q;

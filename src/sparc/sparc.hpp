@@ -36,12 +36,12 @@ struct SparcSettings {
   // One of solve::linear_solver_kinds(): "lu" (default), "bicgstab", "bicgstab-ilut", or a "gmres-*"
   // kind, which gets the exact Jacobian as an operator (never assembled), a preconditioner from the
   // compact matrix (inner GMRES with BoomerAMG, or hypre's ILU(0) or ILUT), the rigid-body modes to
-  // deflate and Newton's forcing term as its tolerance. "gmres-amg" is the one whose iterations do not
-  // grow with the cloud, on clouds that start regular; on jittered ones only "gmres-ilut" converges
+  // deflate and Newton's forcing term as its tolerance. "gmres-amg" is the one whose iterations grow
+  // least with the cloud, on clouds that start regular; on jittered ones only "gmres-ilut" converges
   // (docs/benchmarks.md).
   std::string linear_solver = "lu";
   // The iterative solvers' relative residual target: the tightest Newton asks for; each Newton step asks
-  // only for a tenth of its residual target (the forcing term, sparc.cpp), never less than this.
+  // only for a tenth of its residual target (the forcing term, sparc.cpp), never tighter than this.
   double linear_tolerance = 1e-10;
   // "gmres-ilut": hypre's ILUT of the compact matrix, as FPM's (fpm/fpm.hpp, solve::PreconditionerOptions)
   double ilu_drop = 1e-4;
