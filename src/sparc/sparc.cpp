@@ -329,6 +329,12 @@ class Step {
   }
 };
 
+// The inner tolerance of the preconditioner: SparcSettings::amg_inner_tolerance for "gmres-amg", none
+// (one application) for the other kinds.
+double inner_tolerance(const SparcSettings& settings) {
+  return settings.linear_solver == "gmres-amg" ? settings.amg_inner_tolerance : 0.0;
+}
+
 }  // namespace
 
 StepSystem step_system(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
@@ -351,9 +357,7 @@ Sparc::Sparc(const Material& material, SparcSettings settings)
       solver_(solve::make_linear_solver(settings_.linear_solver, settings_.linear_tolerance, 3000,
                                           {.unknowns_per_point = 3, .ilu_drop = settings_.ilu_drop,
                                            .ilu_row_entries = settings_.ilu_row_entries,
-                                           .inner_tolerance = settings_.linear_solver == "gmres-amg"
-                                                                  ? settings_.amg_inner_tolerance
-                                                                  : 0.0})) {
+                                           .inner_tolerance = inner_tolerance(settings_)})) {
   if (!(settings_.amg_inner_tolerance >= 0.0 && settings_.amg_inner_tolerance < 1.0))
     throw std::invalid_argument("SPARC: amg_inner_tolerance must lie in [0, 1)");
   if (!(settings_.tolerance > 0.0)) throw std::invalid_argument("SPARC: tolerance must be positive");
@@ -384,7 +388,8 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
   // With inner iterations the outer GMRES is flexible and absorbs a preconditioner a Newton iterate
   // old: BoomerAMG is set up once per step from the first iterate's compact matrix (its setup was two
   // thirds of the step; the iterations did not change: 15 and 16 at 1 140 and 9 984 points).
-  const bool reuse_preconditioner = settings_.linear_solver == "gmres-amg" && settings_.amg_inner_tolerance > 0.0;
+  const bool reuse_preconditioner = inner_tolerance(settings_) > 0.0;
+  solve::SparseMatrix pre;  // the preconditioner's matrix: the compact one (times Q for the matrix-free kinds)
   Eigen::VectorXd v = step.initial_guess();
   Iterate it, trial;
   auto start = clock::now();
@@ -411,7 +416,8 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
       solver_->set_tolerance(std::max(settings_.linear_tolerance, std::min(forcing, 0.1)));
     }
     if (matrix_free) {
-      const solve::SparseMatrix pre = step.jacobian(it, true) * q;
+      const bool reuse = reuse_preconditioner && report.iterations > 1;
+      if (!reuse) pre = step.jacobian(it, true) * q;
       t_jacobian += seconds_since(start);
       start = clock::now();
       Eigen::VectorXd x(v.size());
@@ -420,12 +426,12 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
         step.apply_jacobian(it, x, y);
       };
       Eigen::VectorXd u = Eigen::VectorXd::Zero(v.size());
-      solved = solver_->solve_operator(jq, -it.residual, u, pre, reuse_preconditioner && report.iterations > 1);
+      solved = solver_->solve_operator(jq, -it.residual, u, pre, reuse);
       report.seconds["preconditioner setup"] += solved.setup_seconds;
       dv.noalias() = q * u;
     } else {
       const solve::SparseMatrix jac = step.jacobian(it);
-      const solve::SparseMatrix pre = iterative ? step.jacobian(it, true) : solve::SparseMatrix();
+      if (iterative) pre = step.jacobian(it, true);
       t_jacobian += seconds_since(start);
       start = clock::now();
       solved = solver_->solve(jac, -it.residual, dv, iterative ? &pre : nullptr);
