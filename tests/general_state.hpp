@@ -10,6 +10,7 @@
 
 #include "cloud/generators.hpp"
 #include "cloud/neighbour_search.hpp"
+#include "scenario/point_conditions.hpp"
 #include "scenario/scheme.hpp"
 #include "wmls/stencil.hpp"
 
@@ -20,6 +21,16 @@ struct GeneralState {
   scenario::Discretisation ops;
   scenario::BoundaryConditions bc;
 };
+
+// The framework's gradient stencils (quadratic WMLS) of s's cloud, on its smoothing lengths.
+inline void build_gradient_stencils(GeneralState& s) {
+  wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
+                               {wmls::DifferentialOperator::first(0), wmls::DifferentialOperator::first(1),
+                                wmls::DifferentialOperator::first(2)});
+  cloud::NeighbourSearch search(s.cloud.position);
+  std::vector<double> h = s.cloud.smoothing_length;
+  s.ops.stencils = cloud::build_all_stencils(search, s.cloud.position, h, builder);
+}
 
 inline GeneralState general_state(double spacing, scenario::Plates plates, unsigned seed = 7) {
   cloud::CylinderSpec spec;
@@ -46,12 +57,7 @@ inline GeneralState general_state(double spacing, scenario::Plates plates, unsig
   s.bc.confining_pressure = 100;
   s.bc.plates = plates;
   s.bc.gravity = Vector3(-9.81, 0, 0);
-  wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
-                               {wmls::DifferentialOperator::first(0), wmls::DifferentialOperator::first(1),
-                                wmls::DifferentialOperator::first(2)});
-  cloud::NeighbourSearch search(c.position);
-  std::vector<double> h = c.smoothing_length;
-  s.ops.stencils = cloud::build_all_stencils(search, c.position, h, builder);
+  build_gradient_stencils(s);
   return s;
 }
 
@@ -72,19 +78,15 @@ inline void moving_with_the_plate(GeneralState& s) {
 // The benchmarks' cylinder on a regular lattice (no jitter), at rest under 100 kPa and moving with the
 // plate (moving_with_the_plate), with its gradient stencils: the cloud on which BoomerAMG converges.
 inline GeneralState regular_state(double spacing) {
-  GeneralState s = general_state(spacing, scenario::Plates::smooth);
   cloud::CylinderSpec spec;
   spec.height = spec.diameter = 0.1;
   spec.spacing = spacing;
   spec.smoothing_ratio = 2.2;
-  s.cloud = cloud::make_cylinder(spec);
+  GeneralState s{cloud::make_cylinder(spec), {}, {}};
+  s.bc.confining_pressure = 100;
+  s.bc.plates = scenario::Plates::smooth;
   moving_with_the_plate(s);
-  wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
-                               {wmls::DifferentialOperator::first(0), wmls::DifferentialOperator::first(1),
-                                wmls::DifferentialOperator::first(2)});
-  cloud::NeighbourSearch search(s.cloud.position);
-  std::vector<double> h = s.cloud.smoothing_length;
-  s.ops.stencils = cloud::build_all_stencils(search, s.cloud.position, h, builder);
+  build_gradient_stencils(s);
   return s;
 }
 
@@ -111,14 +113,8 @@ inline StepDifference step_difference(const cloud::PointCloud& reference, const 
   Vector3 centre = Vector3::Zero();
   for (const Vector3& x : reference.position) centre += x;
   centre /= static_cast<double>(n);
-  // dv_i ~ a + w x r_i = [I, -[r_i]x] (a, w): the 6 x 6 normal equations.
-  auto motion = [&](std::size_t i) {
-    const Vector3 r = reference.position[i] - centre;
-    Eigen::Matrix<double, 3, 6> m;
-    m.leftCols<3>().setIdentity();
-    m.rightCols<3>() << 0, r[2], -r[1], -r[2], 0, r[0], r[1], -r[0], 0;
-    return m;
-  };
+  // dv_i ~ a + w x r_i: the 6 x 6 normal equations.
+  auto motion = [&](std::size_t i) { return scenario::rigid_body_motion(reference.position[i] - centre); };
   Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
   for (std::size_t i = 0; i < n; ++i) {

@@ -65,10 +65,7 @@ Eigen::MatrixXd rigid_body_modes(const cloud::PointCloud& cloud, const std::vect
   if (!(radius > 0.0)) radius = 1.0;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const PointConditions& pc = conditions[i];
-    const Vector3 arm = (cloud.position[i] - centre) / radius;
-    Eigen::Matrix<double, 3, 6> motion;
-    motion.leftCols<3>().setIdentity();
-    for (int a = 0; a < 3; ++a) motion.col(3 + a) = Vector3::Unit(a).cross(arm);
+    const Eigen::Matrix<double, 3, 6> motion = rigid_body_motion((cloud.position[i] - centre) / radius);
     for (int m = pc.kinematic; m < 3; ++m)
       modes.row(stride * static_cast<Eigen::Index>(i) + m) = pc.direction[static_cast<std::size_t>(m)].transpose() * motion;
   }

@@ -54,6 +54,15 @@ inline Vector3 with_prescribed_velocity(Vector3 v, const PointConditions& pc) {
   return v;
 }
 
+// The velocities of the six rigid-body motions at a point `arm` away from their centre, as columns:
+// translations along e1, e2, e3, then rotations about e1, e2, e3 (e_a x arm).
+inline Eigen::Matrix<double, 3, 6> rigid_body_motion(const Vector3& arm) {
+  Eigen::Matrix<double, 3, 6> motion;
+  motion.leftCols<3>().setIdentity();
+  for (int a = 0; a < 3; ++a) motion.col(3 + a) = Vector3::Unit(a).cross(arm);
+  return motion;
+}
+
 // The six rigid-body motions of the cloud (translations along e1, e2, e3, then rotations about axes
 // through its centroid, scaled by its radius so that all six have the same size), in the unknowns the
 // schemes' iterative solvers work in: per point the velocity's components along pc.direction, the
