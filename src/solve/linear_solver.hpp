@@ -118,7 +118,8 @@ struct PreconditionerOptions {
 // preconditioner matrix (of A when none is given); tolerance is its relative residual target.
 // "bicgstab-ilut": the same with an incomplete LU (IncompleteLUT, drop tolerance 1e-4, fill factor 4)
 // instead of the full LU of the preconditioner. "gmres-amg": restarted GMRES, right-preconditioned by
-// one BoomerAMG V-cycle of the preconditioner matrix; matrix-free (solve_operator). "gmres-ilu": the same
+// one BoomerAMG V-cycle of the preconditioner matrix, or with PreconditionerOptions::inner_tolerance by
+// an inner GMRES on that matrix (the outer one then flexible); matrix-free (solve_operator). "gmres-ilu": the same
 // GMRES with hypre's ILU(0) of that matrix (reverse Cuthill-McKee order), "gmres-ilut": with its ILUT
 // (drop tolerance ilu_drop, at most ilu_row_entries per row). Which of them converges on the schemes'
 // systems: docs/benchmarks.md.
