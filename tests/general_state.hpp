@@ -10,6 +10,7 @@
 
 #include "cloud/generators.hpp"
 #include "cloud/neighbour_search.hpp"
+#include "scenario/apparatus.hpp"
 #include "scenario/point_conditions.hpp"
 #include "scenario/scheme.hpp"
 #include "wmls/stencil.hpp"
@@ -30,6 +31,7 @@ inline void build_gradient_stencils(GeneralState& s) {
   cloud::NeighbourSearch search(s.cloud.position);
   std::vector<double> h = s.cloud.smoothing_length;
   s.ops.stencils = cloud::build_all_stencils(search, s.cloud.position, h, builder);
+  scenario::build_second_derivatives(s.cloud.position, s.ops);
 }
 
 inline GeneralState general_state(double spacing, scenario::Plates plates, unsigned seed = 7) {

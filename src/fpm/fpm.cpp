@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "scenario/centring.hpp"
 #include "scenario/kinematics.hpp"
 #include "solve/gmres.hpp"
 #include "scenario/point_conditions.hpp"
@@ -70,6 +71,7 @@ class Step {
       : material_(material), settings_(settings), cloud_(cloud), ops_(ops), bc_(bc), dt_(dt), n_(cloud.size()) {
     conditions_.reserve(n_);
     for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
+    centring_ = scenario::Centring(cloud, conditions_);
     const auto field = cloud.tensor_fields.find(kVelocityGradient);
     if (field != cloud.tensor_fields.end()) previous_gradient_ = &field->second;
     // Start-up: a checking deformation from the prescribed plate kinematics, D = diag(v_p / H, 0, 0)
@@ -95,6 +97,10 @@ class Step {
   }
 
   const std::vector<Linearisation>& linearisation() const { return linearisation_; }
+  const scenario::Centring& centring() const { return centring_; }
+  // The unknowns: v and eps of every point (4 per point), then the centring reactions (scenario::Centring,
+  // as SPARC's).
+  Eigen::Index unknowns() const { return 4 * static_cast<Eigen::Index>(n_) + centring_.size(); }
 
   // Block diagonal, per point the condition directions as columns of the velocity block and 1 for eps:
   // in the unknowns u = Q^T x every row's diagonal entry is that of its own direction (no zero diagonal
@@ -119,7 +125,7 @@ class Step {
   // The sparse system A x = b in the unknowns (v_i, eps_i), four per point; rows: per point its three
   // velocity conditions (in the point_conditions directions) and its pressure condition.
   void assemble(solve::SparseMatrix& a, Eigen::VectorXd& b) const {
-    const auto size = static_cast<Eigen::Index>(4 * n_);
+    const Eigen::Index size = unknowns();
     b = Eigen::VectorXd::Zero(size);
     std::vector<Eigen::Triplet<double, int>> entries;
     scenario::BlockRow<Block> row(n_);
@@ -156,6 +162,7 @@ class Step {
           if (row.block(t)(3, c) != 0.0) entries.emplace_back(row0 + 3, static_cast<int>(4 * row.columns()[t]) + c, row.block(t)(3, c));
       b[row0 + 3] = rhs_pressure;
     }
+    centring_.add_to_matrix(conditions_, kinematic_scale_, 4, entries);
     a.resize(static_cast<int>(size), static_cast<int>(size));
     a.setFromTriplets(entries.begin(), entries.end());
   }
@@ -221,11 +228,23 @@ class Step {
           continue;
         }
         r[row] = pc.direction[m].dot(ri);
-        if (!(std::abs(r[row]) <= worst)) {
-          worst = std::abs(r[row]);
+      }
+    }
+    centring_.add_to_residual(x, conditions_, kinematic_scale_, 4, r);
+    // The largest equation residual (not the prescribed rows, nor the pressure rows, which are zero), and
+    // its point; the centring's rows count as equations without a point.
+    for (std::size_t i = 0; i < n_; ++i)
+      for (int m = conditions_[i].kinematic; m < 3; ++m) {
+        const double ri = std::abs(r[4 * static_cast<Eigen::Index>(i) + m]);
+        if (!(ri <= worst)) {
+          worst = ri;
           if (where) *where = static_cast<wmls::PointIndex>(i);
         }
       }
+    const double border = r.tail(centring_.size()).lpNorm<Eigen::Infinity>();
+    if (!(border <= worst)) {
+      worst = border;
+      if (where) *where = -1;
     }
     return worst;
   }
@@ -245,16 +264,19 @@ class Step {
   // y = J x for the rows of residual(), J from stress_by_gradient (scenario/step_jacobian.hpp, SPARC's).
   void apply_jacobian(std::span<const scenario::StressByGradient> m, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
     scenario::apply_step_jacobian(cloud_, ops_, conditions_, m, kinematic_scale_, dt_, 4, x, y);
+    centring_.add_to_residual(x, conditions_, kinematic_scale_, 4, y);
   }
 
   // The stress scale of the convergence test (scenario::stress_scale), the same as SPARC's.
   double stress_scale() const { return scenario::stress_scale(cloud_, bc_); }
 
-  // v^n with the prescribed components of v^{n+1}, eps = 0: the iterative solvers' start.
+  // v^n with the prescribed components of v^{n+1} and without the free rigid motions, eps = 0, reactions
+  // 0: the iterative solvers' start.
   Eigen::VectorXd initial_guess() const {
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(4 * static_cast<Eigen::Index>(n_));
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(unknowns());
     for (std::size_t i = 0; i < n_; ++i)
       x.segment<3>(4 * static_cast<Eigen::Index>(i)) = scenario::with_prescribed_velocity(cloud_.velocity[i], conditions_[i]);
+    centring_.remove_modes(x, 4);
     return x;
   }
 
@@ -426,6 +448,7 @@ class Step {
   double dt_;
   std::size_t n_;
   std::vector<PointConditions> conditions_;
+  scenario::Centring centring_;
   std::vector<Linearisation> linearisation_;
   const std::vector<Tensor>* previous_gradient_ = nullptr;
   Tensor startup_;
@@ -612,7 +635,7 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   auto start = clock::now();
   const Step step(material_, settings_, cloud, operators, bc, dt);
   const bool iterative = solver_->name() != "lu";
-  const auto size = static_cast<Eigen::Index>(4 * n);
+  const Eigen::Index size = step.unknowns();
   const bool keep = !iterative && settings_.max_corrections > 0 && settings_.refactor_after > 0;
   const bool fresh = !keep || refactor_ || !lu_ || lu_->rows() != size;
   refactor_ = true;  // until this step has succeeded
@@ -634,17 +657,41 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   Corrections::Solve apply_inverse;
   solve::GmresSettings krylov{.tolerance = 1e-3, .max_iterations = 200, .restart = 200};
   solve::SparseMatrix q, aq;
+  // The centring's border (scenario::Centring) [A B; C 0]: the preconditioner of A alone for the
+  // point rows, and the block-triangular inverse [M 0; C -S]^{-1} with S = C M^{-1} B for the border.
+  const Eigen::Index nx = 4 * static_cast<Eigen::Index>(n), border = size - nx;
+  Eigen::MatrixXd border_columns, schur_solve;  // M^{-1} B, and S's LU as a dense inverse (m <= 6)
   if (matrix_free) {
     q = step.rotation();
-    aq = a * q;
+    aq = a.topLeftCorner(nx, nx) * q;
     const solve::SolveReport set = solver_->setup_preconditioner(aq);
     report.seconds["preconditioner setup"] = set.setup_seconds;
     if (!set.ok) throw scenario::StepFailure(-1, "FPM: " + set.message);
-    apply_inverse = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
+    const auto precondition = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
       Eigen::VectorXd u;
       solver_->apply_preconditioner(rhs, u);
       out.noalias() = q * u;
     };
+    if (border > 0) {
+      const Eigen::MatrixXd b_cols = Eigen::MatrixXd(a.topRightCorner(nx, border));
+      const Eigen::MatrixXd c_rows = Eigen::MatrixXd(a.bottomLeftCorner(border, nx));
+      border_columns.resize(nx, border);
+      for (Eigen::Index k = 0; k < border; ++k) {
+        Eigen::VectorXd column;
+        precondition(b_cols.col(k), column);
+        border_columns.col(k) = column;
+      }
+      schur_solve = (c_rows * border_columns).inverse();
+      apply_inverse = [&, precondition, c_rows](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
+        Eigen::VectorXd head;
+        precondition(rhs.head(nx), head);
+        out.resize(rhs.size());
+        out.tail(border) = schur_solve * (c_rows * head - rhs.tail(border));
+        out.head(nx) = head - border_columns * out.tail(border);
+      };
+    } else {
+      apply_inverse = precondition;
+    }
     krylov = {.tolerance = 1e-3, .max_iterations = 3000, .restart = 300};
   } else {
     auto solve = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {

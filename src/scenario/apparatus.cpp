@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "cloud/neighbour_search.hpp"
+#include "wmls/boundary_correction.hpp"
 
 namespace mfsoil::scenario {
 
@@ -24,8 +25,9 @@ Apparatus Apparatus::of(const Scenario& s) {
 namespace {
 std::vector<wmls::DifferentialOperator> gradient_operators() {
   return {wmls::DifferentialOperator::first(0), wmls::DifferentialOperator::first(1),
-          wmls::DifferentialOperator::first(2)};
+          wmls::DifferentialOperator::first(2), wmls::DifferentialOperator::value()};
 }
+constexpr int kValueRow = 3;  // of the gradient stencils, for wmls::correct_boundary_gradient
 }  // namespace
 
 OperatorBuilder::OperatorBuilder(const WmlsSettings& settings)
@@ -51,7 +53,35 @@ Discretisation OperatorBuilder::build(cloud::PointCloud& c) {
     d.neighbours.indices.insert(d.neighbours.indices.end(), s.neighbours.begin(), s.neighbours.end());
     d.neighbours.offsets.push_back(d.neighbours.indices.size());
   }
+  // Boundary points: the outward normal of the governing surface, at an edge the bisector of the two
+  // (the neighbourhood is one-sided towards both).
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (c.surfaces[i] == 0) continue;
+    const Vector3 n = (c.normal[i] + c.secondary_normal[i]).normalized();
+    wmls::correct_boundary_gradient(d.stencils[i], static_cast<wmls::PointIndex>(i), n, c.smoothing_length[i],
+                                    settings_.boundary_correction, Discretisation::gradient_rows, kValueRow);
+  }
+  build_second_derivatives(x, d);
   return d;
+}
+
+void build_second_derivatives(std::span<const Vector3> x, Discretisation& d) {
+  using wmls::DifferentialOperator;
+  wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
+                               {DifferentialOperator::second(0, 0), DifferentialOperator::second(1, 1),
+                                DifferentialOperator::second(2, 2), DifferentialOperator::second(0, 1),
+                                DifferentialOperator::second(0, 2), DifferentialOperator::second(1, 2)});
+  d.second_derivatives.resize(d.stencils.size());
+  for (std::size_t i = 0; i < d.stencils.size(); ++i) {
+    const auto& nb = d.stencils[i].neighbours;
+    double reach = 0.0;
+    for (const auto k : nb) reach = std::max(reach, (x[static_cast<std::size_t>(k)] - x[i]).norm());
+    try {
+      builder.build(x, x[i], static_cast<wmls::PointIndex>(i), nb, 1.2 * reach, d.second_derivatives[i]);
+    } catch (const wmls::StencilError& e) {
+      throw StepFailure(e.point(), e.what());
+    }
+  }
 }
 
 Vector3 advance_normal(const Vector3& n, const Tensor& l, double dt) {

@@ -33,14 +33,21 @@ class OperatorBuilder {
   explicit OperatorBuilder(const WmlsSettings& settings);
   // Smoothing length h_i = margin x distance to the settings' neighbours-th nearest point, grown by
   // cloud::build_all_stencils where a stencil is degenerate; written to cloud.smoothing_length. The
-  // neighbour lists are those of the stencils (within each h_i, nearest first). Throws StepFailure
-  // naming the point whose stencil cannot be built even with a grown h.
+  // neighbour lists are those of the stencils (within each h_i, nearest first). The gradient stencils of
+  // boundary points get wmls::correct_boundary_gradient with the settings' boundary_correction, along
+  // the outward normal (at an edge the bisector of its two normals). Throws StepFailure naming the
+  // point whose stencil cannot be built even with a grown h.
   Discretisation build(cloud::PointCloud& cloud);
 
  private:
   WmlsSettings settings_;
   wmls::StencilBuilder builder_;
 };
+
+// Discretisation::second_derivatives for the neighbours of ops.stencils: a quadratic WMLS fit of each
+// point's own neighbours with a support just beyond the farthest of them. Throws StepFailure naming a
+// point whose fit is degenerate.
+void build_second_derivatives(std::span<const Vector3> positions, Discretisation& ops);
 
 // x^{n+1} = x^n + dt v^{n+1} for every point (Sect. 5.1, 6.1); then plate points are put exactly on
 // their plate (x1 = 0 and x1 = top), wall points exactly on their wall, and the membrane normals (and

@@ -88,6 +88,10 @@ struct WmlsSettings {
   // the 10 unknowns of the quadratic basis; margin 1.25 keeps the last of them off the weight's zero.
   int neighbours = 30;
   double margin = 1.25;
+  // beta of wmls::correct_boundary_gradient at the boundary points: without it (0) the membrane of a
+  // sample between rough plates zig-zags layer by layer and jittered clouds fail (docs/wmls.md,
+  // "Boundary points"); 10 is the smallest of 0.5, 1, 3, 10 with which both were cured.
+  double boundary_correction = 10.0;
 };
 
 struct OutputSettings {

@@ -36,10 +36,14 @@ struct BoundaryConditions {
 // The WMLS operators of the current configuration, rebuilt by the framework before every step.
 struct Discretisation {
   cloud::NeighbourLists neighbours;  // of every point, within its smoothing length, itself included
-  // Unconstrained stencils at every point with the rows d/dx, d/dy, d/dz (gradient_rows), on the degree
-  // and weight of the scenario's WMLS settings. Boundary points have one-sided neighbourhoods.
+  // Unconstrained stencils at every point with the rows d/dx, d/dy, d/dz (gradient_rows) and the value of
+  // the fit (row 3), on the degree and weight of the scenario's WMLS settings. Boundary points have
+  // one-sided neighbourhoods; their gradient rows carry wmls::correct_boundary_gradient.
   std::vector<wmls::Stencil> stencils;
   static constexpr std::array<int, 3> gradient_rows{0, 1, 2};
+  // Second-derivative stencils on the same neighbours, rows d2/dx2, d2/dy2, d2/dz2, d2/dxdy, d2/dxdz,
+  // d2/dydz (kComponent order, scenario/kinematics.hpp): the compact operator of SPARC's preconditioner.
+  std::vector<wmls::Stencil> second_derivatives;
 };
 
 // What a step reports, for the progress line and the benchmarks.

@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "scenario/centring.hpp"
 #include "scenario/kinematics.hpp"
 #include "scenario/step_jacobian.hpp"
 #include "scenario/point_conditions.hpp"
@@ -54,6 +55,7 @@ class Step {
       : material_(material), settings_(settings), cloud_(cloud), ops_(ops), bc_(bc), dt_(dt), n_(cloud.size()) {
     conditions_.reserve(n_);
     for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
+    centring_ = scenario::Centring(cloud, conditions_);
     offsets_.assign(n_ + 1, 0);
     for (std::size_t i = 0; i < n_; ++i) offsets_[i + 1] = offsets_[i] + ops.stencils[i].neighbours.size();
     stress_scale_ = scenario::stress_scale(cloud, bc);
@@ -71,12 +73,19 @@ class Step {
   }
 
   double stress_scale() const { return stress_scale_; }
+  double kinematic_scale() const { return kinematic_scale_; }
+  const scenario::Centring& centring() const { return centring_; }
+  const std::vector<PointConditions>& conditions() const { return conditions_; }
+  // Newton's unknowns: the velocities (3 per point), then the centring reactions (scenario::Centring).
+  Eigen::Index unknowns() const { return 3 * static_cast<Eigen::Index>(n_) + centring_.size(); }
 
-  // The velocity field v^n with the prescribed components of v^{n+1} imposed: Newton's start.
+  // The velocity field v^n with the prescribed components of v^{n+1} imposed and the free rigid motions
+  // removed, reactions 0: Newton's start.
   Eigen::VectorXd initial_guess() const {
-    Eigen::VectorXd v(3 * static_cast<Eigen::Index>(n_));
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(unknowns());
     for (std::size_t i = 0; i < n_; ++i)
       v.segment<3>(3 * static_cast<Eigen::Index>(i)) = scenario::with_prescribed_velocity(cloud_.velocity[i], conditions_[i]);
+    centring_.remove_modes(v, 3);
     return v;
   }
 
@@ -125,8 +134,9 @@ class Step {
   // second-derivative stencils, so that a row couples only the point's own neighbours (the exact rows
   // reach the neighbours of the neighbours, about five times as many): the preconditioner of the
   // iterative solvers.
-  solve::SparseMatrix jacobian(const Iterate& it, bool compact = false) const {
-    if (compact && second_derivatives_.empty()) build_second_derivatives();
+  // centred: with the centring's rows and columns (scenario::Centring); the matrix-free solvers work in
+  // the velocities alone and project the free rigid motions out instead.
+  solve::SparseMatrix jacobian(const Iterate& it, bool compact = false, bool centred = true) const {
     std::vector<Eigen::Triplet<double, int>> entries;
     // The compact rows touch the point's own neighbours, the exact ones about 8 times as many.
     entries.reserve(offsets_[n_] * 9 * (compact ? 1 : 8));
@@ -142,7 +152,7 @@ class Step {
           const double hi = cloud_.smoothing_length[i];
           at(i) += (hi * cloud_.density[i] / dt_) * Tensor::Identity();
           if (compact) {
-            const wmls::Stencil& s2 = second_derivatives_[i];
+            const wmls::Stencil& s2 = ops_.second_derivatives[i];
             const Matrix99& m = it.stress_by_gradient[i];
             for (int kk = 0; kk < s2.size(); ++kk) {
               Tensor& bk = at(static_cast<std::size_t>(s2.neighbours[static_cast<std::size_t>(kk)]));
@@ -204,7 +214,9 @@ class Step {
       for (int c = 0; c < 3; ++c)
         if (d[c] != 0.0) entries.emplace_back(static_cast<int>(r), static_cast<int>(3 * i) + c, kinematic_scale_ * d[c]);
     }
-    solve::SparseMatrix jac(static_cast<int>(3 * n_), static_cast<int>(3 * n_));
+    const int size = static_cast<int>(3 * n_) + (centred ? centring_.size() : 0);
+    if (centred) centring_.add_to_matrix(conditions_, kinematic_scale_, 3, entries);
+    solve::SparseMatrix jac(size, size);
     jac.setFromTriplets(entries.begin(), entries.end());
     return jac;
   }
@@ -238,9 +250,11 @@ class Step {
   // The rigid-body motions in the unknowns u = Q^T v (scenario::rigid_body_modes).
   Eigen::MatrixXd rigid_body_modes() const { return scenario::rigid_body_modes(cloud_, conditions_); }
 
-  // Largest equation residual in kPa (kinematic rows are satisfied exactly from the start), and where.
+  // Largest equation residual in kPa (kinematic rows are satisfied exactly from the start), and where;
+  // the centring's rows count as equations without a point.
   double equation_residual(const Iterate& it, wmls::PointIndex* where = nullptr) const {
-    double worst = 0.0;
+    double worst = it.residual.tail(centring_.size()).lpNorm<Eigen::Infinity>();
+    if (where && worst > 0.0) *where = -1;
     for (std::size_t i = 0; i < n_; ++i)
       for (int m = conditions_[i].kinematic; m < 3; ++m) {
         const double r = std::abs(it.residual[static_cast<Eigen::Index>(3 * i) + m]);
@@ -255,7 +269,7 @@ class Step {
  private:
   void residual(const Eigen::VectorXd& v, Iterate& it) const {
     const auto& rows = scenario::Discretisation::gradient_rows;
-    it.residual.resize(3 * static_cast<Eigen::Index>(n_));
+    it.residual.resize(unknowns());
     for (std::size_t i = 0; i < n_; ++i) {
       const PointConditions& pc = conditions_[i];
       const auto vi = v.segment<3>(3 * static_cast<Eigen::Index>(i));
@@ -284,6 +298,7 @@ class Step {
                                : pc.direction[m].dot(r);
       }
     }
+    centring_.add_to_residual(v, conditions_, kinematic_scale_, 3, it.residual);
   }
 
   const Material& material_;
@@ -294,10 +309,10 @@ class Step {
   double dt_;
   std::size_t n_;
   std::vector<PointConditions> conditions_;
+  scenario::Centring centring_;
   std::vector<std::size_t> offsets_;
   double stress_scale_ = 1.0;
   double kinematic_scale_ = 1.0;
-  mutable std::vector<wmls::Stencil> second_derivatives_;
 
   // dT_i/dv_k for neighbour kk of i, from dT_i/dL_i and i's gradient stencil.
   Matrix93 stress_by_neighbour(const Iterate& it, std::size_t i, int kk) const {
@@ -310,23 +325,6 @@ class Step {
     return g;
   }
 
-  // Second-derivative stencils (rows in the order of kComponent) on each point's own neighbours, with a
-  // support just beyond the farthest of them.
-  void build_second_derivatives() const {
-    using wmls::DifferentialOperator;
-    wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
-                                 {DifferentialOperator::second(0, 0), DifferentialOperator::second(1, 1),
-                                  DifferentialOperator::second(2, 2), DifferentialOperator::second(0, 1),
-                                  DifferentialOperator::second(0, 2), DifferentialOperator::second(1, 2)});
-    second_derivatives_.resize(n_);
-    const std::span<const Vector3> x(cloud_.position);
-    for (std::size_t i = 0; i < n_; ++i) {
-      const auto& nb = ops_.stencils[i].neighbours;
-      double reach = 0.0;
-      for (const auto k : nb) reach = std::max(reach, (x[static_cast<std::size_t>(k)] - x[i]).norm());
-      builder.build(x, x[i], static_cast<wmls::PointIndex>(i), nb, 1.2 * reach, second_derivatives_[i]);
-    }
-  }
 };
 
 // The inner tolerance of the preconditioner: SparcSettings::amg_inner_tolerance for "gmres-amg", none
@@ -342,7 +340,9 @@ StepSystem step_system(const Material& material, const SparcSettings& settings, 
                        const Eigen::VectorXd& velocity) {
   const auto step = std::make_shared<const Step>(material, settings, cloud, operators, bc, dt);
   const auto it = std::make_shared<Iterate>();
-  step->evaluate(velocity, Derivatives::full, *it);
+  Eigen::VectorXd unknowns = Eigen::VectorXd::Zero(step->unknowns());  // velocities, then reactions 0
+  unknowns.head(std::min(unknowns.size(), velocity.size())) = velocity.head(std::min(unknowns.size(), velocity.size()));
+  step->evaluate(unknowns, Derivatives::full, *it);
   StepSystem system;
   system.jacobian = step->jacobian(*it);
   system.compact = step->jacobian(*it, true);
@@ -385,6 +385,7 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
   const Derivatives derivatives = matrix_free ? Derivatives::gradient : Derivatives::full;
   const solve::SparseMatrix q = matrix_free ? step.rotation() : solve::SparseMatrix();
   if (matrix_free) solver_->set_near_null_space(step.rigid_body_modes());
+  const Eigen::MatrixXd centring = matrix_free ? step.centring().in_directions(step.conditions(), 3) : Eigen::MatrixXd();
   // With inner iterations the outer GMRES is flexible and absorbs a preconditioner a Newton iterate
   // old: BoomerAMG is set up once per step from the first iterate's compact matrix (its setup was two
   // thirds of the step; the iterations did not change: 15 and 16 at 1 140 and 9 984 points).
@@ -417,18 +418,36 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
     }
     if (matrix_free) {
       const bool reuse = reuse_preconditioner && report.iterations > 1;
-      if (!reuse) pre = step.jacobian(it, true) * q;
+      if (!reuse) pre = step.jacobian(it, true, false) * q;
       t_jacobian += seconds_since(start);
       start = clock::now();
-      Eigen::VectorXd x(v.size());
-      const solve::LinearOperator jq = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) {
-        x.noalias() = q * u;
-        step.apply_jacobian(it, x, y);
+      // The centring (scenario::Centring) by projection: with B its orthonormal modes in u (the
+      // constraint's rows and the reactions' columns), J Q du + B dlambda = -r, B^T du = 0 is solved as
+      // (I - B B^T) J Q (I - B B^T) du = -(I - B B^T) r, then dlambda = -B^T (r + J Q du).
+      const Eigen::Index nv = 3 * static_cast<Eigen::Index>(cloud.size());
+      const auto project = [&](Eigen::VectorXd& y) {
+        if (centring.cols() > 0) y.noalias() -= centring * (centring.transpose() * y);
       };
-      Eigen::VectorXd u = Eigen::VectorXd::Zero(v.size());
-      solved = solver_->solve_operator(jq, -it.residual, u, pre, reuse);
+      Eigen::VectorXd x(nv), projected(nv);
+      const solve::LinearOperator jq = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) {
+        projected = u;
+        project(projected);
+        x.noalias() = q * projected;
+        step.apply_jacobian(it, x, y);
+        project(y);
+      };
+      Eigen::VectorXd rhs = -it.residual.head(nv);
+      project(rhs);
+      Eigen::VectorXd u = Eigen::VectorXd::Zero(nv);
+      solved = solver_->solve_operator(jq, rhs, u, pre, reuse);
       report.seconds["preconditioner setup"] += solved.setup_seconds;
-      dv.noalias() = q * u;
+      project(u);
+      dv.head(nv).noalias() = q * u;
+      if (centring.cols() > 0) {
+        Eigen::VectorXd ju(nv);
+        step.apply_jacobian(it, dv.head(nv), ju);
+        dv.tail(centring.cols()) = -centring.transpose() * (it.residual.head(nv) + ju) / step.kinematic_scale();
+      }
     } else {
       const solve::SparseMatrix jac = step.jacobian(it);
       if (iterative) pre = step.jacobian(it, true);
