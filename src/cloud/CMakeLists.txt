@@ -3,4 +3,5 @@
 if(TARGET mfsoil_wmls)
   set(cloud_wmls mfsoil_wmls)
 endif()
-mfsoil_module(cloud PUBLIC mfsoil_tensor ${cloud_wmls} nanoflann::nanoflann PRIVATE fmt::fmt)
+# Qhull: the Delaunay triangulations of the boundary surface (surface_mesh.cpp).
+mfsoil_module(cloud PUBLIC mfsoil_tensor ${cloud_wmls} nanoflann::nanoflann PRIVATE fmt::fmt Qhull::qhull_r)
