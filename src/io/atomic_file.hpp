@@ -1,10 +1,12 @@
 // Output files appear complete or not at all: data goes to "<path>.partial", renamed onto <path> by
 // commit(). A file that is destroyed without commit() (an error, an exception) is removed, so no
-// result that looks complete is ever left behind by a failed run.
+// result that looks complete is ever left behind by a failed run. Every failure names the file and the
+// reason the system gave (e.g. "No space left on device").
 #pragma once
 
 #include <filesystem>
-#include <fstream>
+#include <memory>
+#include <ostream>
 #include <string>
 
 namespace mfsoil::io {
@@ -16,13 +18,15 @@ class AtomicFile {
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
 
-  std::ofstream& stream() { return out_; }
-  void commit();  // flush, check the stream, rename onto the final path; throws on failure
+  std::ostream& stream() { return out_; }
+  void commit();  // flush, check the writes, rename onto the final path; throws on failure
   const std::filesystem::path& path() const { return path_; }
 
  private:
+  class Buffer;
   std::filesystem::path path_, partial_;
-  std::ofstream out_;
+  std::unique_ptr<Buffer> buffer_;
+  std::ostream out_;
   bool committed_ = false;
 };
 
