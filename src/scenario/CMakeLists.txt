@@ -1,5 +1,7 @@
 # Lab-test scenarios: apparatus, loading program, scheme interface, the run loop and its observers.
-mfsoil_module(scenario PUBLIC mfsoil_material mfsoil_element mfsoil_wmls mfsoil_cloud mfsoil_io PRIVATE fmt::fmt)
+# nlohmann_json: summary.json.
+mfsoil_module(scenario PUBLIC mfsoil_material mfsoil_element mfsoil_wmls mfsoil_cloud mfsoil_io PRIVATE fmt::fmt
+              nlohmann_json::nlohmann_json)
 # summary.json records the version of the program that wrote it.
 if(TARGET mfsoil_scenario)
   target_compile_definitions(mfsoil_scenario PRIVATE MFSOIL_VERSION="${PROJECT_VERSION}")

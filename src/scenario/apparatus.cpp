@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 #include "cloud/neighbour_search.hpp"
 
@@ -17,7 +16,6 @@ Apparatus Apparatus::of(const Scenario& s) {
   a.width_y = s.geometry.width_y;
   a.width_z = s.geometry.width_z;
   a.radius0 = s.geometry.diameter / 2;
-  a.slices = std::max(1, static_cast<int>(std::lround(s.geometry.height / s.geometry.spacing)));
   return a;
 }
 
@@ -134,81 +132,6 @@ void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation&
   }
   c.stress = std::move(stress);
   c.void_ratio = std::move(e);
-}
-
-Measurement measure(const cloud::PointCloud& c, const Apparatus& a, const Material& material) {
-  namespace sf = cloud::surface;
-  Measurement m;
-  double s1 = 0, s2 = 0, s3 = 0;
-  long n1 = 0, n2 = 0, n3 = 0;
-  Tensor mean_T = Tensor::Zero();
-  std::vector<double> r2(static_cast<std::size_t>(a.slices), 0.0);
-  std::vector<int> count(static_cast<std::size_t>(a.slices), 0);
-  for (std::size_t i = 0; i < c.size(); ++i)
-    if (c.surfaces[i] & sf::top) m.height = std::max(m.height, c.position[i][0]);
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    const Tensor& T = c.stress[i];
-    const std::uint8_t s = c.surfaces[i];
-    mean_T += T;
-    m.e += c.void_ratio[i];
-    if (s & sf::top) {
-      s1 -= T(0, 0);
-      ++n1;
-    }
-    if (a.test == TestKind::oedometer) {
-      if (s & (sf::y_min | sf::y_max)) {
-        s2 -= T(1, 1);
-        ++n2;
-      }
-      if (s & (sf::z_min | sf::z_max)) {
-        s3 -= T(2, 2);
-        ++n3;
-      }
-    } else if (s & sf::membrane) {
-      const Vector3 x = c.position[i];
-      const double r = std::hypot(x[1], x[2]);
-      if (r > 0) {
-        const Vector3 n(0, x[1] / r, x[2] / r);
-        s3 -= n.dot(T * n);
-        ++n3;
-      }
-      const auto k = std::clamp(static_cast<long>(x[0] / m.height * a.slices), 0L, long(a.slices) - 1);
-      r2[static_cast<std::size_t>(k)] += r * r;
-      ++count[static_cast<std::size_t>(k)];
-    }
-  }
-  if (a.test == TestKind::triaxial) {
-    s2 = s3;
-    n2 = n3;
-  }
-  m.sigma1 = n1 ? s1 / double(n1) : 0.0;
-  m.sigma2 = n2 ? s2 / double(n2) : 0.0;
-  m.sigma3 = n3 ? s3 / double(n3) : 0.0;
-  m.q = m.sigma1 - m.sigma3;
-  m.p = (m.sigma1 + m.sigma2 + m.sigma3) / 3.0;
-  m.e /= double(c.size());
-  mean_T /= double(c.size());
-  m.e_c = material.critical_void_ratio(mean_T);
-
-  if (a.test == TestKind::oedometer) {
-    m.volume = m.height * a.width_y * a.width_z;
-  } else {
-    // Empty slices (a very coarse or torn membrane) take the nearest filled slice's radius.
-    double sum = 0;
-    for (int k = 0; k < a.slices; ++k) {
-      int j = -1;
-      for (int d = 0; d < a.slices && j < 0; ++d) {
-        if (k - d >= 0 && count[static_cast<std::size_t>(k - d)]) j = k - d;
-        else if (k + d < a.slices && count[static_cast<std::size_t>(k + d)]) j = k + d;
-      }
-      if (j >= 0) sum += r2[static_cast<std::size_t>(j)] / count[static_cast<std::size_t>(j)];
-    }
-    m.volume = std::numbers::pi * sum * m.height / a.slices;
-  }
-  m.eps1 = (a.height0 - m.height) / a.height0;
-  m.eps1_log = -std::log(m.height / a.height0);
-  m.eps_v = a.volume0 > 0 ? (a.volume0 - m.volume) / a.volume0 : 0.0;
-  return m;
 }
 
 }  // namespace mfsoil::scenario

@@ -1,9 +1,8 @@
-// The apparatus around the point cloud: the WMLS operators of the current configuration, the Lagrangian
-// update that keeps boundary points on the plates and walls, and the global measurements a laboratory
-// takes (axial strain from the plate, volume, axial stress from the top-plate reaction).
+// The apparatus around the point cloud: the WMLS operators of the current configuration and the
+// Lagrangian update that keeps boundary points on the plates and walls (the measurements a laboratory
+// takes are in scenario/measurement.hpp).
 #pragma once
 
-#include <optional>
 #include <string>
 
 #include "cloud/point_cloud.hpp"
@@ -21,8 +20,6 @@ struct Apparatus {
   double width_y = 0.1;    // cuboid: the walls stay at y = 0, width_y and z = 0, width_z
   double width_z = 0.1;
   double radius0 = 0.05;   // cylinder: initial radius
-  int slices = 10;         // cylinder: slices of the membrane for the volume (the generator's layers)
-  double volume0 = 0.0;    // initial volume, m^3, as measured by measure() on the initial cloud
 
   static Apparatus of(const Scenario& s);
 };
@@ -71,28 +68,5 @@ void extend_interior_to_rough_plates(cloud::PointCloud& cloud, const Discretisat
 // n^{n+1} = normalise(n + dt (-L^T n + (n . L n) n)): one explicit step of the rate of the unit normal
 // of a material surface under the velocity gradient L.
 Vector3 advance_normal(const Vector3& n, const Tensor& velocity_gradient, double dt);
-
-// What the laboratory measures, compression positive (the columns of curves.csv).
-struct Measurement {
-  double height = 0;    // current sample height (the top plate's x1), m
-  double volume = 0;    // current volume, m^3
-  double eps1 = 0;      // (h0 - h) / h0
-  double eps1_log = 0;  // -ln(h / h0)
-  double eps_v = 0;     // (V0 - V) / V0
-  double sigma1 = 0, sigma2 = 0, sigma3 = 0;  // kPa
-  double q = 0, p = 0;                        // sigma1 - sigma3, (sigma1 + sigma2 + sigma3) / 3
-  double e = 0;                               // mean void ratio
-  std::optional<double> e_c;                  // critical void ratio at the mean stress, if the law has one
-};
-
-// sigma1: the top-plate reaction F = sum_i A_i (-e1 . T_i . e1) over the top-plate points, the plate's
-// area shared equally between them (A_i = A / N), divided by the current area A: the mean of -T11 over
-// the top-plate points. sigma2, sigma3: oedometer, the mean normal stress -n.T.n on the y walls and on
-// the z walls (the wall reactions); triaxial, the mean radial stress -n.T.n on the membrane (both).
-// Volume: cuboid h width_y width_z (rigid walls); cylinder, the solid of revolution of the membrane: it
-// is cut into `slices` slices of equal height, the radius of a slice is the root mean square of
-// r = sqrt(x2^2 + x3^2) of the membrane points in it (an empty slice takes its neighbour's), and
-// V = sum pi r_k^2 h / slices.
-Measurement measure(const cloud::PointCloud& cloud, const Apparatus& apparatus, const Material& material);
 
 }  // namespace mfsoil::scenario

@@ -1,24 +1,30 @@
-// The run loop of `mfsoil run`: phases and their end conditions, the operators before every step, the
-// scheme's step, the Lagrangian update, the measurements and the observers (curves, figure, ParaView
-// series, checkpoints, summary, progress). docs/scenarios.md describes the loop and every output file.
+// The run loop of `mfsoil run`: phases and their end conditions, and for every step the operators of the
+// current configuration, the step length, the scheme's step (tried again at half the length after a
+// failure), the Lagrangian update, the landing on a target, the measurements and the record; the outputs
+// (curves, ParaView series, checkpoints, summary, progress and cloud-quality lines) are observers of the
+// step (scenario/observers.hpp). docs/scenarios.md describes the loop and every output file.
 #pragma once
 
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "cloud/point_cloud.hpp"
 #include "io/table.hpp"
 #include "material/material.hpp"
 #include "scenario/apparatus.hpp"
 #include "scenario/checkpoint.hpp"
+#include "scenario/measurement.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/scheme.hpp"
 
 namespace mfsoil::scenario {
 
 class Simulation;
+class Observers;
 
 struct RunOptions {
   // > 0: stop after this many accepted steps (in all, counted from the start of the run), with a
@@ -27,17 +33,25 @@ struct RunOptions {
   // Called after every accepted step (and once for the initial state), e.g. by tests that compare
   // every point with the element test.
   std::function<void(const Simulation&)> on_step;
+  // Asked after every accepted step: a signal number (SIGINT, SIGTERM) ends the run there with a
+  // checkpoint and the status interrupted; 0 goes on.
+  std::function<int()> interruption;
   bool quiet = false;  // no progress or quality lines on stderr
 };
 
-enum class RunStatus { complete, stopped, failed };
+enum class RunStatus { complete, stopped, interrupted, failed };
+std::string_view to_string(RunStatus status);
 
 struct RunResult {
   RunStatus status = RunStatus::complete;
   std::string message;  // one line: what failed where (failed), or where it stopped
   long steps = 0;
   double wall_seconds = 0;
+  int signal = 0;  // interrupted: the signal
 };
+
+// The quantity a phase's target is on: sigma1 or eps1.
+double phase_quantity(const LoadingPhase& phase, const Measurement& m);
 
 class Simulation {
  public:
@@ -45,33 +59,49 @@ class Simulation {
   // uses (it must outlive the scheme, so the simulation owns both).
   Simulation(RunInput input, Scenario scenario, std::unique_ptr<Material> material, std::unique_ptr<Scheme> scheme,
              std::filesystem::path out_dir);
+  ~Simulation();
   // Continues from a checkpoint (its input must be the one this scenario was built from).
   void resume(const Checkpoint& checkpoint);
 
-  // Runs to the end of the loading program (or the stop / a failure). Writes into the out folder:
-  // curves.csv (curves.incomplete.csv while running and after a failure), curves.svg, element.csv,
-  // fields.pvd + fields_*.vtu, checkpoints/, summary.json.
+  // Runs to the end of the loading program (or the stop, an interruption, a failure). Writes into the
+  // out folder: curves.csv (curves.incomplete.csv while running and after a failure), curves.svg,
+  // element.csv, fields.pvd + fields_*.vtu, checkpoints/, summary.json.
   RunResult run(const RunOptions& options = {});
 
+  const RunInput& input() const { return input_; }
   const Scenario& scenario() const { return scenario_; }
+  std::string_view method() const { return scheme_->name(); }
   const Apparatus& apparatus() const { return apparatus_; }
+  const ReferenceSample& reference() const { return reference_; }
   const cloud::PointCloud& cloud() const { return cloud_; }
   const RunState& state() const { return state_; }
   const Measurement& measurement() const { return last_; }  // of the current state
   const Material& material() const { return *material_; }
   io::Table curves() const;  // the rows so far, with the column names of curves.csv
+  const std::vector<std::string>& columns() const { return columns_; }  // of curves.csv
   const std::filesystem::path& out_dir() const { return out_; }
+  long resumed_from() const { return resumed_from_; }  // the checkpoint's step, or -1 for a fresh run
 
  private:
-  struct Attempt;
+  struct StepPlan;
+  struct Snapshot;
+  struct Failure;
+  // The stages of a step, in order.
+  StepPlan choose_step_length(const LoadingPhase& phase) const;
+  Measurement take_step(const Discretisation& ops, StepPlan& plan, const Snapshot& before, StepReport& report);
   Measurement step_once(const Discretisation& ops, double dt, double plate_velocity, StepReport& report);
+  void check_finite(const std::string& after) const;
+  void land_on_stress_target(const Discretisation& ops, const LoadingPhase& phase, StepPlan& plan, Measurement& m,
+                             const Snapshot& before, StepReport& report);
+  void record(const StepPlan& plan, const Measurement& m);
+  // One accepted step with its retries and its observers; the failure that stopped it, if any.
+  std::optional<Failure> advance(const Observers& observers, bool talk);
+  std::optional<Failure> initial_step(const Observers& observers);
+  Snapshot snapshot() const;
+  void restore(const Snapshot& s);
+  bool halve_time_step(const std::string& why, bool talk);
   void begin_phase();
-  double phase_quantity(const LoadingPhase& p, const Measurement& m) const;
   void record_row(double dt);
-  void write_fields();
-  void write_checkpoint_now();
-  void write_summary(const RunResult& result, const std::string& status) const;
-  void finish_outputs();
 
   RunInput input_;
   Scenario scenario_;
@@ -81,12 +111,10 @@ class Simulation {
   Apparatus apparatus_;
   OperatorBuilder operators_;
   cloud::PointCloud cloud_;
+  ReferenceSample reference_;
   RunState state_;
   Measurement last_;
   long resumed_from_ = -1;
-  long last_checkpoint_ = -1;
-  long last_fields_ = -1;
-  double wall_ = 0;
   int halvings_ = 0;  // of the time step in force after failed steps (time.max_step_halvings)
   std::vector<std::string> columns_;
 };

@@ -1,0 +1,122 @@
+#include "scenario/measurement.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace mfsoil::scenario {
+
+cloud::SampleShape sample_shape(const Apparatus& a) {
+  cloud::SampleShape s;
+  s.kind = a.test == TestKind::oedometer ? cloud::SampleShape::Kind::cuboid : cloud::SampleShape::Kind::cylinder;
+  s.height = a.height0;
+  s.width_y = a.width_y;
+  s.width_z = a.width_z;
+  s.radius = a.radius0;
+  return s;
+}
+
+void assign_solid_volumes(cloud::PointCloud& c, const Apparatus& a) {
+  const std::vector<double> v = cloud::point_volumes(c.position, sample_shape(a));
+  std::vector<double>& vs = c.add_scalar_field(kSolidVolume);
+  for (std::size_t i = 0; i < c.size(); ++i) vs[i] = v[i] / (1.0 + c.void_ratio[i]);
+}
+
+namespace {
+
+const std::vector<double>& solid_volumes(const cloud::PointCloud& c) {
+  const auto it = c.scalar_fields.find(kSolidVolume);
+  if (it == c.scalar_fields.end()) throw std::logic_error("measure: the cloud has no solid_volume field");
+  return it->second;
+}
+
+// The top plate's triangles: their area at the current positions, in total and weighted by -T11.
+struct PlateSums {
+  double area = 0, force = 0;
+};
+PlateSums top_plate(const cloud::PointCloud& c, const cloud::SurfaceMesh& mesh) {
+  PlateSums s;
+  for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
+    if (mesh.face[k] != cloud::surface::top) continue;
+    const auto& t = mesh.triangles[k];
+    const double a = cloud::triangle_area(t, c.position);
+    s.area += a;
+    s.force -= a * (c.stress[t[0]](0, 0) + c.stress[t[1]](0, 0) + c.stress[t[2]](0, 0)) / 3.0;
+  }
+  return s;
+}
+
+}  // namespace
+
+ReferenceSample ReferenceSample::of(const cloud::PointCloud& initial, const Apparatus& a) {
+  ReferenceSample r;
+  const std::vector<double>& vs = solid_volumes(initial);
+  for (std::size_t i = 0; i < initial.size(); ++i) r.volume0 += vs[i] * (1.0 + initial.void_ratio[i]);
+  const cloud::SampleShape shape = sample_shape(a);
+  r.surface = cloud::triangulate_boundary(initial, shape);
+  r.surface_volume0 = cloud::enclosed_volume(r.surface, initial.position);
+  r.plate_area_scale = shape.volume() / shape.height / top_plate(initial, r.surface).area;
+  return r;
+}
+
+Measurement measure(const cloud::PointCloud& c, const Apparatus& a, const ReferenceSample& ref, const Material& material) {
+  namespace sf = cloud::surface;
+  const std::vector<double>& vs = solid_volumes(c);
+  Measurement m;
+  double s2 = 0, s3 = 0, weighted_s1 = 0;
+  long n2 = 0, n3 = 0;
+  Tensor mean_T = Tensor::Zero();
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (c.surfaces[i] & sf::top) m.height = std::max(m.height, c.position[i][0]);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const Tensor& T = c.stress[i];
+    const std::uint8_t s = c.surfaces[i];
+    const double v = vs[i] * (1.0 + c.void_ratio[i]);  // the point's current volume
+    m.volume += v;
+    weighted_s1 -= v * T(0, 0);
+    mean_T += T;
+    m.e += c.void_ratio[i];
+    if (a.test == TestKind::oedometer) {
+      if (s & (sf::y_min | sf::y_max)) {
+        s2 -= T(1, 1);
+        ++n2;
+      }
+      if (s & (sf::z_min | sf::z_max)) {
+        s3 -= T(2, 2);
+        ++n3;
+      }
+    } else if (s & sf::membrane) {
+      const Vector3& x = c.position[i];
+      const double r = std::hypot(x[1], x[2]);
+      if (r > 0) {
+        const Vector3 n(0, x[1] / r, x[2] / r);
+        s3 -= n.dot(T * n);
+        ++n3;
+      }
+    }
+  }
+  if (a.test == TestKind::triaxial) {
+    s2 = s3;
+    n2 = n3;
+  }
+  m.surface_volume = cloud::enclosed_volume(ref.surface, c.position);
+  m.plate_force = ref.plate_area_scale * top_plate(c, ref.surface).force;
+  m.sigma1 = m.volume > 0 ? m.plate_force * m.height / m.volume : 0.0;
+  m.sigma1_mean = m.volume > 0 ? weighted_s1 / m.volume : 0.0;
+  m.sigma2 = n2 ? s2 / double(n2) : 0.0;
+  m.sigma3 = n3 ? s3 / double(n3) : 0.0;
+  m.q = m.sigma1 - m.sigma3;
+  m.p = (m.sigma1 + m.sigma2 + m.sigma3) / 3.0;
+  m.e /= double(c.size());
+  mean_T /= double(c.size());
+  m.e_c = material.critical_void_ratio(mean_T);
+  m.eps1 = (a.height0 - m.height) / a.height0;
+  m.eps1_log = -std::log(m.height / a.height0);
+  m.eps_v = (ref.volume0 - m.volume) / ref.volume0;
+  m.eps_v_geometry = (ref.surface_volume0 - m.surface_volume) / ref.surface_volume0;
+  return m;
+}
+
+}  // namespace mfsoil::scenario

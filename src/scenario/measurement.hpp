@@ -1,0 +1,73 @@
+// What a laboratory measures on the sample, compression positive (the columns of curves.csv): the axial
+// strain from the plate, the volume strain by mass balance and, as a check, from the boundary surface,
+// the axial stress as the lab takes it (plate force over the area corrected for the volume) and as the
+// field's mean, the lateral stresses, the void ratio. docs/scenarios.md, "Measurements", says how each
+// is computed and when they differ.
+#pragma once
+
+#include <optional>
+
+#include "cloud/point_cloud.hpp"
+#include "cloud/point_volumes.hpp"
+#include "cloud/surface_mesh.hpp"
+#include "material/material.hpp"
+#include "scenario/apparatus.hpp"
+
+namespace mfsoil::scenario {
+
+// The scalar field of every point's solid volume V_s, m^3.
+inline constexpr const char* kSolidVolume = "solid_volume";
+
+// The initial sample's shape (the cuboid or the cylinder of the apparatus).
+cloud::SampleShape sample_shape(const Apparatus& apparatus);
+
+// V_s,i = V_i / (1 + e_i) on the initial cloud, V_i the point's share of the sample's volume
+// (cloud::point_volumes, a discrete Voronoi partition): the field solid_volume. The grains do not change
+// volume, so V_s stays fixed and V = sum V_s,i (1 + e_i) is the sample's volume at any time by mass
+// balance; a checkpoint carries it with the cloud.
+void assign_solid_volumes(cloud::PointCloud& cloud, const Apparatus& apparatus);
+
+// What the measurements refer to, fixed on the initial cloud (after assign_solid_volumes).
+struct ReferenceSample {
+  double volume0 = 0;  // sum V_s (1 + e0): the shape's volume, m^3
+  // The boundary surface (membrane and plates, or the cuboid's faces), Lagrangian, and the volume it
+  // enclosed at the start: eps_v_geometry is relative to that volume, so that the polygon of the
+  // membrane (inscribed in the circle) cancels.
+  cloud::SurfaceMesh surface;
+  double surface_volume0 = 0;
+  // The plate's exact area over its triangulated area at the start (the circle over the rim's polygon;
+  // 1 for the cuboid): the plate force is integrated over the triangles and scaled by it.
+  double plate_area_scale = 1;
+
+  static ReferenceSample of(const cloud::PointCloud& initial, const Apparatus& apparatus);
+};
+
+struct Measurement {
+  double height = 0;          // current sample height h (the top plate's x1), m
+  double volume = 0;          // V by mass balance, m^3
+  double surface_volume = 0;  // enclosed by the boundary surface, m^3
+  double eps1 = 0;            // (h0 - h) / h0
+  double eps1_log = 0;        // -ln(h / h0)
+  double eps_v = 0;           // (V0 - V) / V0, mass balance
+  double eps_v_geometry = 0;  // the same of the surface's volume, relative to its initial volume
+  double plate_force = 0;     // F on the top plate, kN (kPa m^2), compression positive
+  double sigma1 = 0;          // F / A with A = V / h: the lab's axial stress, kPa
+  double sigma1_mean = 0;     // volume-weighted mean of -T11 over the points, kPa
+  double sigma2 = 0, sigma3 = 0;  // kPa
+  double q = 0, p = 0;            // sigma1 - sigma3, (sigma1 + sigma2 + sigma3) / 3
+  double e = 0;                   // mean void ratio over the points
+  std::optional<double> e_c;      // critical void ratio at the mean stress, if the law has one
+};
+
+// F = plate_area_scale x sum over the top plate's triangles of area x the mean of -T11 at its three
+// points (the traction integrated over the plate, linear between points); sigma1 = F h / V (the area
+// correction of triaxial practice, A = V / h). sigma2, sigma3: oedometer, the mean normal stress -n.T.n
+// on the y walls and on the z walls (the wall reactions); triaxial, the mean radial stress -n.T.n on the
+// membrane (both). Throws std::logic_error if the cloud has no solid_volume field.
+Measurement measure(const cloud::PointCloud& cloud, const Apparatus& apparatus, const ReferenceSample& reference,
+                    const Material& material);
+
+// eps_v and eps_v_geometry differing by more than this are reported (progress line, summary.json).
+inline constexpr double kVolumeStrainMismatch = 1e-3;
+
+}  // namespace mfsoil::scenario

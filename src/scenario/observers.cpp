@@ -1,0 +1,298 @@
+#include "scenario/observers.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "cloud/cloud_quality.hpp"
+#include "element/element_test.hpp"
+#include "io/atomic_file.hpp"
+#include "io/lab_figures.hpp"
+#include "io/svg_plot.hpp"
+
+#ifndef MFSOIL_VERSION
+#define MFSOIL_VERSION "unknown"
+#endif
+
+namespace mfsoil::scenario {
+
+void Observers::started(const Simulation& s) const {
+  for (Observer* o : list_) o->started(s);
+}
+void Observers::stepped(const Simulation& s, const StepInfo& info) const {
+  for (Observer* o : list_) o->stepped(s, info);
+}
+void Observers::ended(const Simulation& s, const RunResult& r) const {
+  for (Observer* o : list_) o->ended(s, r);
+}
+
+bool at_interval(long step, int interval) { return step == 0 || (interval > 0 && step % interval == 0); }
+
+void StepCallback::stepped(const Simulation& s, const StepInfo&) {
+  if (f_) f_(s);
+}
+
+// ---- fields.pvd ----
+
+FieldSeries::FieldSeries(std::filesystem::path dir, std::vector<io::PvdEntry>& entries, const OutputSettings& settings)
+    : dir_(std::move(dir)), entries_(entries), settings_(settings) {}
+
+void FieldSeries::started(const Simulation& s) {
+  // A resumed run's newest VTU is of the checkpoint's step if its time is the state's.
+  last_ = s.resumed_from();
+  if (!entries_.empty() && entries_.back().time != s.state().time) last_ = -1;
+}
+
+void FieldSeries::stepped(const Simulation& s, const StepInfo&) {
+  if (at_interval(s.state().step, settings_.field_interval)) write(s);
+}
+
+void FieldSeries::ended(const Simulation& s, const RunResult& r) {
+  if (r.status == RunStatus::complete && last_ != s.state().step) write(s);
+}
+
+void FieldSeries::write(const Simulation& s) {
+  io::PvdSeries series(dir_ / "fields.pvd", entries_, settings_.ascii_fields ? io::VtuEncoding::ascii : io::VtuEncoding::binary);
+  series.write(s.state().time, s.cloud());
+  entries_ = series.entries();
+  last_ = s.state().step;
+}
+
+// ---- the cloud-quality line ----
+
+void QualityLine::stepped(const Simulation& s, const StepInfo& info) {
+  if (!print_ || !at_interval(s.state().step, interval_)) return;
+  const cloud::NeighbourLists& lists = info.operators.neighbours;
+  std::string counts;
+  if (lists.size() > 0) {
+    std::size_t lo = SIZE_MAX, hi = 0, sum = 0;
+    for (std::size_t i = 0; i < lists.size(); ++i) {
+      const std::size_t k = lists.of(i).size();
+      lo = std::min(lo, k);
+      hi = std::max(hi, k);
+      sum += k;
+    }
+    counts = fmt::format("; neighbours min/mean/max {}/{:.1f}/{}", lo, double(sum) / double(lists.size()), hi);
+  }
+  fmt::print(stderr, "quality at step {}: {}{}\n", s.state().step, cloud::cloud_quality(s.cloud()).summary(), counts);
+}
+
+// ---- checkpoints ----
+
+void Checkpoints::started(const Simulation& s) { last_ = s.resumed_from(); }
+
+void Checkpoints::stepped(const Simulation& s, const StepInfo&) {
+  if (at_interval(s.state().step, interval_)) write(s);
+}
+
+void Checkpoints::ended(const Simulation& s, const RunResult& r) {
+  if (r.status != RunStatus::failed && last_ != s.state().step) write(s);
+}
+
+void Checkpoints::write(const Simulation& s) {
+  const long step = s.state().step;
+  const auto path = checkpoint_path(dir_, step);
+  write_checkpoint(path, Checkpoint{s.input(), s.state(), s.cloud()});
+  // Keep the newest two: the one just written and its predecessor, in case the newest is damaged.
+  if (last_ >= 0 && last_ != step) {
+    for (const auto& e : std::filesystem::directory_iterator(path.parent_path())) {
+      const auto p = e.path();
+      if (p != path && p != checkpoint_path(dir_, last_) && p.extension() == ".bin") std::filesystem::remove(p);
+    }
+  }
+  last_ = step;
+}
+
+// ---- curves ----
+
+void CurveFiles::stepped(const Simulation& s, const StepInfo&) {
+  if (checkpoints_.last_step() == s.state().step) io::write_csv(s.curves(), dir_ / "curves.incomplete.csv");
+}
+
+void CurveFiles::ended(const Simulation& s, const RunResult& r) {
+  if (r.status != RunStatus::complete) {
+    io::write_csv(s.curves(), dir_ / "curves.incomplete.csv");
+    return;
+  }
+  const io::Table run_curves = s.curves();
+  io::write_csv(run_curves, dir_ / "curves.csv");
+  std::filesystem::remove(dir_ / "curves.incomplete.csv");
+  // The element test of the same path, for the figure: the homogeneous reference.
+  const element::LabTest ref = s.scenario().element_test();
+  const element::ElementResult e = element::run_element_test(s.material(), ref.initial, ref.phases);
+  io::Table et({"step", "phase", "time", "eps1", "eps1_log", "eps_v", "sigma1", "sigma2", "sigma3", "q", "p", "e"});
+  for (std::size_t i = 0; i < e.states.size(); ++i) {
+    const element::ElementState& st = e.states[i];
+    const element::ElementRow o = element::observe(st);
+    et.add_row({double(i), double(st.phase + 1), st.time, o.eps1, o.eps1_log, o.eps_v, o.sigma[0], o.sigma[1], o.sigma[2],
+                o.q, o.p, st.void_ratio});
+  }
+  io::write_csv(et, dir_ / "element.csv");
+  const std::string label = fmt::format("{} ({} points)", s.method(), s.cloud().size());
+  const std::vector<io::LabCurve> figure{{label, &run_curves, false}, {"element test", &et, true}};
+  plot::write_svg(io::lab_figure(std::string(to_string(s.scenario().test)), figure), dir_ / "curves.svg");
+}
+
+// ---- summary.json ----
+
+namespace {
+
+using Json = nlohmann::ordered_json;  // keys in the order written
+
+Json scenario_json(const Scenario& s) {
+  Json o;
+  o["test"] = std::string(to_string(s.test));
+  o["method"] = s.method;
+  o["jaumann"] = s.jaumann;
+  const Geometry& g = s.geometry;
+  Json geometry;
+  geometry["height"] = g.height;
+  if (s.test == TestKind::oedometer) {
+    geometry["width_y"] = g.width_y;
+    geometry["width_z"] = g.width_z;
+  } else {
+    geometry["diameter"] = g.diameter;
+  }
+  geometry["spacing"] = g.spacing;
+  geometry["jitter"] = g.jitter;
+  geometry["seed"] = g.seed;
+  o["geometry"] = geometry;
+  Json material;
+  material["name"] = s.material_name;
+  for (const auto& [k, v] : s.make_material()->parameters()) material[k] = v;
+  o["material"] = material;
+  const bool oedometer = s.test == TestKind::oedometer;
+  o["initial"] = {{"e0", s.initial.e0},
+                  {"sigma0", oedometer ? s.initial.sigma0 : s.loading.sigma_c},
+                  {"k0", oedometer ? s.initial.k0 : 1.0},
+                  {"grain_density", s.initial.grain_density},
+                  {"gravity", s.initial.gravity}};
+  Json phases = Json::array();
+  for (const LoadingPhase& p : s.loading.phases)
+    phases.push_back({{p.target == LoadingPhase::Target::axial_stress ? "sigma1" : "eps1", p.value},
+                      {"plate_velocity", p.plate_velocity}});
+  Json loading;
+  loading["phases"] = phases;
+  if (!oedometer) {
+    loading["sigma_c"] = s.loading.sigma_c;
+    loading["plates"] = s.loading.plates == Plates::smooth ? "smooth" : "rough";
+  }
+  o["loading"] = loading;
+  o["time"] = {{"dt", s.time.dt},
+               {"strain_increment", s.time.strain_increment},
+               {"target_tolerance", s.time.target_tolerance},
+               {"max_steps", s.time.max_steps},
+               {"max_step_halvings", s.time.max_step_halvings}};
+  o["wmls"] = {{"degree", s.wmls.degree},
+               {"weight", std::string(wmls::name(s.wmls.weight.kind))},
+               {"gamma", s.wmls.weight.gamma},
+               {"neighbours", s.wmls.neighbours},
+               {"margin", s.wmls.margin}};
+  o["output"] = {{"field_interval", s.output.field_interval},
+                 {"checkpoint_interval", s.output.checkpoint_interval},
+                 {"encoding", s.output.ascii_fields ? "ascii" : "binary"},
+                 {"progress", s.output.progress}};
+  return o;
+}
+
+}  // namespace
+
+void Summary::started(const Simulation& s) { write(s, "running", "", 0.0); }
+
+void Summary::ended(const Simulation& s, const RunResult& r) { write(s, std::string(to_string(r.status)), r.message, r.wall_seconds); }
+
+void Summary::write(const Simulation& s, const std::string& status, const std::string& message, double wall_seconds) const {
+  Json o;
+  o["status"] = status;
+  o["message"] = message;
+  o["version"] = MFSOIL_VERSION;
+  o["method"] = std::string(s.method());
+  o["config_file"] = s.input().config_name;
+  Json overrides = Json::array();
+  for (const auto& [k, v] : s.input().overrides) overrides.push_back(k + "=" + v);
+  o["overrides"] = overrides;
+  o["configuration"] = scenario_json(s.scenario());
+  o["config_text"] = s.input().config_text;
+  o["points"] = s.cloud().size();
+  o["steps"] = s.state().step;
+  o["restarted_from_step"] = s.resumed_from() >= 0 ? Json(s.resumed_from()) : Json(nullptr);
+  o["wall_seconds"] = wall_seconds;
+  o["last_checkpoint_step"] = checkpoints_.last_step() >= 0 ? Json(checkpoints_.last_step()) : Json(nullptr);
+  const Measurement& m = s.measurement();
+  o["final"] = {{"time", s.state().time}, {"eps1", m.eps1},           {"eps1_log", m.eps1_log},
+                {"eps_v", m.eps_v},       {"eps_v_geometry", m.eps_v_geometry}, {"sigma1", m.sigma1},
+                {"sigma1_mean", m.sigma1_mean}, {"sigma2", m.sigma2}, {"sigma3", m.sigma3},
+                {"q", m.q},               {"p", m.p},                 {"e", m.e}};
+  o["warnings"] = warnings(s);
+  o["convention"] = "compression positive: eps1 = dh/h0, eps_v = -dV/V0, sigma = -T in kPa";
+  io::AtomicFile f(path_);
+  // JSON has no NaN or infinity: such numbers are written null (never by a healthy run, whose state is
+  // checked finite every step); bytes of a config file that are not UTF-8 are replaced, not refused.
+  f.stream() << o.dump(2, ' ', false, Json::error_handler_t::replace) << '\n';
+  f.commit();
+}
+
+std::vector<std::string> warnings(const Simulation& s) {
+  const auto& cols = s.columns();
+  const auto column = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(cols.begin(), cols.end(), name) - cols.begin());
+  };
+  const std::size_t step = column("step"), eps1 = column("eps1"), v = column("eps_v"), vg = column("eps_v_geometry");
+  double largest = 0;
+  const std::vector<double>* first = nullptr;
+  for (const auto& row : s.state().rows) {
+    const double d = std::abs(row[v] - row[vg]);
+    if (d > kVolumeStrainMismatch && !first) first = &row;
+    largest = std::max(largest, d);
+  }
+  if (!first) return {};
+  return {fmt::format("eps_v (mass balance) and eps_v_geometry (boundary surface) differ by more than {:g} from step {} "
+                      "(eps1 = {:.5f}), by up to {:.3g}: the void ratios and the boundary points disagree on the volume",
+                      kVolumeStrainMismatch, (*first)[step], (*first)[eps1], largest)};
+}
+
+// ---- the progress line ----
+
+double program_fraction(const Simulation& s) {
+  const auto& phases = s.scenario().loading.phases;
+  const int n = static_cast<int>(phases.size());
+  const RunState& st = s.state();
+  if (st.phase >= n) return 1.0;
+  const LoadingPhase& p = phases[static_cast<std::size_t>(st.phase)];
+  const double span = p.value - st.phase_from;
+  const double f = span != 0 ? std::clamp((phase_quantity(p, s.measurement()) - st.phase_from) / span, 0.0, 1.0) : 0.0;
+  return (st.phase + f) / n;
+}
+
+void ProgressLine::started(const Simulation& s) {
+  start_ = last_ = Clock::now();
+  first_step_ = s.state().step;
+  fraction_at_start_ = program_fraction(s);
+}
+
+void ProgressLine::stepped(const Simulation& s, const StepInfo& info) {
+  const auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  const long step = s.state().step;
+  if (!print_ || step == first_step_ || since(last_) < 1.0) return;
+  last_ = Clock::now();
+  const auto& phases = s.scenario().loading.phases;
+  const int n = static_cast<int>(phases.size());
+  const double f = program_fraction(s), elapsed = since(start_);
+  const double per_step = elapsed / double(std::max(1L, step - first_step_));
+  const std::string left = f > fraction_at_start_ ? fmt::format("{:.0f} s left", elapsed * (1.0 - f) / (f - fraction_at_start_))
+                                                  : "time left unknown";
+  const Measurement& m = s.measurement();
+  const std::string mismatch =
+      std::abs(m.eps_v - m.eps_v_geometry) > kVolumeStrainMismatch
+          ? fmt::format(" | warning: eps_v {:.5f} (mass balance) but {:.5f} (boundary surface)", m.eps_v, m.eps_v_geometry)
+          : "";
+  const int phase = std::min(s.state().phase, n - 1);
+  fmt::print(stderr, "step {} | phase {}/{} {} | eps1 {:.5f} | sigma1 {:.1f} kPa | {:.3g} ms/step (last {:.3g} ms) | {}{}\n",
+             step, phase + 1, n, phases[static_cast<std::size_t>(phase)].label, m.eps1, m.sigma1, 1e3 * per_step,
+             1e3 * info.seconds, left, mismatch);
+}
+
+}  // namespace mfsoil::scenario
