@@ -27,6 +27,9 @@ int main(int argc, char** argv) {
     // One line, naming the option or value: CLI11's own message does that.
     fmt::print(stderr, "mfsoil: error: {}\n", e.what());
     return 2;
+  } catch (const mfsoil::app::ExitStatus& e) {  // a command that chose its exit code (an interrupted run)
+    fmt::print(stderr, "mfsoil: {}\n", e.what());
+    return e.code();
   } catch (const std::invalid_argument& e) {  // bad input found while running a command
     fmt::print(stderr, "mfsoil: error: {}\n", e.what());
     return 2;

@@ -1,17 +1,21 @@
 // `mfsoil run`: a laboratory test on a point cloud, from a scenario config (docs/scenarios.md).
 #include <fmt/format.h>
 
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "app/commands.hpp"
 #include "app/schemes.hpp"
 #include "io/config.hpp"
+#include "io/output_folder.hpp"
 #include "scenario/checkpoint.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/simulation.hpp"
@@ -23,6 +27,7 @@ struct RunArgs {
   std::string config;
   std::string method;              // overrides the config's `method` if given
   std::string out;                 // default: out/<config stem>
+  bool out_given = false;          // --out '' is refused, not taken for the default
   std::vector<std::string> sets;   // KEY=VALUE
   std::string restart;             // a run folder to continue
   long stop_after_steps = 0;       // hidden: stop with a checkpoint after this step (tests, splitting runs)
@@ -80,18 +85,48 @@ void clear_previous_run(const std::filesystem::path& dir) {
   }
 }
 
+// SIGINT and SIGTERM end a run after the step in progress, with a checkpoint (RunStatus::interrupted);
+// a second one ends the process at once (the handler is reset by the first), keeping the last checkpoint.
+volatile std::sig_atomic_t interrupting_signal = 0;
+extern "C" void on_interrupt(int signal) { interrupting_signal = signal; }
+
+class InterruptHandlers {
+ public:
+  InterruptHandlers() {
+    for (const int s : {SIGINT, SIGTERM}) {
+      struct sigaction old {};
+      sigaction(s, nullptr, &old);
+      if (old.sa_handler == SIG_IGN) continue;  // as the shell left it for a background job or nohup
+      struct sigaction a {};
+      a.sa_handler = on_interrupt;
+      sigemptyset(&a.sa_mask);
+      a.sa_flags = SA_RESTART | SA_RESETHAND;
+      sigaction(s, &a, nullptr);
+      installed_.emplace_back(s, old);
+    }
+  }
+  ~InterruptHandlers() {
+    for (const auto& [s, old] : installed_) sigaction(s, &old, nullptr);
+  }
+  InterruptHandlers(const InterruptHandlers&) = delete;
+  InterruptHandlers& operator=(const InterruptHandlers&) = delete;
+
+ private:
+  std::vector<std::pair<int, struct sigaction>> installed_;
+};
+
 void run(const RunArgs& a) {
   scenario::RunInput input;
-  std::filesystem::path out;
+  std::optional<io::OutputFolder> folder;
   std::optional<scenario::Checkpoint> checkpoint;
   if (!a.restart.empty()) {
     if (!a.config.empty()) throw std::invalid_argument("--restart: the config comes from the checkpoint; give no CONFIG");
     if (!a.sets.empty() || !a.method.empty())
       throw std::invalid_argument("--restart: --set and --method would change the run; a restart continues it as it was");
-    if (!a.out.empty() && std::filesystem::path(a.out) != std::filesystem::path(a.restart))
+    if (a.out_given && std::filesystem::path(a.out) != std::filesystem::path(a.restart))
       throw std::invalid_argument("--restart: the run continues in its own folder; give no --out");
-    out = a.restart;
-    checkpoint = scenario::read_checkpoint(scenario::latest_checkpoint(out));
+    folder.emplace(a.restart, "--restart");  // held before the checkpoint is read: no other run changes it
+    checkpoint = scenario::read_checkpoint(scenario::latest_checkpoint(folder->path()));
     input = checkpoint->input;
   } else {
     if (a.config.empty()) throw std::invalid_argument("run: give a CONFIG file or --restart DIR");
@@ -103,10 +138,15 @@ void run(const RunArgs& a) {
     input.config_text = text.str();
     input.overrides = parse_sets(a.sets);
     if (!a.method.empty()) input.overrides.emplace_back("method", a.method);
-    out = a.out.empty() ? std::filesystem::path("out") / std::filesystem::path(a.config).stem() : std::filesystem::path(a.out);
   }
   Prepared p = prepare(input);
-  if (!checkpoint) clear_previous_run(out);
+  if (!checkpoint) {
+    folder.emplace(a.out_given ? std::filesystem::path(a.out)
+                               : std::filesystem::path("out") / std::filesystem::path(a.config).stem(),
+                   "--out");
+    clear_previous_run(folder->path());
+  }
+  const std::filesystem::path& out = folder->path();
   scenario::Simulation sim(input, std::move(p.scenario), std::move(p.material), std::move(p.scheme), out);
   if (checkpoint) sim.resume(*checkpoint);
   if (!a.quiet)
@@ -116,8 +156,11 @@ void run(const RunArgs& a) {
   scenario::RunOptions options;
   options.stop_after_steps = a.stop_after_steps;
   options.quiet = a.quiet;
+  options.interruption = [] { return static_cast<int>(interrupting_signal); };
+  const InterruptHandlers handlers;
   const scenario::RunResult r = sim.run(options);
   if (r.status == scenario::RunStatus::failed) throw std::runtime_error(r.message);
+  if (r.status == scenario::RunStatus::interrupted) throw ExitStatus(128 + r.signal, r.message);
   fmt::print("{}: {} ({:.2f} s)\n", r.status == scenario::RunStatus::complete ? "done" : "stopped", r.message,
              r.wall_seconds);
   if (r.status == scenario::RunStatus::complete)
@@ -133,7 +176,7 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("CONFIG", a->config, "scenario config (TOML), see docs/scenarios.md")->check(CLI::ExistingFile);
   cmd->add_option("--method", a->method, "time-step scheme, overriding the config's `method`")
       ->check(CLI::IsMember({"fpm", "sparc", "homogeneous"}));
-  cmd->add_option("--out", a->out, "output folder (default out/<config name>)");
+  CLI::Option* out = cmd->add_option("--out", a->out, "output folder (default out/<config name>)");
   cmd->add_option("--set", a->sets, "override a config value, KEY.PATH=VALUE (e.g. geometry.spacing=0.005), repeatable");
   cmd->add_option("--restart", a->restart, "continue the run in this folder from its last checkpoint")
       ->check(CLI::ExistingDirectory);
@@ -142,7 +185,10 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--stop-after-steps", a->stop_after_steps, "stop with a checkpoint after this step")
       ->group("")
       ->check(CLI::PositiveNumber);
-  cmd->callback([a] { run(*a); });
+  cmd->callback([a, out] {
+    a->out_given = out->count() > 0;
+    run(*a);
+  });
 }
 
 }  // namespace mfsoil::app
