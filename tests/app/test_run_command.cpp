@@ -1,15 +1,23 @@
 // `mfsoil run` as a user runs it: the files of a run, the ParaView series read back by a real reader,
 // restart bit for bit, bad input, and a run that fails. All on clouds of 125 points (seconds in all).
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <csignal>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <regex>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "cli.hpp"
+#include "io/output_folder.hpp"
 
 namespace mfsoil {
 namespace {
@@ -338,6 +346,205 @@ checkpoint_interval = 0
   std::printf("homogeneous triaxial vs element test: q %.3e of q(0.04), eps_v %.3e\n", q_error, v_error);
   EXPECT_LT(q_error, 0.02);  // explicit Euler with 5e-4 strain steps plus the interpolation, observed below 1 %
   EXPECT_LT(v_error, 5e-4);
+}
+
+}  // namespace
+}  // namespace mfsoil
+
+namespace mfsoil {
+namespace {
+
+namespace fs = std::filesystem;
+using test::mfsoil;
+using test::read_csv;
+using test::scratch;
+using test::slurp;
+
+std::string io_lock_file() { return io::OutputFolder::kLockFile; }
+
+fs::path write_text(const fs::path& path, const std::string& text) {
+  std::ofstream(path) << text;
+  return path;
+}
+
+// The small oedometer above made long (about 670 steps of 1e-5, two seconds), so that a test can
+// act while it runs; no fields or checkpoints on the way.
+std::string long_oedometer() {
+  std::string text = kOedometer;
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"strain_increment = 1e-4", "strain_increment = 1e-5"},
+                                 {"field_interval = 5", "field_interval = 0"},
+                                 {"checkpoint_interval = 7", "checkpoint_interval = 0"}})
+    text = replace(text, from, to);
+  return text;
+}
+
+// `mfsoil ARGS` started in the background, its output in dir/child.{out,err}.
+pid_t spawn(const std::vector<std::string>& args, const fs::path& dir) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int out = open((dir / "child.out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = open((dir / "child.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int in = open("/dev/null", O_RDONLY);
+    dup2(in, 0);
+    dup2(out, 1);
+    dup2(err, 2);
+    std::vector<std::string> all{MFSOIL_BIN};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(MFSOIL_BIN, argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int wait_exit_code(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// Waits (at most a minute) until summary.json of a run says it is running.
+bool wait_until_running(const fs::path& out) {
+  for (int k = 0; k < 6000; ++k) {
+    if (slurp(out / "summary.json").find("\"status\": \"running\"") != std::string::npos) return true;
+    usleep(10000);
+  }
+  return false;
+}
+
+nlohmann::json summary_of(const fs::path& out) { return nlohmann::json::parse(slurp(out / "summary.json")); }
+
+// Two runs in one folder: the second is refused with exit 2, naming the folder and the first's process,
+// and writes nothing; the first, sent SIGTERM, ends after its step with a checkpoint and the status
+// interrupted (exit 143), and its restart repeats the uninterrupted run bit for bit.
+TEST(RunCommand, ASecondRunInTheFolderIsRefusedAndSigtermInterruptsTheFirstCleanly) {
+  const auto dir = scratch("run-lock");
+  const auto config = write_text(dir / "long.toml", long_oedometer()).string();
+  ASSERT_EQ(mfsoil("run " + config + " --quiet --out " + (dir / "whole").string(), dir).exit_code, 0);
+  const fs::path out = dir / "split";
+  const pid_t first = spawn({"run", config, "--quiet", "--out", out.string()}, dir);
+  ASSERT_TRUE(wait_until_running(out)) << slurp(dir / "child.err");
+  const auto second = mfsoil("run " + config + " --quiet --out " + out.string(), dir);
+  EXPECT_EQ(second.exit_code, 2) << second.err;
+  EXPECT_EQ(std::count(second.err.begin(), second.err.end(), '\n'), 1) << second.err;
+  EXPECT_NE(second.err.find("--out '" + out.string() + "'"), std::string::npos) << second.err;
+  EXPECT_NE(second.err.find(fmt::format("process {} on host", first)), std::string::npos) << second.err;
+  const auto restart_meanwhile = mfsoil("run --quiet --restart " + out.string(), dir);
+  EXPECT_EQ(restart_meanwhile.exit_code, 2) << restart_meanwhile.err;
+  EXPECT_NE(restart_meanwhile.err.find("another mfsoil run"), std::string::npos) << restart_meanwhile.err;
+
+  kill(first, SIGTERM);
+  EXPECT_EQ(wait_exit_code(first), 143) << slurp(dir / "child.err");
+  const std::string message = slurp(dir / "child.err");
+  EXPECT_NE(message.find("interrupted by SIGTERM after step "), std::string::npos) << message;
+  const nlohmann::json s = summary_of(out);
+  EXPECT_EQ(s["status"], "interrupted");
+  const long step = s["steps"];
+  EXPECT_GT(step, 0);
+  EXPECT_EQ(s["last_checkpoint_step"], step);
+  EXPECT_TRUE(fs::exists(out / "checkpoints" / fmt::format("checkpoint_{:09d}.bin", step)));
+  EXPECT_EQ(read_csv(out / "curves.incomplete.csv").rows.size(), static_cast<std::size_t>(step) + 1);
+  EXPECT_FALSE(fs::exists(out / io_lock_file()));
+
+  const auto cont = mfsoil("run --quiet --restart " + out.string(), dir);
+  ASSERT_EQ(cont.exit_code, 0) << cont.err;
+  const test::Csv csv = read_csv(dir / "whole" / "curves.csv");
+  const std::string last = fmt::format("checkpoints/checkpoint_{:09d}.bin", csv.rows.size() - 1);
+  for (const std::string f : {"curves.csv", "element.csv", "fields.pvd", "fields_000001.vtu", last.c_str()})
+    EXPECT_TRUE(slurp(dir / "whole" / f) == slurp(out / f)) << f << " differs";
+}
+
+// A lock file left by a process that was killed (no flock held on it any more) is taken over; the run
+// removes it at its end.
+TEST(RunCommand, TheStaleLockOfADeadProcessIsTakenOver) {
+  const auto dir = scratch("run-stale-lock");
+  fs::create_directories(dir / "out");
+  write_text(dir / "out" / io_lock_file(), "999999999 gone\n");
+  const auto r = mfsoil("run " + write_text(dir / "t.toml", kOedometer).string() + " --quiet --out " + (dir / "out").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out" / io_lock_file()));
+  EXPECT_EQ(summary_of(dir / "out")["status"], "complete");
+}
+
+// A held lock (here by the test itself) refuses the run before anything of an earlier run is cleared.
+TEST(RunCommand, AHeldFolderIsLeftAsItWas) {
+  const auto dir = scratch("run-held");
+  fs::create_directories(dir / "out");
+  write_text(dir / "out" / "curves.csv", "an earlier run's\n");
+  const int fd = open((dir / "out" / io_lock_file()).c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_EQ(flock(fd, LOCK_EX | LOCK_NB), 0);
+  ASSERT_EQ(write(fd, "4242 elsewhere\n", 15), 15);
+  const auto r = mfsoil("run " + write_text(dir / "t.toml", kOedometer).string() + " --out " + (dir / "out").string(), dir);
+  close(fd);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("another mfsoil run (process 4242 on host elsewhere) is writing in this folder"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(slurp(dir / "out" / "curves.csv"), "an earlier run's\n");
+  EXPECT_EQ(test::files_in(dir / "out").size(), 2u);  // the lock file and curves.csv
+}
+
+// A bad --out: exit 2, one line naming --out and why, nothing created.
+TEST(RunCommand, ABadOutFolderIsNamedAndNothingIsLeft) {
+  const auto dir = scratch("run-bad-out");
+  const auto config = write_text(dir / "t.toml", kOedometer).string();
+  write_text(dir / "file", "x");
+  const struct {
+    std::string out, expected;
+  } cases[] = {{"''", "--out '': give the name of a folder"},
+               {(dir / "file").string(), "is a file, not a folder"},
+               {(dir / "file" / "sub").string(), "'" + (dir / "file").string() + "' is a file, not a folder"},
+               {(dir / "new" / "file" / "x").string(), "'" + (dir / "new" / "file").string() + "' is a file, not a folder"},
+               {"/proc/mfsoil-test/out", "cannot create the folder"}};
+  write_text((fs::create_directories(dir / "new"), dir / "new" / "file"), "y");
+  for (const auto& c : cases) {
+    const auto r = mfsoil("run " + config + " --quiet --out " + c.out, dir);
+    EXPECT_EQ(r.exit_code, 2) << c.out << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_NE(r.err.find("--out '"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(slurp(dir / "file"), "x");
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  EXPECT_FALSE(fs::exists("/proc/mfsoil-test"));
+  // A folder the run created is removed again when the config turns out bad after it (the cloud is too
+  // small for the neighbours asked).
+  const auto r = mfsoil("run " + config + " --quiet --set wmls.neighbours=200 --out " + (dir / "a" / "b").string(), dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "a"));
+}
+
+// A write that fails names the system's reason: here the file size limit (ulimit -f, with SIGXFSZ
+// ignored so that the write fails with EFBIG instead of killing the process) stops the first checkpoint.
+TEST(RunCommand, AFailedWriteNamesTheReason) {
+  const auto dir = scratch("run-efbig");
+  const auto config = write_text(dir / "t.toml", kOedometer).string();
+  const std::string command = "trap '' XFSZ; ulimit -f 16; exec " + std::string(MFSOIL_BIN) + " run " + config +
+                              " --quiet --out " + (dir / "out").string() + " 2>" + (dir / "err.txt").string();
+  const int status = std::system(("/bin/sh -c \"" + command + "\"").c_str());
+  EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 1);
+  const std::string err = slurp(dir / "err.txt");
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_NE(err.find("File too large"), std::string::npos) << err;
+  EXPECT_EQ(summary_of(dir / "out")["status"], "failed");
+}
+
+// summary.json is JSON that reads back: the config text exactly as given (quotes, backslashes, new
+// lines), the new measures, no warnings on a homogeneous sample (its two volume strains agree).
+TEST(RunCommand, TheSummaryReadsBackAsJson) {
+  const auto dir = scratch("run-json");
+  const std::string text = "# a \"quoted\" comment with a \\ backslash\n" + kOedometer;
+  const auto r = mfsoil("run " + write_text(dir / "t.toml", text).string() + " --quiet --out " + (dir / "out").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json s = summary_of(dir / "out");
+  EXPECT_EQ(s["status"], "complete");
+  EXPECT_EQ(s["config_text"], text);
+  EXPECT_EQ(s["restarted_from_step"], nullptr);
+  EXPECT_TRUE(s["warnings"].empty());
+  const test::Csv csv = read_csv(dir / "out" / "curves.csv");
+  EXPECT_EQ(s["final"]["eps_v_geometry"].get<double>(), csv.rows.back()[csv.column("eps_v_geometry")]);
+  EXPECT_EQ(s["configuration"]["geometry"]["spacing"], 0.025);
 }
 
 }  // namespace

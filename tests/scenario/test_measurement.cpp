@@ -1,0 +1,122 @@
+// What measure() reports on clouds moved analytically, where the answer is known: a homogeneous
+// deformation, on which every measure agrees with it, and a barrel between fixed plate rims (the shape
+// rough plates give), on which the volume by mass balance and by the boundary surface both stay within
+// 1e-3 of the analytic volume strain while the membrane-slice estimate used before erred by 3.4e-3.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "io/config.hpp"
+#include "scenario/measurement.hpp"
+#include "scenario/scenario.hpp"
+
+namespace mfsoil::scenario {
+namespace {
+
+// The 273-point cylinder of examples/triaxial.toml (7 layers), dense sand.
+const char* const kTriaxial = R"(test = "triaxial"
+[geometry]
+spacing = 0.0167
+[initial]
+e0 = 0.67
+[loading]
+sigma_c = 100
+eps1_max = 0.1
+)";
+
+struct Sample {
+  Scenario scenario;
+  Apparatus apparatus;
+  cloud::PointCloud cloud;
+  ReferenceSample reference;
+  std::unique_ptr<Material> material;
+};
+
+Sample sample(const char* text) {
+  Sample s;
+  s.scenario = read_scenario(io::Config::parse(text, "test.toml"));
+  s.apparatus = Apparatus::of(s.scenario);
+  s.cloud = make_initial_cloud(s.scenario);
+  assign_solid_volumes(s.cloud, s.apparatus);
+  s.reference = ReferenceSample::of(s.cloud, s.apparatus);
+  s.material = s.scenario.make_material();
+  return s;
+}
+
+// Moves every point by x -> (x1 (1 - eps1), (1 + stretch(x1)) x2, (1 + stretch(x1)) x3) and gives it the
+// void ratio of that motion's volume ratio J = (1 - eps1) (1 + stretch)^2 (1 + e) = J (1 + e0); every
+// point carries the uniform stress -diag(s1, s3, s3).
+template <class Stretch>
+void deform(Sample& s, double eps1, Stretch stretch, double s1, double s3) {
+  const double e0 = s.scenario.initial.e0;
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+    Vector3& x = s.cloud.position[i];
+    const double f = 1 + stretch(x[0]);
+    x = Vector3(x[0] * (1 - eps1), x[1] * f, x[2] * f);
+    s.cloud.void_ratio[i] = (1 - eps1) * f * f * (1 + e0) - 1;
+    s.cloud.stress[i] = Vector3(-s1, -s3, -s3).asDiagonal();
+  }
+}
+
+TEST(Measurement, AllMeasuresAgreeOnAHomogeneousDeformation) {
+  Sample s = sample(kTriaxial);
+  const double eps1 = 0.04, lateral = 0.025, s1 = 400, s3 = 100;
+  deform(s, eps1, [&](double) { return lateral; }, s1, s3);
+  const Measurement m = measure(s.cloud, s.apparatus, s.reference, *s.material);
+  const double eps_v = 1 - (1 - eps1) * (1 + lateral) * (1 + lateral);
+  EXPECT_NEAR(m.eps1, eps1, 1e-14);
+  EXPECT_NEAR(m.eps_v, eps_v, 1e-14);
+  EXPECT_NEAR(m.eps_v_geometry, eps_v, 1e-14);  // an affine map scales the polyhedron's volume by J exactly
+  EXPECT_NEAR(m.sigma1, s1, 1e-11 * s1);
+  EXPECT_NEAR(m.sigma1_mean, s1, 1e-11 * s1);
+  EXPECT_NEAR(m.sigma3, s3, 1e-11 * s3);
+  EXPECT_NEAR(m.q, s1 - s3, 1e-11 * s1);
+  // The plate force is the stress over the current plate, pi R^2 (1 + lateral)^2.
+  const double radius = s.apparatus.radius0 * (1 + lateral);
+  EXPECT_NEAR(m.plate_force, s1 * std::numbers::pi * radius * radius, 1e-11 * m.plate_force);
+}
+
+TEST(Measurement, TheOedometersVolumeStrainIsItsAxialStrain) {
+  Sample s = sample(R"(test = "oedometer"
+[geometry]
+spacing = 0.025
+jitter = 0.2
+[initial]
+e0 = 0.8
+[loading]
+program = [100]
+)");
+  deform(s, 0.03, [](double) { return 0.0; }, 200, 80);
+  const Measurement m = measure(s.cloud, s.apparatus, s.reference, *s.material);
+  EXPECT_NEAR(m.eps_v, 0.03, 1e-14);
+  EXPECT_NEAR(m.eps_v_geometry, 0.03, 1e-14);
+  EXPECT_NEAR(m.sigma1, 200, 1e-11 * 200);
+  EXPECT_NEAR(m.sigma2, 80, 1e-11 * 80);
+}
+
+// r -> r (1 + a sin(pi x1 / H)): V / V0 = 1 + 4 a / pi + a^2 / 2. Both measures see the profile only at
+// the 7 layers: the mass balance integrates J(x1) with the layers' volumes (the trapezoidal rule over 6
+// intervals), the surface takes the chords between layers; either misses 2 a (2 / pi) (pi / 12)^2 / 3
+// = 8.7e-4 of the volume (measured 8.8e-4 and 9.0e-4), within the 1e-3 asked of them. The slice
+// estimate used before (6 slices of the membrane, the top rim in the last one) gave -0.03525 against
+// the exact -0.03865: 3.4e-3 off.
+TEST(Measurement, ABarrelBetweenFixedRimsHasItsAnalyticVolumeStrain) {
+  Sample s = sample(kTriaxial);
+  const double a = 0.03, h = s.apparatus.height0, s1 = 450, s3 = 100;
+  deform(s, 0.0, [&](double x1) { return a * std::sin(std::numbers::pi * x1 / h); }, s1, s3);
+  const Measurement m = measure(s.cloud, s.apparatus, s.reference, *s.material);
+  const double eps_v = -(4 * a / std::numbers::pi + a * a / 2);
+  std::printf("barrel a = %.2f: eps_v exact %.5f, mass balance %.5f, boundary surface %.5f; sigma1 %.2f, mean %.2f kPa\n", a,
+              eps_v, m.eps_v, m.eps_v_geometry, m.sigma1, m.sigma1_mean);
+  EXPECT_NEAR(m.eps_v, eps_v, 1e-3);
+  EXPECT_NEAR(m.eps_v_geometry, eps_v, 1e-3);
+  // The lab's area correction: the plate (unchanged: the rims are fixed) carries s1 over pi R^2, which
+  // sigma1 spreads over the mean cross-section V / h; the field's mean is s1 itself.
+  EXPECT_NEAR(m.sigma1, s1 / (1 - m.eps_v), 1e-11 * s1);
+  EXPECT_NEAR(m.sigma1_mean, s1, 1e-11 * s1);
+}
+
+}  // namespace
+}  // namespace mfsoil::scenario
