@@ -14,6 +14,7 @@
 #include "element/lab_tests.hpp"
 #include "io/config.hpp"
 #include "scenario/scenario.hpp"
+#include "scenario/observers.hpp"
 #include "scenario/simulation.hpp"
 #include "sparc/sparc.hpp"
 
@@ -45,17 +46,32 @@ checkpoint_interval = 0
 progress = false
 )";
 
+// The run of kConfig, once for the tests below.
+struct RoughRun {
+  std::unique_ptr<Simulation> sim;
+  RunResult result;
+};
+const RoughRun& rough_run() {
+  static const RoughRun run = [] {
+    const io::Config cfg = io::Config::parse(kConfig, "rough.toml");
+    Scenario s = read_scenario(cfg);
+    cfg.check_all_keys_used();
+    auto material = s.make_material();
+    auto scheme = std::make_unique<sparc::Sparc>(*material);
+    RoughRun r;
+    r.sim = std::make_unique<Simulation>(RunInput{"rough.toml", kConfig, {}}, s, std::move(material), std::move(scheme),
+                                         test::scratch("sparc-rough"));
+    RunOptions options;
+    options.quiet = true;
+    r.result = r.sim->run(options);
+    return r;
+  }();
+  return run;
+}
+
 TEST(SparcRoughPlates, TheSampleBulgesAndThePlateStressIsTheInteriorsExtension) {
-  const io::Config cfg = io::Config::parse(kConfig, "rough.toml");
-  Scenario s = read_scenario(cfg);
-  cfg.check_all_keys_used();
-  auto material = s.make_material();
-  auto scheme = std::make_unique<sparc::Sparc>(*material);
-  Simulation sim(RunInput{"rough.toml", kConfig, {}}, s, std::move(material), std::move(scheme),
-                 test::scratch("sparc-rough"));
-  RunOptions options;
-  options.quiet = true;
-  const RunResult r = sim.run(options);
+  const Simulation& sim = *rough_run().sim;
+  const RunResult& r = rough_run().result;
   ASSERT_EQ(r.status, RunStatus::complete) << r.message;
   const cloud::PointCloud& c = sim.cloud();
   namespace sf = cloud::surface;
@@ -101,11 +117,47 @@ TEST(SparcRoughPlates, TheSampleBulgesAndThePlateStressIsTheInteriorsExtension) 
   // Measured 506 to 567 kPa; the plate points' own stretching gave -27 kPa next to 6.7 MPa at the rim.
   EXPECT_LT(plate_max / plate_min, 1.5);
   EXPECT_GT(plate_min, 0.0);
-  // Measured 1.18. The restraint stiffens, but a rough-ended sample of slenderness 1 is not several
+  // Measured 1.115 (1.18 when sigma1 was the mean of -T11 over the plate points). The restraint stiffens, but a rough-ended sample of slenderness 1 is not several
   // times stronger than a lubricated one (the plate points' own stretching gave 9x).
   EXPECT_GT(stiffening, 1.0);
   EXPECT_LT(stiffening, 1.5);
   std::filesystem::remove_all(sim.out_dir());
+}
+
+// The volume strain between rough plates, where the sample does not stay a cylinder. eps_v (mass
+// balance) has the sign of the mean void ratio's change wherever that change is clear (above 1e-3):
+// dense sand dilates past eps1 = 0.015 here, which the membrane-slice estimate used before reported as
+// contraction (+0.014 at eps1 = 0.03, against -0.0073 by mass balance and -0.0086 from the unweighted
+// mean void ratio, which gives the boundary points' smaller cells full weight: measured 1.3e-3 apart at
+// most). The boundary surface's eps_v_geometry does not follow the void ratios here (+0.0039 at eps1 =
+// 0.03): the membrane points move in and out layer by layer, a motion whose volume the gradient
+// stencils, and so the void ratios, do not see (docs/scenarios.md); the run says so in its warnings
+// whenever the two differ by more than 1e-3, and only then.
+TEST(SparcRoughPlates, TheVolumeStrainIsTheVoidRatiosAndAMismatchWithTheSurfaceIsReported) {
+  const Simulation& sim = *rough_run().sim;
+  ASSERT_EQ(rough_run().result.status, RunStatus::complete) << rough_run().result.message;
+  const io::Table t = sim.curves();
+  const auto& eps1 = t.column("eps1");
+  const auto& eps_v = t.column("eps_v");
+  const auto& geometry = t.column("eps_v_geometry");
+  const auto& e = t.column("e");
+  const double e0 = 0.67;
+  double largest_mismatch = 0, largest_difference = 0;
+  for (std::size_t k = 0; k < t.rows(); ++k) {
+    const double from_e = -(e[k] - e0) / (1 + e0);
+    if (std::abs(from_e) > 1e-3) {
+      EXPECT_EQ(eps_v[k] > 0, from_e > 0) << "eps1 = " << eps1[k];
+    }
+    largest_difference = std::max(largest_difference, std::abs(eps_v[k] - from_e));
+    largest_mismatch = std::max(largest_mismatch, std::abs(eps_v[k] - geometry[k]));
+  }
+  const std::size_t last = t.rows() - 1;
+  std::printf("rough plates, 100 points, eps1 = %.3f: eps_v %.5f (mass balance), %.5f (boundary surface), %.5f (mean "
+              "void ratio); largest |eps_v - mean void ratio's| %.2e, |eps_v - eps_v_geometry| %.2e\n",
+              eps1[last], eps_v[last], geometry[last], -(e[last] - e0) / (1 + e0), largest_difference, largest_mismatch);
+  EXPECT_LT(eps_v[last], 0.0);
+  EXPECT_LT(largest_difference, 2e-3);
+  EXPECT_EQ(warnings(sim).empty(), largest_mismatch <= kVolumeStrainMismatch);
 }
 
 }  // namespace
