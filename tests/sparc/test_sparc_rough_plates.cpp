@@ -117,8 +117,9 @@ TEST(SparcRoughPlates, TheSampleBulgesAndThePlateStressIsTheInteriorsExtension) 
   // Measured 506 to 567 kPa; the plate points' own stretching gave -27 kPa next to 6.7 MPa at the rim.
   EXPECT_LT(plate_max / plate_min, 1.5);
   EXPECT_GT(plate_min, 0.0);
-  // Measured 1.115 (1.18 when sigma1 was the mean of -T11 over the plate points). The restraint stiffens, but a rough-ended sample of slenderness 1 is not several
-  // times stronger than a lubricated one (the plate points' own stretching gave 9x).
+  // Measured 1.115 (1.18 when sigma1 was the mean of -T11 over the plate points). The restraint
+  // stiffens, but a rough-ended sample of slenderness 1 is not several times stronger than a lubricated
+  // one (the plate points' own stretching gave 9x).
   EXPECT_GT(stiffening, 1.0);
   EXPECT_LT(stiffening, 1.5);
   std::filesystem::remove_all(sim.out_dir());
