@@ -9,27 +9,11 @@
 #include <random>
 
 #include "cloud/generators.hpp"
+#include "sample_shapes.hpp"
 #include "cloud/point_volumes.hpp"
 
 namespace mfsoil::cloud {
 namespace {
-
-SampleShape cuboid_shape(const CuboidSpec& s) {
-  SampleShape shape;
-  shape.kind = SampleShape::Kind::cuboid;
-  shape.height = s.height;
-  shape.width_y = s.width_y;
-  shape.width_z = s.width_z;
-  return shape;
-}
-
-SampleShape cylinder_shape(const CylinderSpec& s) {
-  SampleShape shape;
-  shape.kind = SampleShape::Kind::cylinder;
-  shape.height = s.height;
-  shape.radius = s.diameter / 2;
-  return shape;
-}
 
 double sum(const std::vector<double>& v) {
   double s = 0;
@@ -47,7 +31,7 @@ TEST(PointVolumes, AreTheExactVoronoiCellsOnARegularLattice) {
   spec.width_z = 0.04;
   spec.spacing = 0.01;
   const PointCloud c = make_cuboid(spec);
-  const std::vector<double> v = point_volumes(c.position, cuboid_shape(spec), spec.spacing / 4);
+  const std::vector<double> v = point_volumes(c.position, test::shape_of(spec), spec.spacing / 4);
   const double d = spec.spacing;
   const auto share = [&](double x, double length) {
     return std::abs(x) < 1e-12 || std::abs(x - length) < 1e-12 ? 0.5 : 1.0;
@@ -66,7 +50,7 @@ TEST(PointVolumes, ShareTheCylinderLayerByLayerOnItsLattice) {
   spec.spacing = 0.0125;
   const PointCloud c = make_cylinder(spec);
   const double dx = spec.height / 8, radius = spec.diameter / 2;
-  const std::vector<double> v = point_volumes(c.position, cylinder_shape(spec), dx / 4);
+  const std::vector<double> v = point_volumes(c.position, test::shape_of(spec), dx / 4);
   std::vector<double> layer(9, 0.0);
   for (std::size_t i = 0; i < c.size(); ++i) layer[static_cast<std::size_t>(std::lround(c.position[i][0] / dx))] += v[i];
   const double full = std::numbers::pi * radius * radius * dx;
@@ -85,7 +69,7 @@ TEST(PointVolumes, AddUpToTheVolumeAndConvergeOnAnyCloud) {
   CylinderSpec cyl;
   cyl.spacing = 0.02;
   cyl.jitter = 0.35;
-  const SampleShape cylinder = cylinder_shape(cyl);
+  const SampleShape cylinder = test::shape_of(cyl);
   std::vector<Vector3> random;
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -97,7 +81,7 @@ TEST(PointVolumes, AddUpToTheVolumeAndConvergeOnAnyCloud) {
     const char* name;
     std::vector<Vector3> points;
     SampleShape shape;
-  } clouds[] = {{"jittered cuboid", make_cuboid(box).position, cuboid_shape(box)},
+  } clouds[] = {{"jittered cuboid", make_cuboid(box).position, test::shape_of(box)},
                 {"jittered cylinder", make_cylinder(cyl).position, cylinder},
                 {"random points in the cylinder", random, cylinder}};
   for (const auto& cloud : clouds) {

@@ -10,18 +10,11 @@
 #include <set>
 
 #include "cloud/generators.hpp"
+#include "sample_shapes.hpp"
 #include "cloud/surface_mesh.hpp"
 
 namespace mfsoil::cloud {
 namespace {
-
-SampleShape cylinder_shape(const CylinderSpec& s) {
-  SampleShape shape;
-  shape.kind = SampleShape::Kind::cylinder;
-  shape.height = s.height;
-  shape.radius = s.diameter / 2;
-  return shape;
-}
 
 CylinderSpec cylinder(double spacing, double jitter = 0.0) {
   CylinderSpec s;
@@ -51,7 +44,7 @@ TEST(SurfaceMesh, EnclosesThePrismOfTheRegularCylinderAndConvergesAtThePolygonsO
   for (const double spacing : {0.025, 0.0125, 0.00625}) {
     const CylinderSpec spec = cylinder(spacing);
     const PointCloud c = make_cylinder(spec);
-    const SurfaceMesh mesh = triangulate_boundary(c, cylinder_shape(spec));
+    const SurfaceMesh mesh = triangulate_boundary(c, test::shape_of(spec));
     expect_every_boundary_point_a_vertex(c, mesh);
     const double radius = spec.diameter / 2;
     const double n = std::round(2 * std::numbers::pi * std::round(radius / spacing));
@@ -80,18 +73,15 @@ TEST(SurfaceMesh, IsClosedOnJitteredCloudsAndEnclosesTheCuboidExactly) {
   box.spacing = 0.01;
   box.jitter = 0.35;
   const PointCloud c = make_cuboid(box);
-  SampleShape shape;
-  shape.height = box.height;
-  shape.width_y = box.width_y;
-  shape.width_z = box.width_z;
+  const SampleShape shape = test::shape_of(box);
   const SurfaceMesh mesh = triangulate_boundary(c, shape);
   expect_every_boundary_point_a_vertex(c, mesh);
   EXPECT_NEAR(enclosed_volume(mesh, c.position), shape.volume(), 1e-14);
   const CylinderSpec spec = cylinder(0.01, 0.35);
   const PointCloud jittered = make_cylinder(spec);
-  const SurfaceMesh tube = triangulate_boundary(jittered, cylinder_shape(spec));
+  const SurfaceMesh tube = triangulate_boundary(jittered, test::shape_of(spec));
   expect_every_boundary_point_a_vertex(jittered, tube);
-  const double v = enclosed_volume(tube, jittered.position) / cylinder_shape(spec).volume();
+  const double v = enclosed_volume(tube, jittered.position) / test::shape_of(spec).volume();
   EXPECT_LT(v, 1.0);  // inscribed
   EXPECT_GT(v, 0.97);
 }
@@ -99,7 +89,7 @@ TEST(SurfaceMesh, IsClosedOnJitteredCloudsAndEnclosesTheCuboidExactly) {
 TEST(SurfaceMesh, AHoleIsFound) {
   const CylinderSpec spec = cylinder(0.025);
   const PointCloud c = make_cylinder(spec);
-  SurfaceMesh mesh = triangulate_boundary(c, cylinder_shape(spec));
+  SurfaceMesh mesh = triangulate_boundary(c, test::shape_of(spec));
   mesh.triangles.pop_back();
   EXPECT_THROW(check_closed(mesh), std::runtime_error);
 }
@@ -111,7 +101,7 @@ TEST(SurfaceMesh, AHoleIsFound) {
 TEST(SurfaceMesh, FollowsTheBoundaryPointsOfABarrel) {
   const CylinderSpec spec = cylinder(0.01);
   PointCloud c = make_cylinder(spec);
-  const SurfaceMesh mesh = triangulate_boundary(c, cylinder_shape(spec));
+  const SurfaceMesh mesh = triangulate_boundary(c, test::shape_of(spec));
   const double v0 = enclosed_volume(mesh, c.position), a = 0.05, h = spec.height;
   for (Vector3& x : c.position) {
     const double stretch = 1 + a * std::sin(std::numbers::pi * x[0] / h);
