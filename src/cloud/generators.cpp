@@ -7,7 +7,8 @@
 #include <numbers>
 #include <random>
 #include <stdexcept>
-#include <tuple>
+
+#include "cloud/shape.hpp"
 
 namespace mfsoil::cloud {
 namespace {
@@ -43,42 +44,6 @@ void check_common(double spacing, double jitter, double smoothing_ratio) {
 }
 
 int steps(double length, double spacing) { return std::max(1, static_cast<int>(std::lround(length / spacing))); }
-
-// Boundary data of point i from the surfaces it lies on, by the rule of docs/cloud.md: a plate governs
-// wherever it is present; walls and the membrane then only give the secondary normal. Where two walls
-// meet (a vertical cuboid edge) no exact normal exists and the normalised sum of both is used.
-void set_boundary(PointCloud& cloud, std::size_t i, std::uint8_t bits, const Vector3& radial) {
-  cloud.surfaces[i] = bits;
-  Vector3 lateral = Vector3::Zero();
-  if (bits & surface::y_min) lateral -= Vector3::UnitY();
-  if (bits & surface::y_max) lateral += Vector3::UnitY();
-  if (bits & surface::z_min) lateral -= Vector3::UnitZ();
-  if (bits & surface::z_max) lateral += Vector3::UnitZ();
-  if (bits & surface::membrane) lateral += radial;
-  if (lateral.squaredNorm() > 0.0) lateral.normalize();
-
-  Vector3 n = Vector3::Zero();
-  if (bits & surface::bottom) {
-    cloud.tag[i] = BoundaryTag::bottom_plate;
-    n = -Vector3::UnitX();
-    cloud.secondary_normal[i] = lateral;
-  } else if (bits & surface::top) {
-    cloud.tag[i] = BoundaryTag::top_plate;
-    n = Vector3::UnitX();
-    cloud.secondary_normal[i] = lateral;
-  } else if (bits & surface::walls) {
-    cloud.tag[i] = BoundaryTag::side_wall;
-    n = lateral;
-  } else if (bits & surface::membrane) {
-    cloud.tag[i] = BoundaryTag::membrane;
-    n = lateral;
-  } else {
-    cloud.tag[i] = BoundaryTag::interior;
-    return;
-  }
-  cloud.normal[i] = n;
-  std::tie(cloud.tangent_a[i], cloud.tangent_b[i]) = tangent_pair(n);
-}
 
 }  // namespace
 
