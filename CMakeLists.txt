@@ -21,6 +21,7 @@ find_package(nanoflann REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(ZLIB REQUIRED)
 # hypre (libhypre-dev, built with OpenMPI) ships no CMake or pkg-config file: found by its header and
 # library, with the MPI it needs.
 set(MPI_CXX_SKIP_MPICXX ON)  # the C API only; OpenMPI's deprecated C++ bindings are not needed

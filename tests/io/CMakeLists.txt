@@ -1,1 +1,2 @@
-mfsoil_module_tests(io)
+# zlib: the point-file test writes compressed appended VTU arrays as ParaView does.
+mfsoil_module_tests(io LIBS ZLIB::ZLIB)
