@@ -51,7 +51,7 @@ Prepared prepare(const scenario::RunInput& input) {
   io::Config cfg = io::Config::parse(input.config_text, input.config_name);
   for (const auto& [k, v] : input.overrides) cfg.set(k, v);
   Prepared p;
-  p.scenario = scenario::read_scenario(cfg);
+  p.scenario = scenario::read_scenario(cfg, std::filesystem::path(input.config_name).parent_path());
   p.material = p.scenario.make_material();
   SchemeOptions options;
   options.jaumann = p.scenario.jaumann;

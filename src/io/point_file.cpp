@@ -402,8 +402,8 @@ class VtuReader {
 }  // namespace
 
 std::string PointFile::where(std::size_t point) const {
-  if (point < lines.size()) return fmt::format("{}:{} (point {})", path.string(), lines[point], point);
-  return fmt::format("{} (point {})", path.string(), point);
+  if (point < lines.size()) return fmt::format("{}:{}", path.string(), lines[point]);
+  return path.string();
 }
 
 PointFile read_point_file(const std::filesystem::path& path) {

@@ -20,7 +20,7 @@ struct PointFile {
   std::filesystem::path path;
   std::vector<Vector3> points;
   std::vector<long> lines;  // CSV: the line of each point (1-based); empty for VTU
-  // "FILE:LINE (point k)" for CSV, "FILE (point k)" for VTU: where to look for point k.
+  // "FILE:LINE" for CSV, "FILE" for VTU: where to look for point k (messages name the point too).
   std::string where(std::size_t point) const;
 };
 

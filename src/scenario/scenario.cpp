@@ -5,7 +5,11 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "cloud/blue_noise.hpp"
 #include "cloud/generators.hpp"
+#include "cloud/imported_cloud.hpp"
+#include "io/point_file.hpp"
+#include "scenario/apparatus.hpp"
 
 namespace mfsoil::scenario {
 
@@ -39,7 +43,37 @@ void read_material(const io::Config& root, Scenario& s) {
   }
 }
 
-void read_geometry(const io::Config& root, Scenario& s) {
+cloud::SampleShape shape_of(const Scenario& s) {
+  const Geometry& g = s.geometry;
+  return s.test == TestKind::oedometer ? cloud::SampleShape::cuboid(g.height, g.width_y, g.width_z)
+                                       : cloud::SampleShape::cylinder(g.height, g.diameter);
+}
+
+// The points of geometry.points_file, tagged from the shape; every error names the file and the line
+// (CSV) or the point.
+void read_points_file(const io::Config& g, Scenario& s, const std::filesystem::path& config_dir) {
+  Geometry& x = s.geometry;
+  for (const char* key : {"cloud", "spacing", "jitter", "seed"})
+    if (g.contains(key))
+      g.fail(key, "is not used with points_file: the points come from the file (its spacing is their median "
+                  "nearest-neighbour distance)");
+  x.cloud = Geometry::Cloud::file;
+  const std::filesystem::path path = std::filesystem::path(x.points_file).is_absolute() ? std::filesystem::path(x.points_file)
+                                                                                         : config_dir / x.points_file;
+  io::PointFile file;
+  try {
+    file = io::read_point_file(path);
+    cloud::ImportedCloud imported = cloud::import_cloud(file.points, shape_of(s));
+    x.spacing = imported.spacing;
+    x.points = std::make_shared<const cloud::PointCloud>(std::move(imported.cloud));
+  } catch (const cloud::PointError& e) {
+    g.fail("points_file", fmt::format("{}: {}", file.where(e.point()), e.what()));
+  } catch (const std::invalid_argument& e) {
+    g.fail("points_file", file.points.empty() ? std::string(e.what()) : fmt::format("{}: {}", path.string(), e.what()));
+  }
+}
+
+void read_geometry(const io::Config& root, Scenario& s, const std::filesystem::path& config_dir) {
   const auto g = root.table("geometry");
   if (!g) return;
   Geometry& x = s.geometry;
@@ -50,14 +84,41 @@ void read_geometry(const io::Config& root, Scenario& s) {
   } else {
     x.diameter = g->number("diameter", x.diameter, positive, "must be > 0 (m)");
   }
+  if (g->contains("points_file")) {
+    x.points_file = g->string("points_file");
+    read_points_file(*g, s, config_dir);
+    return;
+  }
+  const std::string kind = g->string("cloud", "lattice");
+  if (kind == "blue-noise")
+    x.cloud = Geometry::Cloud::blue_noise;
+  else if (kind != "lattice")
+    g->fail("cloud", "must be \"lattice\" or \"blue-noise\" (or give points_file)");
   x.spacing = g->number("spacing", x.spacing, positive, "must be > 0 (m)");
   x.jitter = g->number("jitter", x.jitter, [](double v) { return v >= 0 && v <= 0.35; }, "must lie in [0, 0.35]");
+  if (x.cloud == Geometry::Cloud::blue_noise && x.jitter != 0)
+    g->fail("jitter", "displaces the points of a lattice; a blue-noise cloud has none to displace (give 0 or leave it out)");
   x.seed = static_cast<std::uint64_t>(
       g->number("seed", 1.0, [](double v) { return whole(v) && v >= 0 && v < 9e15; }, "must be a whole number >= 0"));
   const double size = std::min(x.height, s.test == TestKind::oedometer ? std::min(x.width_y, x.width_z) : x.diameter / 2);
   if (x.spacing > size / 2)
     g->fail("spacing", fmt::format("must be at most half the smallest extent ({:g} m): the sample needs interior points",
                                    size / 2));
+}
+
+// A cloud from a file must carry the stencils of the [wmls] settings: enough points, and no point whose
+// neighbourhood is degenerate (all its neighbours on a plane, say) even with a grown smoothing length.
+void check_points_file_stencils(const io::Config& root, const Scenario& s) {
+  if (!s.geometry.points) return;
+  const auto g = root.table("geometry");
+  cloud::PointCloud c = *s.geometry.points;
+  if (static_cast<std::size_t>(s.wmls.neighbours) > c.size())
+    g->fail("points_file", fmt::format("{} points are too few for wmls.neighbours = {}", c.size(), s.wmls.neighbours));
+  try {
+    OperatorBuilder(s.wmls).build(c);
+  } catch (const StepFailure& e) {
+    g->fail("points_file", fmt::format("too sparse for the WMLS stencils: {}", e.what()));
+  }
 }
 
 LoadingPhase phase_to(LoadingPhase::Target target, double value, double velocity) {
@@ -174,7 +235,7 @@ void read_output(const io::Config& root, Scenario& s) {
 
 }  // namespace
 
-Scenario read_scenario(const io::Config& c) {
+Scenario read_scenario(const io::Config& c, const std::filesystem::path& config_dir) {
   Scenario s;
   const std::string test = c.string("test");
   if (test == "oedometer")
@@ -188,7 +249,7 @@ Scenario read_scenario(const io::Config& c) {
     c.fail("method", "must be \"sparc\", \"fpm\" or \"homogeneous\"");
   s.jaumann = c.boolean("jaumann", s.jaumann);
 
-  read_geometry(c, s);
+  read_geometry(c, s, config_dir);
   read_material(c, s);
   const auto init = c.table("initial");
   if (!init) c.fail("initial", "is required: give at least initial.e0");
@@ -202,6 +263,7 @@ Scenario read_scenario(const io::Config& c) {
   read_loading(c, s);
   read_time(c, s);
   read_wmls(c, s);
+  check_points_file_stencils(c, s);
   read_output(c, s);
 
   // The table of the method that runs goes to the scheme factory; the other one may stay in the file
@@ -233,7 +295,18 @@ cloud::PointCloud make_initial_cloud(const Scenario& s) {
   const Geometry& g = s.geometry;
   cloud::PointCloud c;
   Tensor T = Tensor::Zero();
-  if (s.test == TestKind::oedometer) {
+  if (s.test == TestKind::oedometer)
+    T.diagonal() << -s.initial.sigma0, -s.initial.k0 * s.initial.sigma0, -s.initial.k0 * s.initial.sigma0;
+  else
+    T = -s.loading.sigma_c * Tensor::Identity();
+  if (g.cloud == Geometry::Cloud::file) {
+    c = *g.points;
+  } else if (g.cloud == Geometry::Cloud::blue_noise) {
+    cloud::BlueNoiseSpec spec;
+    spec.spacing = g.spacing;
+    spec.seed = g.seed;
+    c = cloud::make_blue_noise(shape_of(s), spec);
+  } else if (s.test == TestKind::oedometer) {
     cloud::CuboidSpec spec;
     spec.height = g.height;
     spec.width_y = g.width_y;
@@ -242,7 +315,6 @@ cloud::PointCloud make_initial_cloud(const Scenario& s) {
     spec.jitter = g.jitter;
     spec.seed = g.seed;
     c = cloud::make_cuboid(spec);
-    T.diagonal() << -s.initial.sigma0, -s.initial.k0 * s.initial.sigma0, -s.initial.k0 * s.initial.sigma0;
   } else {
     cloud::CylinderSpec spec;
     spec.height = g.height;
@@ -251,7 +323,6 @@ cloud::PointCloud make_initial_cloud(const Scenario& s) {
     spec.jitter = g.jitter;
     spec.seed = g.seed;
     c = cloud::make_cylinder(spec);
-    T = -s.loading.sigma_c * Tensor::Identity();
   }
   cloud::sort_for_locality(c, g.spacing);
   const double rho = s.initial.grain_density / (1.0 + s.initial.e0);  // dry density of the grain skeleton

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
@@ -28,11 +29,20 @@ struct Geometry {
   double width_y = 0.1;   // m, cuboid extent along e2 (oedometer)
   double width_z = 0.1;   // m, cuboid extent along e3 (oedometer)
   double diameter = 0.1;  // m, cylinder (triaxial)
+  // How the cloud is made: a lattice (cloud/generators.hpp), a blue-noise filling (cloud/blue_noise.hpp),
+  // or the points of a file (points_file).
+  enum class Cloud { lattice, blue_noise, file };
+  Cloud cloud = Cloud::lattice;
   // Target mean point spacing, m (cloud/generators.hpp). 0.01 gives 1331 points in the 0.1 m cube and
-  // about 960 in the 0.1 m x 0.1 m cylinder: coarse, so that an example runs in seconds.
+  // 1045 in the 0.1 m x 0.1 m cylinder: coarse, so that an example runs in seconds. For a cloud from a
+  // file: the median nearest-neighbour distance of its points.
   double spacing = 0.01;
-  double jitter = 0.0;     // random displacement as a fraction of the spacing, [0, 0.35]
-  std::uint64_t seed = 1;  // of the jitter
+  double jitter = 0.0;     // lattice: random displacement as a fraction of the spacing, [0, 0.35]
+  std::uint64_t seed = 1;  // of the jitter or the blue noise
+  // Cloud::file: the file as given (relative to the config file's folder) and its points, tagged from
+  // the shape (cloud::import_cloud), in the file's order.
+  std::string points_file;
+  std::shared_ptr<const cloud::PointCloud> points;
 };
 
 struct InitialState {
@@ -119,8 +129,9 @@ struct Scenario {
 
 // Reads and validates a scenario from the root of a config file (with any --set overrides applied).
 // Every error is a ConfigError naming the key and its line. Does not call check_all_keys_used: the
-// scheme factory reads method_table first.
-Scenario read_scenario(const io::Config& config);
+// scheme factory reads method_table first. config_dir: the folder of the config file, against which a
+// relative geometry.points_file is resolved.
+Scenario read_scenario(const io::Config& config, const std::filesystem::path& config_dir = {});
 
 // The initial cloud: generated sample (sorted for locality), initial stress, void ratio and density.
 cloud::PointCloud make_initial_cloud(const Scenario& s);

@@ -68,7 +68,7 @@ TEST(PointFile, CsvReadsBackBitForBitWithColumnsInAnyOrder) {
   const PointFile f = read_point_file(dir / "b.CSV");
   EXPECT_EQ(f.points, c.position);
   EXPECT_EQ(f.lines.front(), 4);
-  EXPECT_EQ(f.where(1), (dir / "b.CSV").string() + ":5 (point 1)");
+  EXPECT_EQ(f.where(1), (dir / "b.CSV").string() + ":5");
 }
 
 // mfsoil's own fields_*.vtu (binary: inline base64 with UInt64 headers; ascii: shortest decimals).

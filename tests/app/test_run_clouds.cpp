@@ -1,0 +1,185 @@
+// `mfsoil run` on clouds that are not lattices: blue noise (geometry.cloud) and a file (geometry.points_file).
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "cli.hpp"
+
+namespace mfsoil {
+namespace {
+
+namespace fs = std::filesystem;
+using test::mfsoil;
+using test::read_csv;
+using test::scratch;
+
+// A short lubricated triaxial test with the homogeneous method, coarse on purpose (seconds). Line 4 is
+// the cloud's.
+const std::string kTriaxial = R"(test = "triaxial"
+method = "homogeneous"
+[geometry]
+spacing = 0.025
+[initial]
+e0 = 0.67
+[loading]
+sigma_c = 100
+eps1_max = 0.03
+[time]
+strain_increment = 5e-4
+[output]
+field_interval = 0
+checkpoint_interval = 0
+)";
+
+fs::path write(const fs::path& path, const std::string& text) {
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string with(std::string text, const std::string& from, const std::string& to) {
+  return text.replace(text.find(from), from.size(), to);
+}
+
+// Largest deviations from the element test of the same run (its element.csv, interpolated at the run's
+// eps1): q relative to q at the end, eps_v absolute; and the largest |sigma3 - sigma_c|.
+struct Deviation {
+  double q = 0, eps_v = 0, sigma3 = 0;
+};
+Deviation deviation_from_element_test(const fs::path& out) {
+  const test::Csv run = read_csv(out / "curves.csv"), ref = read_csv(out / "element.csv");
+  const auto at = [&](double eps1, const std::string& col) {
+    const std::size_t ce = ref.column("eps1"), cc = ref.column(col);
+    for (std::size_t i = 1; i < ref.rows.size(); ++i)
+      if (ref.rows[i][ce] >= eps1) {
+        const double w = (eps1 - ref.rows[i - 1][ce]) / (ref.rows[i][ce] - ref.rows[i - 1][ce]);
+        return (1 - w) * ref.rows[i - 1][cc] + w * ref.rows[i][cc];
+      }
+    return ref.rows.back()[cc];
+  };
+  Deviation d;
+  const double q_end = at(run.rows.back()[run.column("eps1")], "q");
+  for (const auto& row : run.rows) {
+    d.sigma3 = std::max(d.sigma3, std::abs(row[run.column("sigma3")] - 100.0));
+    const double eps1 = row[run.column("eps1")];
+    if (eps1 < 0.005) continue;  // interpolation is poor on the steep start
+    d.q = std::max(d.q, std::abs(row[run.column("q")] - at(eps1, "q")) / q_end);
+    d.eps_v = std::max(d.eps_v, std::abs(row[run.column("eps_v")] - at(eps1, "eps_v")));
+  }
+  return d;
+}
+
+// The bounds of RunCommand.HomogeneousTriaxialKeepsTheCellPressureAndFollowsTheElementTest on the lattice
+// (explicit Euler at 5e-4 per step and the interpolation: q observed below 1 %); the volume from the
+// membrane's slices is as good on an irregular membrane (measured 1e-4 on blue noise).
+void expect_follows_the_element_test(const fs::path& out, const char* what) {
+  const Deviation d = deviation_from_element_test(out);
+  std::printf("[ measured ] %s: q %.3e of q(end), eps_v %.3e, sigma3 %.1e kPa off\n", what, d.q, d.eps_v, d.sigma3);
+  EXPECT_LT(d.sigma3, 1e-6) << what;
+  EXPECT_LT(d.q, 0.02) << what;
+  EXPECT_LT(d.eps_v, 5e-4) << what;
+}
+
+TEST(RunClouds, HomogeneousTriaxialOnABlueNoiseCloudFollowsTheElementTest) {
+  const auto dir = scratch("run-blue-noise");
+  const fs::path config = write(dir / "t.toml", with(kTriaxial, "spacing = 0.025", "cloud = \"blue-noise\"\nspacing = 0.02\nseed = 3"));
+  const auto r = mfsoil("run " + config.string() + " --out " + (dir / "out").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("quality at step 0: points"), std::string::npos) << r.err;
+  expect_follows_the_element_test(dir / "out", "blue noise");
+}
+
+// A cloud a user brings: the first VTU of a blue-noise run (ParaView's format, as mfsoil writes it) and a
+// CSV of a jittered lattice, each given by a path relative to the config file.
+TEST(RunClouds, HomogeneousTriaxialOnACloudFromAFileFollowsTheElementTest) {
+  const auto dir = scratch("run-points-file");
+  const fs::path first = write(dir / "a.toml", with(kTriaxial, "spacing = 0.025", "cloud = \"blue-noise\"\nspacing = 0.02"));
+  ASSERT_EQ(mfsoil("run " + first.string() + " --quiet --out " + (dir / "a").string(), dir).exit_code, 0);
+  fs::create_directories(dir / "clouds");
+  fs::copy_file(dir / "a" / "fields_000000.vtu", dir / "clouds" / "mine.vtu");
+  const fs::path vtu_config = write(dir / "clouds" / "b.toml", with(kTriaxial, "spacing = 0.025", "points_file = \"mine.vtu\""));
+  auto r = mfsoil("run " + vtu_config.string() + " --out " + (dir / "b").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const test::Csv a = read_csv(dir / "a" / "curves.csv"), b = read_csv(dir / "b" / "curves.csv");
+  EXPECT_NEAR(b.rows.back()[b.column("q")], a.rows.back()[a.column("q")], 1e-9 * a.rows.back()[a.column("q")])
+      << "the same cloud read from its VTU runs the same, up to the order of the points";
+  expect_follows_the_element_test(dir / "b", "points file (VTU)");
+
+  std::string csv = "x,y,z\n";  // a jittered lattice of 100 points, by hand
+  const double pi = std::acos(-1.0);
+  for (int layer = 0; layer <= 4; ++layer)
+    for (int ring = 0; ring <= 2; ++ring) {
+      const int n = ring == 0 ? 1 : static_cast<int>(std::lround(2 * pi * ring));
+      for (int j = 0; j < n; ++j) {
+        const double t = (j + 0.5 * (ring % 2) + 0.2 * std::sin(7.0 * (j + layer))) * 2 * pi / n;
+        const double x = layer == 0 || layer == 4 ? layer * 0.025 : layer * 0.025 + 0.004 * std::cos(3.0 * (j + ring));
+        const double rr = ring == 2 ? 0.05 : ring * 0.025 + (ring ? 0.003 * std::sin(5.0 * j) : 0.0);
+        csv += fmt::format("{},{},{}\n", x, rr * std::cos(t), rr * std::sin(t));
+      }
+    }
+  write(dir / "clouds" / "lattice.csv", csv);
+  const fs::path csv_config = write(dir / "c.toml", with(kTriaxial, "spacing = 0.025", "points_file = \"clouds/lattice.csv\""));
+  r = mfsoil("run " + csv_config.string() + " --out " + (dir / "c").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("on 100 points"), std::string::npos) << r.err;
+  expect_follows_the_element_test(dir / "c", "points file (CSV)");
+}
+
+struct BadCloud {
+  std::string name, geometry, file, expected;
+};
+void PrintTo(const BadCloud& b, std::ostream* os) { *os << b.name; }
+class RunBadCloud : public testing::TestWithParam<BadCloud> {};
+
+// One line naming the key and the config's line, then the points file and its line (or the point);
+// exit 2; nothing written.
+TEST_P(RunBadCloud, FailsWithOneLineNamingTheFileAndWritesNothing) {
+  const BadCloud& b = GetParam();
+  const auto dir = scratch("run-bad-cloud");
+  if (!b.file.empty()) write(dir / "p.csv", b.file);
+  const fs::path config = write(dir / "t.toml", with(kTriaxial, "spacing = 0.025", b.geometry));
+  const auto r = mfsoil("run " + config.string() + " --out " + (dir / "out").string(), dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(b.expected), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+std::string cylinder_csv(const std::string& extra) {
+  std::string csv = "x,y,z\n";
+  for (int layer = 0; layer <= 4; ++layer)
+    for (int k = 0; k < 40; ++k) {
+      const double t = 0.157 * k + 0.3 * layer, r = k % 2 ? 0.05 : 0.02 + 0.0007 * k;
+      csv += fmt::format("{},{},{}\n", 0.025 * layer, r * std::cos(t), r * std::sin(t));
+    }
+  return csv + extra;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, RunBadCloud,
+    testing::Values(
+        BadCloud{"cloud_kind", "cloud = \"voronoi\"", "", "t.toml:4: key 'geometry.cloud' = \"voronoi\": must be \"lattice\" or \"blue-noise\""},
+        BadCloud{"blue_noise_jitter", "cloud = \"blue-noise\"\njitter = 0.25", "",
+                 "t.toml:5: key 'geometry.jitter' = 0.25: displaces the points of a lattice"},
+        BadCloud{"missing_file", "points_file = \"none.csv\"", "", "t.toml:4: key 'geometry.points_file' = \"none.csv\": "},
+        BadCloud{"file_and_spacing", "points_file = \"p.csv\"\nspacing = 0.01", cylinder_csv(""),
+                 "t.toml:5: key 'geometry.spacing' = 0.01: is not used with points_file"},
+        BadCloud{"bad_number", "points_file = \"p.csv\"", "x,y,z\n0,0,0\n0,0.01,1e\n", "p.csv:3: z = '1e' is not a finite number"},
+        BadCloud{"outside", "points_file = \"p.csv\"", cylinder_csv("0.05,0.07,0\n"),
+                 "p.csv:202: point 200 (0.05, 0.07, 0) lies 0.02 m outside the cylinder"},
+        BadCloud{"duplicate", "points_file = \"p.csv\"", cylinder_csv("0,0.02,0\n"),
+                 "p.csv:202: point 200 lies 0 m from point 0: a duplicate"},
+        BadCloud{"bare_plate", "points_file = \"p.csv\"", "x,y,z\n0,0,0\n0.01,0.05,0\n0.02,0,0.05\n0,0.01,0\n",
+                 "p.csv: only 2 points lie on the bottom plate (within 0.00412 m): too sparse"},
+        BadCloud{"too_few_for_the_stencils", "points_file = \"p.csv\"",
+                 "x,y,z\n0,0,0\n0,0.05,0\n0,0,0.05\n0,-0.05,0\n0.1,0,0\n0.1,0.05,0\n0.1,0,0.05\n0.1,-0.05,0\n0.05,0,-0.05\n0.05,0.05,0\n",
+                 "key 'geometry.points_file' = \"p.csv\": 10 points are too few for wmls.neighbours = 30"},
+        BadCloud{"not_a_point_file", "points_file = \"t.toml\"", "", "t.toml: the extension must be .csv or .vtu"}),
+    [](const testing::TestParamInfo<BadCloud>& p) { return p.param.name; });
+
+}  // namespace
+}  // namespace mfsoil
