@@ -230,21 +230,31 @@ namespace {
 template <class Search>
 std::vector<wmls::Stencil> stencils_with_growth(const Search& search, std::span<const Eigen::Vector3d> positions,
                                               std::vector<double>& h, wmls::StencilBuilder& builder, double growth,
-                                              int max_growths) {
+                                              int max_growths, double condition_bound) {
   if (h.size() != positions.size()) throw std::invalid_argument("build_all_stencils: one h per point is needed");
   if (!(growth > 1.0)) throw std::invalid_argument("build_all_stencils: growth must be > 1");
   std::vector<wmls::Stencil> stencils(positions.size());
   std::vector<PointIndex> nb;
+  wmls::Stencil trial;
   for (std::size_t i = 0; i < positions.size(); ++i) {
+    bool built = false;
+    double h_built = h[i];
     for (int attempt = 0;; ++attempt) {
       search.radius(positions[i], h[i], nb);
       try {
-        builder.build(positions, positions[i], static_cast<PointIndex>(i), nb, h[i], stencils[i]);
-        break;
+        builder.build(positions, positions[i], static_cast<PointIndex>(i), nb, h[i], trial);
+        std::swap(stencils[i], trial);
+        built = true;
+        h_built = h[i];
+        if (stencils[i].condition <= condition_bound || attempt >= max_growths) break;
       } catch (const wmls::StencilError&) {
+        if (built) {  // a larger h failed where a smaller one worked: keep that one
+          h[i] = h_built;
+          break;
+        }
         if (attempt >= max_growths) throw;
-        h[i] *= growth;
       }
+      h[i] *= growth;
     }
   }
   return stencils;
@@ -254,13 +264,13 @@ std::vector<wmls::Stencil> stencils_with_growth(const Search& search, std::span<
 
 std::vector<wmls::Stencil> build_all_stencils(const NeighbourSearch& search, std::span<const Eigen::Vector3d> positions,
                                               std::vector<double>& h, wmls::StencilBuilder& builder, double growth,
-                                              int max_growths) {
-  return stencils_with_growth(search, positions, h, builder, growth, max_growths);
+                                              int max_growths, double condition_bound) {
+  return stencils_with_growth(search, positions, h, builder, growth, max_growths, condition_bound);
 }
 std::vector<wmls::Stencil> build_all_stencils(const CellList& search, std::span<const Eigen::Vector3d> positions,
                                               std::vector<double>& h, wmls::StencilBuilder& builder, double growth,
-                                              int max_growths) {
-  return stencils_with_growth(search, positions, h, builder, growth, max_growths);
+                                              int max_growths, double condition_bound) {
+  return stencils_with_growth(search, positions, h, builder, growth, max_growths, condition_bound);
 }
 
 }  // namespace mfsoil::cloud

@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <limits>
 #include <memory>
 #include <span>
 #include <vector>
@@ -100,17 +101,21 @@ class CellList {
 std::vector<double> adapt_smoothing_length(const NeighbourSearch& search, std::span<const Eigen::Vector3d> positions,
                                            double h_min, int min_neighbours, double margin = 1.25);
 
-// The stencil of every point, with the documented fallback for degenerate neighbourhoods: where a
-// stencil fails (StencilError: too few or degenerate neighbours, e.g. a regular lattice face offering
-// fewer distinct layers than the degree needs), that point's h is multiplied by `growth` and its
-// neighbours searched again, up to `max_growths` times; then the error is rethrown. h is updated in
-// place, so the caller sees the smoothing lengths actually used. Constraint rows are not added here
-// (boundary stencils are rebuilt by the scheme that knows its conditions).
+// The stencil of every point, with the documented growth of ill-conditioned and degenerate
+// neighbourhoods: where a stencil fails (StencilError: too few or degenerate neighbours, e.g. a regular
+// lattice face offering fewer distinct layers than the degree needs) or its condition number exceeds
+// `condition_bound`, that point's h is multiplied by `growth` and its neighbours searched again, up to
+// `max_growths` times. Then a stencil that still fails rethrows its error, and one still above the bound
+// is kept as it is (the last, on the largest h). h is updated in place, so the caller sees the smoothing
+// lengths actually used. Constraint rows are not added here (boundary stencils are rebuilt by the
+// scheme that knows its conditions).
 std::vector<wmls::Stencil> build_all_stencils(const NeighbourSearch& search, std::span<const Eigen::Vector3d> positions,
                                               std::vector<double>& h, wmls::StencilBuilder& builder,
-                                              double growth = 1.25, int max_growths = 4);
+                                              double growth = 1.25, int max_growths = 4,
+                                              double condition_bound = std::numeric_limits<double>::infinity());
 std::vector<wmls::Stencil> build_all_stencils(const CellList& search, std::span<const Eigen::Vector3d> positions,
                                               std::vector<double>& h, wmls::StencilBuilder& builder,
-                                              double growth = 1.25, int max_growths = 4);
+                                              double growth = 1.25, int max_growths = 4,
+                                              double condition_bound = std::numeric_limits<double>::infinity());
 
 }  // namespace mfsoil::cloud

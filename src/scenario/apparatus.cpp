@@ -28,9 +28,7 @@ std::vector<wmls::DifferentialOperator> gradient_operators() {
 }
 }  // namespace
 
-OperatorBuilder::OperatorBuilder(const WmlsSettings& settings)
-    : settings_(settings),
-      builder_(wmls::MonomialBasis(3, settings.degree), gradient_operators(), wmls::StencilOptions{settings.weight}) {}
+OperatorBuilder::OperatorBuilder(const WmlsSettings& settings) : settings_(settings), builder_(settings.builder(gradient_operators())) {}
 
 Discretisation OperatorBuilder::build(cloud::PointCloud& c) {
   const std::span<const Eigen::Vector3d> x(c.position);
@@ -40,10 +38,23 @@ Discretisation OperatorBuilder::build(cloud::PointCloud& c) {
   cloud::NeighbourSearch search(x);
   std::vector<double> h = cloud::adapt_smoothing_length(search, x, 0.0, settings_.neighbours, settings_.margin);
   Discretisation d;
+  d.fit = settings_;
+  const std::vector<double> h_adapted = h;
   try {
-    d.stencils = cloud::build_all_stencils(search, x, h, builder_);
+    d.stencils = cloud::build_all_stencils(search, x, h, builder_, 1.25, 4, settings_.condition_bound);
   } catch (const wmls::StencilError& e) {
     throw StepFailure(e.point(), e.what());
+  }
+  std::vector<double> condition(d.stencils.size());
+  for (std::size_t i = 0; i < d.stencils.size(); ++i) {
+    condition[i] = d.stencils[i].condition;
+    d.grown += h[i] > h_adapted[i] ? 1 : 0;
+  }
+  if (!condition.empty()) {
+    const auto p99 = condition.begin() + static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(condition.size() - 1));
+    std::nth_element(condition.begin(), p99, condition.end());
+    d.condition_p99 = *p99;
+    d.condition_max = *std::max_element(p99, condition.end());
   }
   c.smoothing_length = std::move(h);
   d.neighbours.offsets.reserve(c.size() + 1);
@@ -95,7 +106,7 @@ void lagrangian_update(cloud::PointCloud& c, const Apparatus& a, double dt, doub
 void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation& operators) {
   namespace sf = cloud::surface;
   const auto on_plate = [&](std::size_t i) { return (c.surfaces[i] & (sf::top | sf::bottom)) != 0; };
-  wmls::StencilBuilder fit(wmls::MonomialBasis(3, 1), {wmls::DifferentialOperator::value()});
+  wmls::StencilBuilder fit = operators.fit.builder({wmls::DifferentialOperator::value()});
   const std::span<const Eigen::Vector3d> x(c.position);
   std::vector<wmls::PointIndex> off_plate;
   std::vector<Tensor> stress = c.stress;

@@ -17,6 +17,7 @@
 #include "io/config.hpp"
 #include "material/material.hpp"
 #include "scenario/scheme.hpp"
+#include "wmls/fit_settings.hpp"
 #include "wmls/weight.hpp"
 
 namespace mfsoil::scenario {
@@ -90,9 +91,9 @@ struct TimeStepping {
   int max_step_halvings = 4;
 };
 
-struct WmlsSettings {
-  int degree = 2;                 // total degree of the 3D monomial basis (Sect. 4): 1..4
-  wmls::Weight weight{};          // truncated Gaussian, gamma = 6 (docs/wmls.md)
+// degree (1..4), weight and gamma of every WMLS fit of the run, and the condition bound of the stencils
+// (wmls::FitSettings); the neighbourhood of the stencils:
+struct WmlsSettings : wmls::FitSettings {
   // Smoothing length of point i: h_i = margin x the distance to its `neighbours`-th nearest point
   // (itself counted; cloud::adapt_smoothing_length), refreshed before every step. 30 is three times
   // the 10 unknowns of the quadratic basis; margin 1.25 keeps the last of them off the weight's zero.

@@ -15,6 +15,7 @@
 
 #include "cloud/neighbour_search.hpp"
 #include "cloud/point_cloud.hpp"
+#include "wmls/fit_settings.hpp"
 #include "wmls/stencil.hpp"
 
 namespace mfsoil::scenario {
@@ -40,6 +41,13 @@ struct Discretisation {
   // and weight of the scenario's WMLS settings. Boundary points have one-sided neighbourhoods.
   std::vector<wmls::Stencil> stencils;
   static constexpr std::array<int, 3> gradient_rows{0, 1, 2};
+  // The scenario's [wmls] settings: every other stencil of a step (a scheme's second derivatives, the
+  // rough-plate fit) is made by fit.builder(...), so it follows the same degree, weight and gamma.
+  wmls::FitSettings fit;
+  // Of the gradient stencils: the largest and the 99th-percentile condition number kappa_1(R), and how
+  // many were built on a grown smoothing length (ill-conditioned or degenerate at first).
+  double condition_max = 0, condition_p99 = 0;
+  std::size_t grown = 0;
 };
 
 // What a step reports, for the progress line and the benchmarks.

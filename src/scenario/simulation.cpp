@@ -303,7 +303,7 @@ RunResult Simulation::run(const RunOptions& options) {
         hi = std::max(hi, k);
         sum += k;
       }
-      counts = fmt::format("; neighbours min/mean/max {}/{:.1f}/{}", lo, double(sum) / double(ops->neighbours.size()), hi);
+      counts = fmt::format("; neighbours min/mean/max {}/{:.1f}/{}; condition max {:.3g} p99 {:.3g}, {} stencils grown", lo, double(sum) / double(ops->neighbours.size()), hi, ops->condition_max, ops->condition_p99, ops->grown);
     }
     fmt::print(stderr, "quality at step {}: {}{}\n", state_.step, cloud::cloud_quality(cloud_).summary(), counts);
   };

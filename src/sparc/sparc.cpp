@@ -314,10 +314,9 @@ class Step {
   // support just beyond the farthest of them.
   void build_second_derivatives() const {
     using wmls::DifferentialOperator;
-    wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
-                                 {DifferentialOperator::second(0, 0), DifferentialOperator::second(1, 1),
-                                  DifferentialOperator::second(2, 2), DifferentialOperator::second(0, 1),
-                                  DifferentialOperator::second(0, 2), DifferentialOperator::second(1, 2)});
+    wmls::StencilBuilder builder = ops_.fit.builder({DifferentialOperator::second(0, 0), DifferentialOperator::second(1, 1),
+                                                     DifferentialOperator::second(2, 2), DifferentialOperator::second(0, 1),
+                                                     DifferentialOperator::second(0, 2), DifferentialOperator::second(1, 2)});
     second_derivatives_.resize(n_);
     const std::span<const Vector3> x(cloud_.position);
     for (std::size_t i = 0; i < n_; ++i) {

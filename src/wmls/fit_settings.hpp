@@ -1,0 +1,29 @@
+// The settings every WMLS fit of a run follows (a scenario's [wmls]: degree, weight, gamma), and the one
+// place that makes stencil builders from them, so that no stencil of a scheme or of the framework uses
+// a basis or a weight of its own.
+#pragma once
+
+#include <vector>
+
+#include "wmls/differential_operator.hpp"
+#include "wmls/stencil.hpp"
+#include "wmls/weight.hpp"
+
+namespace mfsoil::wmls {
+
+struct FitSettings {
+  int degree = 2;   // total degree of the monomial basis (Sect. 4)
+  Weight weight{};  // w of (4.1) and its gamma; the truncated Gaussian with gamma = 6 by default
+  // A stencil whose condition number kappa_1(R) exceeds this is built again on a larger neighbourhood
+  // (cloud::build_all_stencils). 3e3: on jittered and blue-noise clouds the gradient error grows with
+  // kappa beyond it, and below it a larger support costs accuracy (docs/wmls.md, Sect. 7, the study).
+  double condition_bound = 3e3;
+
+  // A builder of these operators on the basis of degree max(degree, the highest order among them): a
+  // second derivative needs at least a quadratic, so with degree 1 its stencils are quadratic.
+  StencilBuilder builder(std::vector<DifferentialOperator> operators, int dimension = 3) const;
+  // The degree that builder() uses for these operators.
+  int degree_for(const std::vector<DifferentialOperator>& operators) const;
+};
+
+}  // namespace mfsoil::wmls
