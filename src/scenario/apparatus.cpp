@@ -106,7 +106,9 @@ void lagrangian_update(cloud::PointCloud& c, const Apparatus& a, double dt, doub
 void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation& operators) {
   namespace sf = cloud::surface;
   const auto on_plate = [&](std::size_t i) { return (c.surfaces[i] & (sf::top | sf::bottom)) != 0; };
-  wmls::StencilBuilder fit = operators.fit.builder({wmls::DifferentialOperator::value()});
+  // Degree 1 at most: the plate point lies outside its neighbours off the plate, and a quadratic
+  // extrapolated there made both methods fail within six steps (docs/sparc.md, "Rough end plates").
+  wmls::StencilBuilder fit = operators.fit.builder({wmls::DifferentialOperator::value()}, 1);
   const std::span<const Eigen::Vector3d> x(c.position);
   std::vector<wmls::PointIndex> off_plate;
   std::vector<Tensor> stress = c.stress;

@@ -58,7 +58,8 @@ void lagrangian_update(cloud::PointCloud& cloud, const Apparatus& apparatus, dou
                        const Discretisation& operators);
 
 // Rough plates: the stress and void ratio of every plate point (rim included) replaced, after the move,
-// by the degree-1 WMLS fit of its neighbours off the plates evaluated at the point (density following
+// by the degree-1 WMLS fit (with the [wmls] weight and gamma) of its neighbours off the plates evaluated
+// at the point (density following
 // the void ratio at the point's grain density). A rough plate point has all three velocity components
 // prescribed and no equation of its own, so nothing ties its stress to its neighbours': integrated from
 // its one-sided stretching it drifted into an oscillation along the plate that no refinement removed

@@ -5,17 +5,17 @@
 
 namespace mfsoil::wmls {
 
-int FitSettings::degree_for(const std::vector<DifferentialOperator>& operators) const {
+int FitSettings::degree_for(const std::vector<DifferentialOperator>& operators, int max_degree) const {
   int order = 0;
   for (const DifferentialOperator& op : operators) order = std::max(order, op.max_order());
-  return std::max(degree, order);
+  return std::max(order, std::min(degree, max_degree));
 }
 
-StencilBuilder FitSettings::builder(std::vector<DifferentialOperator> operators, int dimension) const {
-  const int p = degree_for(operators);
+StencilBuilder FitSettings::builder(std::vector<DifferentialOperator> operators, int max_degree) const {
+  const int p = degree_for(operators, max_degree);
   StencilOptions options;
   options.weight = weight;
-  return StencilBuilder(MonomialBasis(dimension, p), std::move(operators), options);
+  return StencilBuilder(MonomialBasis(3, p), std::move(operators), options);
 }
 
 }  // namespace mfsoil::wmls

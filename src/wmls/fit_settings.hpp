@@ -19,11 +19,12 @@ struct FitSettings {
   // kappa beyond it, and below it a larger support costs accuracy (docs/wmls.md, Sect. 7, the study).
   double condition_bound = 3e3;
 
-  // A builder of these operators on the basis of degree max(degree, the highest order among them): a
-  // second derivative needs at least a quadratic, so with degree 1 its stencils are quadratic.
-  StencilBuilder builder(std::vector<DifferentialOperator> operators, int dimension = 3) const;
+  // A builder of these operators on the 3D basis of degree max(degree, the highest order among them),
+  // at most max_degree: a second derivative needs at least a quadratic, so with degree 1 its stencils
+  // are quadratic; a fit evaluated outside its neighbours (an extrapolation) may need a lower degree.
+  StencilBuilder builder(std::vector<DifferentialOperator> operators, int max_degree = 4) const;
   // The degree that builder() uses for these operators.
-  int degree_for(const std::vector<DifferentialOperator>& operators) const;
+  int degree_for(const std::vector<DifferentialOperator>& operators, int max_degree = 4) const;
 };
 
 }  // namespace mfsoil::wmls

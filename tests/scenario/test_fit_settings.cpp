@@ -117,40 +117,44 @@ TEST(FitSettings, BuildersFollowTheSettingsAndRaiseTheDegreeForSecondDerivatives
   EXPECT_EQ(second.basis().dimension(), 3);
   fit.degree = 3;
   EXPECT_EQ(fit.builder({wmls::DifferentialOperator::second(0, 1)}).basis().degree(), 3);
+  EXPECT_EQ(fit.builder({wmls::DifferentialOperator::value()}, 1).basis().degree(), 1);
+  EXPECT_EQ(fit.builder({wmls::DifferentialOperator::second(0, 1)}, 1).basis().degree(), 2);
   fit.weight = {wmls::WeightKind::exponential, 4.5};
   EXPECT_EQ(fit.builder({wmls::DifferentialOperator::value()}).options().weight.gamma, 4.5);
 }
 
-// The rough-plate extension follows [wmls]: with degree 2 a quadratic stress field off the plates is
-// extended to the plate points exactly (the degree-1 fit it had before could not), and the operators'
-// fit carries the scenario's settings.
-TEST(FitSettings, TheRoughPlateFitFollowsTheScenariosDegree) {
+// The rough-plate extension follows [wmls]'s weight and gamma, on a linear fit at most (an
+// extrapolation to the plate): a linear stress field off the plates is extended exactly, a curved one
+// differently with another weight (the fit had the default weight whatever the settings before).
+TEST(FitSettings, TheRoughPlateFitFollowsTheScenariosWeightOnALinearBasis) {
   cloud::PointCloud c = shipped_triaxial(0.2);
-  const auto field = [](const Vector3& x) { return -100.0 - 4e4 * x[0] * x[0] + 3e3 * x[1] * x[2]; };
+  const auto extend = [&](const wmls::Weight& weight, double curvature) {
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      const Vector3& x = c.position[i];
+      c.stress[i] = (-100.0 - 2e3 * x[0] + 3e2 * x[1] - curvature * x[0] * x[0]) * Tensor::Identity();
+      c.void_ratio[i] = 0.7;
+      c.density[i] = 1.6;
+    }
+    WmlsSettings settings;
+    settings.weight = weight;
+    const Discretisation d = OperatorBuilder(settings).build(c);
+    EXPECT_EQ(d.fit.weight.kind, weight.kind);
+    cloud::PointCloud out = c;
+    extend_interior_to_rough_plates(out, d);
+    return out;
+  };
+  const wmls::Weight gaussian{}, exponential{wmls::WeightKind::exponential, 3.0};
+  const cloud::PointCloud linear = extend(exponential, 0.0);
+  const cloud::PointCloud curved_g = extend(gaussian, 4e4), curved_e = extend(exponential, 4e4);
+  double exact = 0, apart = 0;
   for (std::size_t i = 0; i < c.size(); ++i) {
-    c.stress[i] = field(c.position[i]) * Tensor::Identity();
-    c.void_ratio[i] = 0.7;
-    c.density[i] = 1.6;
+    if (!(c.surfaces[i] & cloud::surface::plates)) continue;
+    const Vector3& x = c.position[i];
+    exact = std::max(exact, std::abs(linear.stress[i](0, 0) - (-100.0 - 2e3 * x[0] + 3e2 * x[1])));
+    apart = std::max(apart, std::abs(curved_g.stress[i](0, 0) - curved_e.stress[i](0, 0)));
   }
-  WmlsSettings settings;
-  settings.weight = {wmls::WeightKind::exponential, 5.0};
-  const Discretisation d = OperatorBuilder(settings).build(c);
-  EXPECT_EQ(d.fit.weight.kind, wmls::WeightKind::exponential);
-  EXPECT_EQ(d.fit.degree, 2);
-  cloud::PointCloud extended = c;
-  extend_interior_to_rough_plates(extended, d);
-  double worst = 0;
-  for (std::size_t i = 0; i < c.size(); ++i)
-    if (c.surfaces[i] & cloud::surface::plates) worst = std::max(worst, std::abs(extended.stress[i](0, 0) - field(c.position[i])));
-  EXPECT_LT(worst, 1e-9 * 500);
-  Discretisation linear = d;
-  linear.fit.degree = 1;
-  cloud::PointCloud extended1 = c;
-  extend_interior_to_rough_plates(extended1, linear);
-  double worst1 = 0;
-  for (std::size_t i = 0; i < c.size(); ++i)
-    if (c.surfaces[i] & cloud::surface::plates) worst1 = std::max(worst1, std::abs(extended1.stress[i](0, 0) - field(c.position[i])));
-  EXPECT_GT(worst1, 1.0);  // kPa: a linear fit misses the curvature 4e4 x1^2 over a layer
+  EXPECT_LT(exact, 1e-9 * 300);
+  EXPECT_GT(apart, 1e-2);  // kPa: the weights differ, so do the extrapolated curvatures
 }
 
 }  // namespace
