@@ -1,13 +1,17 @@
 // Point clouds: generation (cuboid, cylinder), quality statistics, Morton reordering and VTU writing at
 // about 1e4 and 1e5 points (figures in docs/benchmarks.md, "Point clouds"); the neighbour refresh of
 // every step of a run (kd-tree, smoothing lengths, gradient stencils: scenario::OperatorBuilder) and
-// one Lagrangian update (scenario::lagrangian_update), figures in "Point clouds and the Lagrangian update".
+// one Lagrangian update (scenario::lagrangian_update), figures in "Point clouds and the Lagrangian update";
+// blue-noise generation and the growth of ill-conditioned stencils, in "Stencils grown to the condition
+// bound".
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <numbers>
 
+#include "cloud/blue_noise.hpp"
 #include "cloud/cloud_quality.hpp"
 #include "cloud/generators.hpp"
 #include "io/vtk_writer.hpp"
@@ -144,7 +148,48 @@ void BM_LagrangianUpdate(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * static_cast<long>(s.cloud.size()));
 }
 
+// The neighbour refresh of degree 3 with the default 30 neighbours on a ~1e4-point cylinder, the cloud
+// regular (0), jittered by 0.35 (1) or blue noise (2), without (0) and with (1) the growth of the stencils
+// above wmls::FitSettings::condition_bound: what choosing the neighbourhood by the fit costs
+// (docs/benchmarks.md, "Stencils grown to the condition bound").
+void BM_StencilGrowth(benchmark::State& state) {
+  scenario::Scenario sc;
+  sc.test = scenario::TestKind::triaxial;
+  sc.geometry.spacing = cylinder(1e4).spacing;
+  sc.geometry.jitter = state.range(0) == 1 ? 0.35 : 0.0;
+  if (state.range(0) == 2) sc.geometry.cloud = scenario::Geometry::Cloud::blue_noise;
+  sc.initial.e0 = 0.67;
+  sc.loading.phases.push_back({});
+  cloud::PointCloud c = scenario::make_initial_cloud(sc);
+  sc.wmls.degree = 3;
+  if (state.range(1) == 0) sc.wmls.condition_bound = std::numeric_limits<double>::infinity();
+  scenario::OperatorBuilder builder(sc.wmls);
+  scenario::Discretisation d;
+  for (auto _ : state) {
+    d = builder.build(c);
+    benchmark::DoNotOptimize(d.stencils.data());
+  }
+  state.counters["points"] = static_cast<double>(c.size());
+  state.counters["grown"] = static_cast<double>(d.grown);
+  state.counters["neighbours/point"] = static_cast<double>(d.neighbours.indices.size()) / static_cast<double>(c.size());
+  state.counters["condition_max"] = d.condition_max;
+}
+
+void BM_MakeBlueNoise(benchmark::State& state) {
+  const double spacing = cylinder(static_cast<double>(state.range(0))).spacing;
+  std::size_t n = 0;
+  for (auto _ : state) {
+    cloud::PointCloud c = cloud::make_blue_noise(cloud::SampleShape::cylinder(0.1, 0.1), {spacing, 1, 2.5});
+    n = c.size();
+    benchmark::DoNotOptimize(c.position.data());
+  }
+  state.counters["points"] = static_cast<double>(n);
+  state.SetItemsProcessed(state.iterations() * static_cast<long>(n));
+}
+
 BENCHMARK(BM_NeighbourRefresh)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StencilGrowth)->ArgsProduct({{0, 1, 2}, {0, 1}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MakeBlueNoise)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LagrangianUpdate)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MakeCuboid)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MakeCylinder)->Arg(10'000)->Arg(100'000)->Unit(benchmark::kMillisecond);

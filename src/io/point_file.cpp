@@ -349,10 +349,12 @@ class VtuReader {
     const std::size_t w = header_bytes_;
     if (!compressed_) {
       const std::uint64_t bytes = word(base64(s, 0, base64_length(w), where).data());
+      if (bytes > s.size()) fail(where, "the base64 data is shorter than its header says");
       std::vector<unsigned char> all = base64(s, 0, base64_length(w + bytes), where);
       return {all.begin() + static_cast<std::ptrdiff_t>(w), all.begin() + static_cast<std::ptrdiff_t>(w + bytes)};
     }
     const std::uint64_t blocks = word(base64(s, 0, base64_length(3 * w), where).data());
+    if (blocks > s.size()) fail(where, "the base64 data is shorter than its header says");
     const std::size_t header_chars = base64_length((3 + blocks) * w);
     const std::vector<std::uint64_t> header = words(base64(s, 0, header_chars, where), 3 + blocks);
     std::uint64_t packed = 0;
@@ -385,7 +387,7 @@ class VtuReader {
     }
     if (available < 3 * w) fail(array.begin, "the appended Points array is cut short");
     const std::uint64_t blocks = word(data);
-    if ((3 + blocks) * w > available) fail(array.begin, "the appended Points array is cut short");
+    if (blocks > available / w || (3 + blocks) * w > available) fail(array.begin, "the appended Points array is cut short");
     std::vector<std::uint64_t> header(3 + blocks);
     for (std::size_t k = 0; k < header.size(); ++k) header[k] = word(data + k * w);
     const std::size_t skip = (3 + blocks) * w;
