@@ -15,9 +15,10 @@ struct FitSettings {
   int degree = 2;   // total degree of the monomial basis (Sect. 4)
   Weight weight{};  // w of (4.1) and its gamma; the truncated Gaussian with gamma = 6 by default
   // A stencil whose condition number kappa_1(R) exceeds this is built again on a larger neighbourhood
-  // (cloud::build_all_stencils). 3e3: on jittered and blue-noise clouds the gradient error grows with
-  // kappa beyond it, and below it a larger support costs accuracy (docs/wmls.md, Sect. 7, the study).
-  double condition_bound = 3e3;
+  // (cloud::build_all_stencils). 1e4 (docs/wmls.md, Sect. 7, the study and the runs): the gradient error
+  // grows with kappa, and 3e3 would be the more accurate bound on irregular clouds, but growing that many
+  // boundary stencils made SPARC fail earlier on the triaxial example with degree 3; 1e4 grows the worst.
+  double condition_bound = 1e4;
 
   // A builder of these operators on the 3D basis of degree max(degree, the highest order among them),
   // at most max_degree: a second derivative needs at least a quadratic, so with degree 1 its stencils

@@ -94,26 +94,36 @@ TEST(ConditionStudy, GrowingToTheBoundHelpsWhereTheConditionIsHighAndCostsNothin
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (int p = 1; p <= 3; ++p)
     for (const int n : {20, 30, 60})
-      for (const double b : {none, 1e4, bound, 1e3}) {
+      for (const double b : {none, 1e4, 3e3, 1e3}) {
         const Row r = study(p, n, b);
         rows[{p, n, b}] = r;
         std::printf("| %d | %d | %s | %.2g | %.2g | %.2e | %.2e | %.2e | %zu of %zu | %.1f |\n", p, n,
                     std::isinf(b) ? "none" : fmt::format("{:.0e}", b).c_str(), r.condition_p99, r.condition_max, r.error_rms,
                     r.error_p99, r.error_max, r.grown, r.points, r.neighbours);
       }
-  // Degree 3 with the default 30 neighbours: at the bound the largest error falls to less than half, the
-  // p99 by a third, to about what 60 neighbours everywhere give.
+  // The error follows kappa: degree 3 on the default 30 neighbours, grown to 3e3, halves its largest
+  // error and cuts the p99 by a third, to about what 60 neighbours everywhere give.
   const Row& plain = rows[{3, 30, none}];
-  const Row& grown = rows[{3, 30, bound}];
+  const Row& accurate = rows[{3, 30, 3e3}];
   const Row& wide = rows[{3, 60, none}];
   const Row& tight = rows[{3, 30, 1e3}];
-  EXPECT_LT(grown.error_max, 0.5 * plain.error_max);
-  EXPECT_LT(grown.error_p99, 0.67 * plain.error_p99);
-  EXPECT_LT(grown.error_max, 1.2 * wide.error_max);
+  EXPECT_LT(accurate.error_max, 0.5 * plain.error_max);
+  EXPECT_LT(accurate.error_p99, 0.67 * plain.error_p99);
+  EXPECT_LT(accurate.error_max, 1.2 * wide.error_max);
   // A tighter bound (1e3) grows most stencils and the larger supports cost accuracy: no better.
-  EXPECT_GT(tight.error_rms, grown.error_rms);
-  EXPECT_GT(tight.grown, 2 * grown.grown);
-  // Degrees 1 and 2 with 30 or more neighbours never reach the bound: nothing grows.
+  EXPECT_GT(tight.error_rms, accurate.error_rms);
+  EXPECT_GT(tight.grown, 2 * accurate.grown);
+  // With the chosen bound (1e4, chosen for SPARC's sake: docs/wmls.md) degree 3 on irregular clouds grows
+  // only its worst stencils, caps kappa and is no less accurate than without it.
+  const Row& chosen = rows[{3, 30, bound}];
+  EXPECT_LE(chosen.condition_max, bound);
+  EXPECT_GT(chosen.grown, 0u);
+  EXPECT_LT(chosen.grown, chosen.points / 100);
+  EXPECT_LE(chosen.error_max, plain.error_max);
+  const Row& few = rows[{3, 20, none}];
+  const Row& few_grown = rows[{3, 20, bound}];
+  EXPECT_LT(few_grown.error_max, 0.25 * few.error_max);
+  // Degrees 1 and 2 with 30 or more neighbours never reach it: nothing grows.
   for (int p = 1; p <= 2; ++p)
     for (const int n : {30, 60}) {
       const Row& r = rows[{p, n, bound}];
