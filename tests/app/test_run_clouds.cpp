@@ -129,6 +129,21 @@ TEST(RunClouds, HomogeneousTriaxialOnACloudFromAFileFollowsTheElementTest) {
   expect_follows_the_element_test(dir / "c", "points file (CSV)");
 }
 
+// A restart rebuilds the scenario from the checkpoint's config and reads the points file again, from
+// the config's folder: the continued run ends where the uninterrupted one does.
+TEST(RunClouds, ARunOnAPointsFileRestartsFromItsCheckpoint) {
+  const auto dir = scratch("run-points-restart");
+  const fs::path first = write(dir / "a.toml", with(kTriaxial, "spacing = 0.025", "cloud = \"blue-noise\"\nspacing = 0.02"));
+  ASSERT_EQ(mfsoil("run " + first.string() + " --quiet --out " + (dir / "a").string(), dir).exit_code, 0);
+  fs::copy_file(dir / "a" / "fields_000000.vtu", dir / "mine.vtu");
+  const fs::path config = write(dir / "b.toml", with(kTriaxial, "spacing = 0.025", "points_file = \"mine.vtu\""));
+  ASSERT_EQ(mfsoil("run " + config.string() + " --quiet --out " + (dir / "whole").string(), dir).exit_code, 0);
+  ASSERT_EQ(mfsoil("run " + config.string() + " --quiet --stop-after-steps 20 --out " + (dir / "split").string(), dir).exit_code, 0);
+  const auto r = mfsoil("run --restart " + (dir / "split").string() + " --quiet", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::slurp(dir / "split" / "curves.csv"), test::slurp(dir / "whole" / "curves.csv"));
+}
+
 struct BadCloud {
   std::string name, geometry, file, expected;
 };
