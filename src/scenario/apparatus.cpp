@@ -28,7 +28,8 @@ std::vector<wmls::DifferentialOperator> gradient_operators() {
 }
 }  // namespace
 
-OperatorBuilder::OperatorBuilder(const WmlsSettings& settings) : settings_(settings), builder_(settings.builder(gradient_operators())) {}
+OperatorBuilder::OperatorBuilder(const WmlsSettings& settings)
+    : settings_(settings), builder_(settings.builder(gradient_operators())) {}
 
 Discretisation OperatorBuilder::build(cloud::PointCloud& c) {
   const std::span<const Eigen::Vector3d> x(c.position);
@@ -107,7 +108,7 @@ void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation&
   namespace sf = cloud::surface;
   const auto on_plate = [&](std::size_t i) { return (c.surfaces[i] & (sf::top | sf::bottom)) != 0; };
   // Degree 1 at most: the plate point lies outside its neighbours off the plate, and a quadratic
-  // extrapolated there made both methods fail within six steps (docs/sparc.md, "Rough end plates").
+  // extrapolated there made both methods fail within six steps (docs/wmls.md, Sect. 7).
   wmls::StencilBuilder fit = operators.fit.builder({wmls::DifferentialOperator::value()}, 1);
   const std::span<const Eigen::Vector3d> x(c.position);
   std::vector<wmls::PointIndex> off_plate;

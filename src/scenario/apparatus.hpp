@@ -32,9 +32,10 @@ class OperatorBuilder {
  public:
   explicit OperatorBuilder(const WmlsSettings& settings);
   // Smoothing length h_i = margin x distance to the settings' neighbours-th nearest point, grown by
-  // cloud::build_all_stencils where a stencil is degenerate; written to cloud.smoothing_length. The
-  // neighbour lists are those of the stencils (within each h_i, nearest first). Throws StepFailure
-  // naming the point whose stencil cannot be built even with a grown h.
+  // cloud::build_all_stencils where a stencil is degenerate or above the settings' condition bound;
+  // written to cloud.smoothing_length. The neighbour lists are those of the stencils (within each h_i,
+  // nearest first); the condition figures and the count of grown stencils go with them. Throws
+  // StepFailure naming the point whose stencil cannot be built even with a grown h.
   Discretisation build(cloud::PointCloud& cloud);
 
  private:
@@ -59,8 +60,7 @@ void lagrangian_update(cloud::PointCloud& cloud, const Apparatus& apparatus, dou
 
 // Rough plates: the stress and void ratio of every plate point (rim included) replaced, after the move,
 // by the degree-1 WMLS fit (with the [wmls] weight and gamma) of its neighbours off the plates evaluated
-// at the point (density following
-// the void ratio at the point's grain density). A rough plate point has all three velocity components
+// at the point (density following the void ratio at the point's grain density). A rough plate point has all three velocity components
 // prescribed and no equation of its own, so nothing ties its stress to its neighbours': integrated from
 // its one-sided stretching it drifted into an oscillation along the plate that no refinement removed
 // (at 576 points T11 = -6.7 MPa at the rim, +0.03 MPa one ring in, -0.6 to -0.8 MPa elsewhere, and the
