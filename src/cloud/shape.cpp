@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <tuple>
 
 namespace mfsoil::cloud {
@@ -21,6 +22,16 @@ SampleShape SampleShape::cylinder(double height, double diameter) {
   s.height = height;
   s.radius = 0.5 * diameter;
   return s;
+}
+
+double SampleShape::volume() const {
+  return kind == Kind::cuboid ? height * width_y * width_z : std::numbers::pi * radius * radius * height;
+}
+
+bool SampleShape::contains(const Vector3& x) const {
+  if (x[0] < 0 || x[0] > height) return false;
+  if (kind == Kind::cuboid) return x[1] >= 0 && x[1] <= width_y && x[2] >= 0 && x[2] <= width_z;
+  return x[1] * x[1] + x[2] * x[2] <= radius * radius;
 }
 
 double SampleShape::distance_outside(const Vector3& x) const {

@@ -23,6 +23,8 @@ struct SampleShape {
   static SampleShape cylinder(double height, double diameter);
   const char* name() const { return kind == Kind::cuboid ? "cuboid" : "cylinder"; }
 
+  double volume() const;
+  bool contains(const Vector3& x) const;  // boundary included
   // How far x lies outside the shape, m (0 inside or on it): the Euclidean distance to the shape.
   double distance_outside(const Vector3& x) const;
   // The bits (cloud::surface) of every surface within `tolerance` of x (x inside or outside).
