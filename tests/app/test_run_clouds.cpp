@@ -8,7 +8,7 @@
 #include <fstream>
 #include <string>
 
-#include "cli.hpp"
+#include "../lab_reference.hpp"
 
 namespace mfsoil {
 namespace {
@@ -30,7 +30,7 @@ e0 = 0.67
 sigma_c = 100
 eps1_max = 0.03
 [time]
-strain_increment = 5e-4
+strain_increment = 1e-4
 [output]
 field_interval = 0
 checkpoint_interval = 0
@@ -45,43 +45,20 @@ std::string with(std::string text, const std::string& from, const std::string& t
   return text.replace(text.find(from), from.size(), to);
 }
 
-// Largest deviations from the element test of the same run (its element.csv, interpolated at the run's
-// eps1): q relative to q at the end, eps_v absolute; and the largest |sigma3 - sigma_c|.
-struct Deviation {
-  double q = 0, eps_v = 0, sigma3 = 0;
-};
-Deviation deviation_from_element_test(const fs::path& out) {
-  const test::Csv run = read_csv(out / "curves.csv"), ref = read_csv(out / "element.csv");
-  const auto at = [&](double eps1, const std::string& col) {
-    const std::size_t ce = ref.column("eps1"), cc = ref.column(col);
-    for (std::size_t i = 1; i < ref.rows.size(); ++i)
-      if (ref.rows[i][ce] >= eps1) {
-        const double w = (eps1 - ref.rows[i - 1][ce]) / (ref.rows[i][ce] - ref.rows[i - 1][ce]);
-        return (1 - w) * ref.rows[i - 1][cc] + w * ref.rows[i][cc];
-      }
-    return ref.rows.back()[cc];
-  };
-  Deviation d;
-  const double q_end = at(run.rows.back()[run.column("eps1")], "q");
-  for (const auto& row : run.rows) {
-    d.sigma3 = std::max(d.sigma3, std::abs(row[run.column("sigma3")] - 100.0));
-    const double eps1 = row[run.column("eps1")];
-    if (eps1 < 0.005) continue;  // interpolation is poor on the steep start
-    d.q = std::max(d.q, std::abs(row[run.column("q")] - at(eps1, "q")) / q_end);
-    d.eps_v = std::max(d.eps_v, std::abs(row[run.column("eps_v")] - at(eps1, "eps_v")));
-  }
-  return d;
-}
-
-// The bounds of RunCommand.HomogeneousTriaxialKeepsTheCellPressureAndFollowsTheElementTest on the lattice
-// (explicit Euler at 5e-4 per step and the interpolation: q observed below 1 %); the volume from the
-// membrane's slices is as good on an irregular membrane (measured 1e-4 on blue noise).
+// The drained element test of kTriaxial's path (tests/lab_reference.hpp), the reference of every run
+// below: the homogeneous method on any cloud must follow it as on the lattice. The bounds are those of
+// the methods' runs on the lattice (tests/lab_reference.hpp: q within 2 % at every step, eps_v within 2 %
+// of its largest magnitude); sigma3 is the cell pressure to the lateral Newton's tolerance.
 void expect_follows_the_element_test(const fs::path& out, const char* what) {
-  const Deviation d = deviation_from_element_test(out);
-  std::printf("[ measured ] %s: q %.3e of q(end), eps_v %.3e, sigma3 %.1e kPa off\n", what, d.q, d.eps_v, d.sigma3);
-  EXPECT_LT(d.sigma3, 1e-6) << what;
-  EXPECT_LT(d.q, 0.02) << what;
-  EXPECT_LT(d.eps_v, 5e-4) << what;
+  static const test::Reference ref(element::triaxial_test(0.67, 100.0, 0.03));
+  const test::Csv run = read_csv(out / "curves.csv");
+  const test::TriaxialErrors e = test::triaxial_errors(run, ref);
+  double sigma3 = 0;
+  for (const auto& row : run.rows) sigma3 = std::max(sigma3, std::abs(row[run.column("sigma3")] - 100.0));
+  std::printf("[ measured ] %s: q %.3e relative, eps_v %.3e of its largest, sigma3 %.1e kPa off\n", what, e.q, e.eps_v, sigma3);
+  EXPECT_LT(sigma3, 1e-6) << what;
+  EXPECT_LT(e.q, 0.02) << what;
+  EXPECT_LT(e.eps_v, 0.02) << what;
 }
 
 TEST(RunClouds, HomogeneousTriaxialOnABlueNoiseCloudFollowsTheElementTest) {
