@@ -158,6 +158,8 @@ Json scenario_json(const Scenario& s) {
   } else {
     geometry["diameter"] = g.diameter;
   }
+  geometry["cloud"] = g.cloud == Geometry::Cloud::lattice ? "lattice" : g.cloud == Geometry::Cloud::blue_noise ? "blue-noise" : "file";
+  if (!g.points_file.empty()) geometry["points_file"] = g.points_file;
   geometry["spacing"] = g.spacing;
   geometry["jitter"] = g.jitter;
   geometry["seed"] = g.seed;

@@ -67,6 +67,7 @@ TEST(RunClouds, HomogeneousTriaxialOnABlueNoiseCloudFollowsTheElementTest) {
   const auto r = mfsoil("run " + config.string() + " --out " + (dir / "out").string(), dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("quality at step 0: points"), std::string::npos) << r.err;
+  EXPECT_NE(test::slurp(dir / "out" / "summary.json").find("\"cloud\": \"blue-noise\""), std::string::npos);
   expect_follows_the_element_test(dir / "out", "blue noise");
 }
 
@@ -85,6 +86,7 @@ TEST(RunClouds, HomogeneousTriaxialOnACloudFromAFileFollowsTheElementTest) {
   EXPECT_NEAR(b.rows.back()[b.column("q")], a.rows.back()[a.column("q")], 1e-9 * a.rows.back()[a.column("q")])
       << "the same cloud read from its VTU runs the same, up to the order of the points";
   expect_follows_the_element_test(dir / "b", "points file (VTU)");
+  EXPECT_NE(test::slurp(dir / "b" / "summary.json").find("\"points_file\": \"mine.vtu\""), std::string::npos);
 
   std::string csv = "x,y,z\n";  // a jittered lattice of 100 points, by hand
   const double pi = std::acos(-1.0);
