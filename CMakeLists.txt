@@ -21,6 +21,7 @@ find_package(nanoflann REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Qhull REQUIRED)
 # hypre (libhypre-dev, built with OpenMPI) ships no CMake or pkg-config file: found by its header and

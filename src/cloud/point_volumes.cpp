@@ -11,16 +11,6 @@
 
 namespace mfsoil::cloud {
 
-double SampleShape::volume() const {
-  return kind == Kind::cuboid ? height * width_y * width_z : std::numbers::pi * radius * radius * height;
-}
-
-bool SampleShape::contains(const Vector3& x) const {
-  if (x[0] < 0 || x[0] > height) return false;
-  if (kind == Kind::cuboid) return x[1] >= 0 && x[1] <= width_y && x[2] >= 0 && x[2] <= width_z;
-  return x[1] * x[1] + x[2] * x[2] <= radius * radius;
-}
-
 namespace {
 
 // Sample counts of every point, or the index of a point that got none (-1 when all got some).

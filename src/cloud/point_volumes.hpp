@@ -8,21 +8,10 @@
 #include <span>
 #include <vector>
 
+#include "cloud/shape.hpp"
 #include "tensor/tensor.hpp"
 
 namespace mfsoil::cloud {
-
-// The shape of an initial sample, axis along e1: the cuboid [0, height] x [0, width_y] x [0, width_z]
-// or the cylinder of `radius` about the x axis, x in [0, height].
-struct SampleShape {
-  enum class Kind { cuboid, cylinder };
-  Kind kind = Kind::cuboid;
-  double height = 0.1;
-  double width_y = 0.1, width_z = 0.1;  // cuboid
-  double radius = 0.05;                 // cylinder
-  double volume() const;
-  bool contains(const Vector3& x) const;  // boundary included
-};
 
 // Samples are the centres of the cells of a grid over the shape's bounding box, n_a = max(1,
 // round(L_a / sample_spacing)) cells along each axis of extent L_a, so the grid fits the box exactly

@@ -29,8 +29,7 @@ constexpr int kValueRow = 3;  // of the gradient stencils, for wmls::correct_bou
 }  // namespace
 
 OperatorBuilder::OperatorBuilder(const WmlsSettings& settings)
-    : settings_(settings),
-      builder_(wmls::MonomialBasis(3, settings.degree), gradient_operators(), wmls::StencilOptions{settings.weight}) {}
+    : settings_(settings), builder_(settings.builder(gradient_operators())) {}
 
 Discretisation OperatorBuilder::build(cloud::PointCloud& c) {
   const std::span<const Eigen::Vector3d> x(c.position);
@@ -40,10 +39,23 @@ Discretisation OperatorBuilder::build(cloud::PointCloud& c) {
   cloud::NeighbourSearch search(x);
   std::vector<double> h = cloud::adapt_smoothing_length(search, x, 0.0, settings_.neighbours, settings_.margin);
   Discretisation d;
+  d.fit = settings_;
+  const std::vector<double> h_adapted = h;
   try {
-    d.stencils = cloud::build_all_stencils(search, x, h, builder_);
+    d.stencils = cloud::build_all_stencils(search, x, h, builder_, 1.25, 4, settings_.condition_bound);
   } catch (const wmls::StencilError& e) {
     throw StepFailure(e.point(), e.what());
+  }
+  std::vector<double> condition(d.stencils.size());
+  for (std::size_t i = 0; i < d.stencils.size(); ++i) {
+    condition[i] = d.stencils[i].condition;
+    d.grown += h[i] > h_adapted[i] ? 1 : 0;
+  }
+  if (!condition.empty()) {
+    const auto p99 = condition.begin() + static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(condition.size() - 1));
+    std::nth_element(condition.begin(), p99, condition.end());
+    d.condition_p99 = *p99;
+    d.condition_max = *std::max_element(p99, condition.end());
   }
   c.smoothing_length = std::move(h);
   d.neighbours.offsets.reserve(c.size() + 1);
@@ -65,10 +77,9 @@ Discretisation OperatorBuilder::build(cloud::PointCloud& c) {
 
 void build_second_derivatives(std::span<const Vector3> x, Discretisation& d) {
   using wmls::DifferentialOperator;
-  wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
-                               {DifferentialOperator::second(0, 0), DifferentialOperator::second(1, 1),
-                                DifferentialOperator::second(2, 2), DifferentialOperator::second(0, 1),
-                                DifferentialOperator::second(0, 2), DifferentialOperator::second(1, 2)});
+  wmls::StencilBuilder builder = d.fit.builder({DifferentialOperator::second(0, 0), DifferentialOperator::second(1, 1),
+                                                DifferentialOperator::second(2, 2), DifferentialOperator::second(0, 1),
+                                                DifferentialOperator::second(0, 2), DifferentialOperator::second(1, 2)});
   d.second_derivatives.resize(d.stencils.size());
   for (std::size_t i = 0; i < d.stencils.size(); ++i) {
     const auto& nb = d.stencils[i].neighbours;
@@ -123,7 +134,9 @@ void lagrangian_update(cloud::PointCloud& c, const Apparatus& a, double dt, doub
 void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation& operators) {
   namespace sf = cloud::surface;
   const auto on_plate = [&](std::size_t i) { return (c.surfaces[i] & (sf::top | sf::bottom)) != 0; };
-  wmls::StencilBuilder fit(wmls::MonomialBasis(3, 1), {wmls::DifferentialOperator::value()});
+  // Degree 1 at most: the plate point lies outside its neighbours off the plate, and a quadratic
+  // extrapolated there made both methods fail within six steps (docs/wmls.md, Sect. 7).
+  wmls::StencilBuilder fit = operators.fit.builder({wmls::DifferentialOperator::value()}, 1);
   const std::span<const Eigen::Vector3d> x(c.position);
   std::vector<wmls::PointIndex> off_plate;
   std::vector<Tensor> stress = c.stress;

@@ -29,11 +29,12 @@ class OperatorBuilder {
  public:
   explicit OperatorBuilder(const WmlsSettings& settings);
   // Smoothing length h_i = margin x distance to the settings' neighbours-th nearest point, grown by
-  // cloud::build_all_stencils where a stencil is degenerate; written to cloud.smoothing_length. The
-  // neighbour lists are those of the stencils (within each h_i, nearest first). The gradient stencils of
-  // boundary points get wmls::correct_boundary_gradient with the settings' boundary_correction, along
-  // the outward normal (at an edge the bisector of its two normals). Throws StepFailure naming the
-  // point whose stencil cannot be built even with a grown h.
+  // cloud::build_all_stencils where a stencil is degenerate or above the settings' condition bound;
+  // written to cloud.smoothing_length. The neighbour lists are those of the stencils (within each h_i,
+  // nearest first); the condition figures and the count of grown stencils go with them. The gradient
+  // stencils of boundary points get wmls::correct_boundary_gradient with the settings'
+  // boundary_correction, along the outward normal (at an edge the bisector of its two normals). Throws
+  // StepFailure naming the point whose stencil cannot be built even with a grown h.
   Discretisation build(cloud::PointCloud& cloud);
 
  private:
@@ -41,9 +42,9 @@ class OperatorBuilder {
   wmls::StencilBuilder builder_;
 };
 
-// Discretisation::second_derivatives for the neighbours of ops.stencils: a quadratic WMLS fit of each
-// point's own neighbours with a support just beyond the farthest of them. Throws StepFailure naming a
-// point whose fit is degenerate.
+// Discretisation::second_derivatives for the neighbours of ops.stencils: a WMLS fit of each point's own
+// neighbours on ops.fit (at least quadratic) with a support just beyond the farthest of them. Throws
+// StepFailure naming a point whose fit is degenerate.
 void build_second_derivatives(std::span<const Vector3> positions, Discretisation& ops);
 
 // x^{n+1} = x^n + dt v^{n+1} for every point (Sect. 5.1, 6.1); then plate points are put exactly on
@@ -62,8 +63,8 @@ void lagrangian_update(cloud::PointCloud& cloud, const Apparatus& apparatus, dou
                        const Discretisation& operators);
 
 // Rough plates: the stress and void ratio of every plate point (rim included) replaced, after the move,
-// by the degree-1 WMLS fit of its neighbours off the plates evaluated at the point (density following
-// the void ratio at the point's grain density). A rough plate point has all three velocity components
+// by the degree-1 WMLS fit (with the [wmls] weight and gamma) of its neighbours off the plates evaluated
+// at the point (density following the void ratio at the point's grain density). A rough plate point has all three velocity components
 // prescribed and no equation of its own, so nothing ties its stress to its neighbours': integrated from
 // its one-sided stretching it drifted into an oscillation along the plate that no refinement removed
 // (at 576 points T11 = -6.7 MPa at the rim, +0.03 MPa one ring in, -0.6 to -0.8 MPa elsewhere, and the

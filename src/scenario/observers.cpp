@@ -75,7 +75,9 @@ void QualityLine::stepped(const Simulation& s, const StepInfo& info) {
       hi = std::max(hi, k);
       sum += k;
     }
-    counts = fmt::format("; neighbours min/mean/max {}/{:.1f}/{}", lo, double(sum) / double(lists.size()), hi);
+    counts = fmt::format("; neighbours min/mean/max {}/{:.1f}/{}; condition max {:.3g} p99 {:.3g}, {} stencils grown", lo,
+                         double(sum) / double(lists.size()), hi, info.operators.condition_max, info.operators.condition_p99,
+                         info.operators.grown);
   }
   fmt::print(stderr, "quality at step {}: {}{}\n", s.state().step, cloud::cloud_quality(s.cloud()).summary(), counts);
 }
@@ -156,6 +158,8 @@ Json scenario_json(const Scenario& s) {
   } else {
     geometry["diameter"] = g.diameter;
   }
+  geometry["cloud"] = g.cloud == Geometry::Cloud::lattice ? "lattice" : g.cloud == Geometry::Cloud::blue_noise ? "blue-noise" : "file";
+  if (!g.points_file.empty()) geometry["points_file"] = g.points_file;
   geometry["spacing"] = g.spacing;
   geometry["jitter"] = g.jitter;
   geometry["seed"] = g.seed;

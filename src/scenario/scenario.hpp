@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
@@ -16,6 +17,7 @@
 #include "io/config.hpp"
 #include "material/material.hpp"
 #include "scenario/scheme.hpp"
+#include "wmls/fit_settings.hpp"
 #include "wmls/weight.hpp"
 
 namespace mfsoil::scenario {
@@ -28,11 +30,20 @@ struct Geometry {
   double width_y = 0.1;   // m, cuboid extent along e2 (oedometer)
   double width_z = 0.1;   // m, cuboid extent along e3 (oedometer)
   double diameter = 0.1;  // m, cylinder (triaxial)
+  // How the cloud is made: a lattice (cloud/generators.hpp), a blue-noise filling (cloud/blue_noise.hpp),
+  // or the points of a file (points_file).
+  enum class Cloud { lattice, blue_noise, file };
+  Cloud cloud = Cloud::lattice;
   // Target mean point spacing, m (cloud/generators.hpp). 0.01 gives 1331 points in the 0.1 m cube and
-  // about 960 in the 0.1 m x 0.1 m cylinder: coarse, so that an example runs in seconds.
+  // 1045 in the 0.1 m x 0.1 m cylinder: coarse, so that an example runs in seconds. For a cloud from a
+  // file: the median nearest-neighbour distance of its points.
   double spacing = 0.01;
-  double jitter = 0.0;     // random displacement as a fraction of the spacing, [0, 0.35]
-  std::uint64_t seed = 1;  // of the jitter
+  double jitter = 0.0;     // lattice: random displacement as a fraction of the spacing, [0, 0.35]
+  std::uint64_t seed = 1;  // of the jitter or the blue noise
+  // Cloud::file: the file as given (relative to the config file's folder) and its points, tagged from
+  // the shape (cloud::import_cloud), in the file's order.
+  std::string points_file;
+  std::shared_ptr<const cloud::PointCloud> points;
 };
 
 struct InitialState {
@@ -80,9 +91,9 @@ struct TimeStepping {
   int max_step_halvings = 4;
 };
 
-struct WmlsSettings {
-  int degree = 2;                 // total degree of the 3D monomial basis (Sect. 4): 1..4
-  wmls::Weight weight{};          // truncated Gaussian, gamma = 6 (docs/wmls.md)
+// degree (1..4), weight and gamma of every WMLS fit of the run, and the condition bound of the stencils
+// (wmls::FitSettings); the neighbourhood of the stencils:
+struct WmlsSettings : wmls::FitSettings {
   // Smoothing length of point i: h_i = margin x the distance to its `neighbours`-th nearest point
   // (itself counted; cloud::adapt_smoothing_length), refreshed before every step. 30 is three times
   // the 10 unknowns of the quadratic basis; margin 1.25 keeps the last of them off the weight's zero.
@@ -123,8 +134,9 @@ struct Scenario {
 
 // Reads and validates a scenario from the root of a config file (with any --set overrides applied).
 // Every error is a ConfigError naming the key and its line. Does not call check_all_keys_used: the
-// scheme factory reads method_table first.
-Scenario read_scenario(const io::Config& config);
+// scheme factory reads method_table first. config_dir: the folder of the config file, against which a
+// relative geometry.points_file is resolved.
+Scenario read_scenario(const io::Config& config, const std::filesystem::path& config_dir = {});
 
 // The initial cloud: generated sample (sorted for locality), initial stress, void ratio and density.
 cloud::PointCloud make_initial_cloud(const Scenario& s);

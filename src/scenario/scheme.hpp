@@ -15,6 +15,7 @@
 
 #include "cloud/neighbour_search.hpp"
 #include "cloud/point_cloud.hpp"
+#include "wmls/fit_settings.hpp"
 #include "wmls/stencil.hpp"
 
 namespace mfsoil::scenario {
@@ -44,6 +45,13 @@ struct Discretisation {
   // Second-derivative stencils on the same neighbours, rows d2/dx2, d2/dy2, d2/dz2, d2/dxdy, d2/dxdz,
   // d2/dydz (kComponent order, scenario/kinematics.hpp): the compact operator of SPARC's preconditioner.
   std::vector<wmls::Stencil> second_derivatives;
+  // The scenario's [wmls] settings: every other stencil of a step (a scheme's second derivatives, the
+  // rough-plate fit) is made by fit.builder(...), so it follows the same degree, weight and gamma.
+  wmls::FitSettings fit;
+  // Of the gradient stencils: the largest and the 99th-percentile condition number kappa_1(R), and how
+  // many were built on a grown smoothing length (ill-conditioned or degenerate at first).
+  double condition_max = 0, condition_p99 = 0;
+  std::size_t grown = 0;
 };
 
 // What a step reports, for the progress line and the benchmarks.

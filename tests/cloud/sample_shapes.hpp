@@ -2,25 +2,11 @@
 #pragma once
 
 #include "cloud/generators.hpp"
-#include "cloud/point_volumes.hpp"
+#include "cloud/shape.hpp"
 
 namespace mfsoil::cloud::test {
 
-inline SampleShape shape_of(const CuboidSpec& s) {
-  SampleShape shape;
-  shape.kind = SampleShape::Kind::cuboid;
-  shape.height = s.height;
-  shape.width_y = s.width_y;
-  shape.width_z = s.width_z;
-  return shape;
-}
-
-inline SampleShape shape_of(const CylinderSpec& s) {
-  SampleShape shape;
-  shape.kind = SampleShape::Kind::cylinder;
-  shape.height = s.height;
-  shape.radius = s.diameter / 2;
-  return shape;
-}
+inline SampleShape shape_of(const CuboidSpec& s) { return SampleShape::cuboid(s.height, s.width_y, s.width_z); }
+inline SampleShape shape_of(const CylinderSpec& s) { return SampleShape::cylinder(s.height, s.diameter); }
 
 }  // namespace mfsoil::cloud::test
