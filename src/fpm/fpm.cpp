@@ -604,7 +604,12 @@ FpmSystem step_system(const Material& material, const FpmSettings& settings, con
                       const scenario::Discretisation& operators, const scenario::BoundaryConditions& bc, double dt) {
   const Step step(material, settings, cloud, operators, bc, dt);
   FpmSystem system;
-  step.assemble(system.matrix, system.rhs);
+  solve::SparseMatrix bordered;
+  Eigen::VectorXd rhs;
+  step.assemble(bordered, rhs);
+  const auto points = 4 * static_cast<Eigen::Index>(cloud.size());
+  system.matrix = bordered.topLeftCorner(points, points);
+  system.rhs = rhs.head(points);
   system.rotation = step.rotation();
   return system;
 }

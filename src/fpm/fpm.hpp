@@ -86,8 +86,9 @@ struct FpmSettings {
   int refactor_after = 4;
 };
 
-// The step's first linear system A x = b (4 unknowns per point: v, eps) and the rotation Q into the
-// condition directions that the AMG solver works in (on A Q, for u = Q^T x). For the solver tests.
+// The step's first linear system A x = b (4 unknowns per point: v, eps; without the centring's border,
+// scenario::Centring, which the step adds) and the rotation Q into the condition directions that the
+// AMG solver works in (on A Q, for u = Q^T x). For the solver tests.
 struct FpmSystem {
   solve::SparseMatrix matrix;
   Eigen::VectorXd rhs;

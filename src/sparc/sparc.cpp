@@ -344,10 +344,10 @@ StepSystem step_system(const Material& material, const SparcSettings& settings, 
   unknowns.head(std::min(unknowns.size(), velocity.size())) = velocity.head(std::min(unknowns.size(), velocity.size()));
   step->evaluate(unknowns, Derivatives::full, *it);
   StepSystem system;
-  system.jacobian = step->jacobian(*it);
-  system.compact = step->jacobian(*it, true);
+  system.jacobian = step->jacobian(*it, false, false);
+  system.compact = step->jacobian(*it, true, false);
   system.rotation = step->rotation();
-  system.residual = it->residual;
+  system.residual = it->residual.head(3 * static_cast<Eigen::Index>(cloud.size()));
   system.action = [step, it](const Eigen::VectorXd& x, Eigen::VectorXd& y) { step->apply_jacobian(*it, x, y); };
   return system;
 }

@@ -54,7 +54,8 @@ struct SparcSettings {
 
 // The step's nonlinear system at a velocity field v (3 entries per point, x y z): its residual, one row
 // per point and condition direction (scenario::point_conditions), and the exact Jacobian that Newton
-// uses. Exposed for tests that check the Jacobian against finite differences and the solvers on it.
+// uses, without the centring's border (scenario::Centring, which the step adds). Exposed for tests that
+// check the Jacobian against finite differences and the solvers on it.
 struct StepSystem {
   Eigen::VectorXd residual;
   solve::SparseMatrix jacobian;
