@@ -284,6 +284,12 @@ void add_element_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   element->add_option("--out", *out_dir, "folder for the curves and figures of --config")->capture_default_str();
 
+  // A test subcommand runs before the callback of `element` itself: it refuses --config first, so that
+  // nothing is written for the contradiction.
+  const auto refuse_config = [config] {
+    if (!config->empty()) throw std::invalid_argument("--config and a test subcommand exclude each other");
+  };
+
   auto tri = std::make_shared<CommonOptions>();
   auto tri_e0 = std::make_shared<std::vector<double>>();
   auto sigma_c = std::make_shared<double>(100.0);
@@ -299,6 +305,7 @@ void add_element_command(CLI::App& app) {
   triaxial->add_flag("--undrained", *undrained, "isochoric (undrained) instead of drained");
   add_common(triaxial, *tri, "triaxial.csv");
   triaxial->callback([=] {
+    refuse_config();
     const std::string kind = *undrained ? "triaxial-undrained" : "triaxial";
     run(job_from(*tri, kind, *tri_e0, [=](double e0) {
       return *undrained ? element::undrained_triaxial_test(e0, *sigma_c, *eps1_max)
@@ -326,6 +333,7 @@ void add_element_command(CLI::App& app) {
     }
     add_common(cmd, *opts, kind + ".csv");
     cmd->callback([=] {
+      refuse_config();
       const auto make = [=](const std::vector<element::ProgramTarget>& targets, double e) {
         return kind == "oedometer" ? element::oedometer_test(e, *sigma0, *k0, targets)
                                    : element::isotropic_test(e, *sigma0, targets);
@@ -342,10 +350,7 @@ void add_element_command(CLI::App& app) {
   }
 
   element->callback([=] {
-    if (!element->get_subcommands().empty()) {
-      if (!config->empty()) throw std::invalid_argument("--config and a test subcommand exclude each other");
-      return;
-    }
+    if (!element->get_subcommands().empty()) return;  // the test ran (refuse_config)
     if (config->empty())
       throw std::invalid_argument("element: give a test (triaxial, oedometer, isotropic) or --config FILE");
     run(job_from_config(*config, *out_dir));

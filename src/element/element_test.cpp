@@ -175,6 +175,16 @@ class Driver {
   Vector3 stretching_guess_ = Vector3::Zero();
 };
 
+// The state after an accepted step must be one the law admits (Material::inadmissible): a void ratio
+// that has left (0, ...), a sand in tension or a non-finite value ends the test there, the states before
+// it kept, instead of curves that continue through impossible states.
+void check_admissible(const Material& m, const Vec7& y, int step) {
+  const auto why = m.inadmissible(Tensor(y.head<3>().asDiagonal()), y[6]);
+  if (why)
+    throw ElementFailure(fmt::format("step {} would reach sigma = ({:.6g}, {:.6g}, {:.6g}) kPa, e = {:.6g}: {}", step,
+                                     -y[0], -y[1], -y[2], y[6], *why));
+}
+
 void check_phase(const Phase& p, std::size_t index) {
   bool driven = false;
   for (const auto& ctl : p.control) {
@@ -196,6 +206,8 @@ ElementResult run_element_test(const Material& material, const ElementState& ini
     throw std::invalid_argument(fmt::format("integration tolerance = {}: must lie in (0, 1)", settings.tolerance));
   if (!(initial.stress.allFinite() && std::isfinite(initial.void_ratio)))
     throw std::invalid_argument("element test: the initial state is not finite");
+  if (const auto why = material.inadmissible(Tensor(initial.stress.asDiagonal()), initial.void_ratio))
+    throw std::invalid_argument(fmt::format("element test: the initial state is not admissible: {}", *why));
   for (std::size_t i = 0; i < phases.size(); ++i) check_phase(phases[i], i);
 
   ElementResult result;
@@ -288,6 +300,7 @@ ElementResult run_element_test(const Material& material, const ElementState& ini
           event = t_end;
           s = driver.step(y, k1, *event);
         }
+        check_admissible(material, s.y, result.accepted_steps + 1);
         y = s.y;
         k1 = s.k_end;
         state.time += event ? *event : h;

@@ -51,6 +51,8 @@ Config Config::load(const std::filesystem::path& file) {
 }
 
 namespace {
+// A value as a message shows it: on one line (toml++ breaks some arrays over lines), and cut short when
+// long, since an error message is one line whatever the file holds.
 std::string show(const toml::node& n) {
   std::ostringstream out;
   if (n.is_string())
@@ -61,7 +63,15 @@ std::string show(const toml::node& n) {
     out << *n.as_array();
   else
     n.visit([&](const auto& v) { out << v; });
-  return out.str();
+  std::string text;
+  for (const char ch : out.str()) {
+    const bool space = ch == '\n' || ch == '\r' || ch == '\t' || ch == ' ';
+    if (!space) text += ch;
+    else if (!text.empty() && text.back() != ' ') text += ' ';
+  }
+  constexpr std::size_t kLongest = 80;
+  if (text.size() > kLongest) text = text.substr(0, kLongest) + "...";
+  return text;
 }
 }  // namespace
 

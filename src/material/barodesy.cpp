@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
 
 namespace mfsoil {
@@ -45,6 +47,16 @@ Barodesy::Barodesy(const BarodesyParameters& p) : p_(p) { p_.validate(); }
 
 double Barodesy::critical_void_ratio(double sigma) const {
   return (1.0 + p_.e_c0) * std::exp(std::pow(sigma, 1.0 - p_.c3) / (p_.c4 * (1.0 - p_.c3))) - 1.0;
+}
+
+std::optional<std::string> Barodesy::inadmissible(const Tensor& T, double e) const {
+  if (auto why = Material::inadmissible(T, e)) return why;
+  const double largest = Eigen::SelfAdjointEigenSolver<Tensor>(T, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
+  if (largest > kTensionTolerance * norm(T))
+    return fmt::format("tension (a principal stress of {:.6g} kPa, compression positive): barodesy, a law for "
+                       "cohesionless sand, admits compressive stresses only",
+                       -largest);
+  return std::nullopt;
 }
 
 Tensor Barodesy::stress_direction(const Tensor& D) const {

@@ -15,6 +15,10 @@
 //  * sigma = |T| = 0: T0 is undefined but h = 0 with c3 > 0, and f R0 + g T0 is bounded, so H -> 0:
 //    H = 0 and dH/dD = 0 exactly there. A stress-free sand stays stress-free (it is a fixed point of
 //    the law), so every test starts from a positive stress.
+//  * tension: barodesy is a law for cohesionless sand, defined for compressive stresses only (h and e_c
+//    depend on |T| alone and would treat a tension like the compression of the same norm). A state whose
+//    largest principal stress exceeds kTensionTolerance |T| (tension positive) is not admissible
+//    (Material::inadmissible); a stress-free state (|T| = 0) is.
 //  * |R| = 0 cannot happen for Hostun sand (R is negative definite for every D0); for other constants it
 //    is guarded and reported as a MaterialError.
 #pragma once
@@ -46,6 +50,13 @@ class Barodesy final : public Material {
   std::string name() const override { return "barodesy"; }
   Tensor stress_rate(const Tensor& T, const Tensor& D, double e) const override;
   std::optional<double> critical_void_ratio(const Tensor& T) const override { return critical_void_ratio(norm(T)); }
+  std::optional<std::string> inadmissible(const Tensor& T, double e) const override;
+
+  // The tension a state may show, relative to |T|, before it counts as tension. The eigenvalues of T are
+  // computed to about 1e-15 |T| and the schemes' Newton solvers converge to 1e-9 of the stress
+  // scale by default, so noise never reaches it; and 1e-6 |T| is 0.1 Pa at 100 kPa, nothing
+  // a sand could carry, while a state that really enters tension passes it within the step that does.
+  static constexpr double kTensionTolerance = 1e-6;
   std::map<std::string, double> parameters() const override { return p_.as_map(); }
 
   double critical_void_ratio(double sigma) const;

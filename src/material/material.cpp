@@ -2,10 +2,18 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "material/barodesy.hpp"
 #include "material/linear_elastic.hpp"
 
 namespace mfsoil {
+
+std::optional<std::string> Material::inadmissible(const Tensor& T, double e) const {
+  if (!all_finite(T) || !std::isfinite(e)) return "the state is not finite";
+  if (!(e > 0)) return fmt::format("the void ratio e = {:.6g} is not positive", e);
+  return std::nullopt;
+}
 
 Tensor material_stress_rate(const Material& m, const Tensor& T, const Tensor& velocity_gradient, double e,
                             bool jaumann) {

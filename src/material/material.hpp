@@ -35,6 +35,13 @@ class Material {
     return tangent(T, D, e, H);
   }
 
+  // Why (T, e) lies outside the states the law is defined for, as one line; nullopt for an admissible
+  // state. The default admits every finite stress, tension included, with a finite void ratio e > 0 (at
+  // e <= 0 no pores are left); a law with a narrower domain (barodesy: compression only) overrides it
+  // and calls it. Schemes and the element test stop at the first state that is not admissible instead of
+  // carrying on with numbers that mean nothing.
+  virtual std::optional<std::string> inadmissible(const Tensor& T, double e) const;
+
   // The critical void ratio e_c(T) where the law has one (barodesy), for reporting.
   virtual std::optional<double> critical_void_ratio(const Tensor& /*T*/) const { return std::nullopt; }
 

@@ -60,6 +60,15 @@ void read_geometry(const io::Config& root, Scenario& s) {
                                    size / 2));
 }
 
+// The range of a phase's target, the same however the program is given ([[loading.phase]] tables or
+// program = [...]): a stress the sand is pushed to, a strain short of crushing the sample flat.
+bool target_in_range(LoadingPhase::Target target, double value) {
+  return target == LoadingPhase::Target::axial_stress ? positive(value) : value >= 0 && value < 0.9;
+}
+const char* target_range(LoadingPhase::Target target) {
+  return target == LoadingPhase::Target::axial_stress ? "must be > 0 (kPa)" : "must lie in [0, 0.9)";
+}
+
 LoadingPhase phase_to(LoadingPhase::Target target, double value, double velocity) {
   LoadingPhase p;
   p.target = target;
@@ -95,10 +104,11 @@ void read_loading(const io::Config& root, Scenario& s) {
     for (const io::Config& t : tables) {
       const bool stress = t.contains("sigma1");
       if (stress == t.contains("eps1")) t.fail(stress ? "eps1" : "sigma1", "give exactly one of sigma1 (kPa) and eps1");
-      const double v = stress ? t.required_number("sigma1", positive, "must be > 0 (kPa)")
-                              : t.required_number("eps1", [](double e) { return e >= 0 && e < 0.9; }, "must lie in [0, 0.9)");
+      const auto target = stress ? LoadingPhase::Target::axial_stress : LoadingPhase::Target::axial_strain;
+      const char* key = stress ? "sigma1" : "eps1";
+      const double v = t.required_number(key, [&](double e) { return target_in_range(target, e); }, target_range(target));
       const double u = t.number("plate_velocity", velocity, positive, "must be > 0 (m/s, a speed)");
-      x.phases.push_back(phase_to(stress ? LoadingPhase::Target::axial_stress : LoadingPhase::Target::axial_strain, v, u));
+      x.phases.push_back(phase_to(target, v, u));
     }
   } else {
     std::string text;
@@ -113,6 +123,11 @@ void read_loading(const io::Config& root, Scenario& s) {
     } catch (const std::invalid_argument& e) {
       l->fail("program", e.what());
     }
+    for (std::size_t i = 0; i < x.phases.size(); ++i)
+      if (!target_in_range(x.phases[i].target, x.phases[i].value))
+        l->fail("program", fmt::format("entry {} ({} = {:g}): {}", i + 1,
+                                       x.phases[i].target == LoadingPhase::Target::axial_stress ? "sigma1" : "eps1",
+                                       x.phases[i].value, target_range(x.phases[i].target)));
   }
   // A phase must move: its target differs from where the previous one ended (or the initial state).
   double sigma = s.initial.sigma0, eps = 0;

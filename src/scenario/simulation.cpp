@@ -14,6 +14,7 @@
 #include "io/lab_figures.hpp"
 #include "io/svg_plot.hpp"
 #include "io/vtk_writer.hpp"
+#include "scenario/state_check.hpp"
 
 #ifndef MFSOIL_VERSION
 #define MFSOIL_VERSION "unknown"
@@ -105,32 +106,6 @@ std::string point_description(const cloud::PointCloud& c, wmls::PointIndex p) {
                      x[0], x[1], x[2]);
 }
 
-// The first point whose state is not finite, or -1.
-wmls::PointIndex first_non_finite(const cloud::PointCloud& c, std::string& what) {
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    const char* bad = nullptr;
-    if (!c.position[i].allFinite()) bad = "position";
-    else if (!c.velocity[i].allFinite()) bad = "velocity";
-    else if (!all_finite(c.stress[i])) bad = "stress";
-    else if (!std::isfinite(c.void_ratio[i])) bad = "void_ratio";
-    else if (!std::isfinite(c.density[i])) bad = "density";
-    if (bad) {
-      what = bad;
-      return static_cast<wmls::PointIndex>(i);
-    }
-  }
-  for (const auto& [name, v] : c.scalar_fields)
-    for (std::size_t i = 0; i < v.size(); ++i)
-      if (!std::isfinite(v[i])) return what = name, static_cast<wmls::PointIndex>(i);
-  for (const auto& [name, v] : c.vector_fields)
-    for (std::size_t i = 0; i < v.size(); ++i)
-      if (!v[i].allFinite()) return what = name, static_cast<wmls::PointIndex>(i);
-  for (const auto& [name, v] : c.tensor_fields)
-    for (std::size_t i = 0; i < v.size(); ++i)
-      if (!v[i].allFinite()) return what = name, static_cast<wmls::PointIndex>(i);
-  return -1;
-}
-
 }  // namespace
 
 Simulation::Simulation(RunInput input, Scenario scenario, std::unique_ptr<Material> material,
@@ -200,14 +175,11 @@ Measurement Simulation::step_once(const Discretisation& ops, double dt, double p
   bc.confining_pressure = scenario_.test == TestKind::triaxial ? scenario_.loading.sigma_c : 0.0;
   if (scenario_.initial.gravity) bc.gravity = Vector3(-9.81, 0, 0);
   report = scheme_->step(cloud_, ops, bc, dt);
-  std::string what;
-  if (const auto p = first_non_finite(cloud_, what); p >= 0)
-    throw StepFailure(p, fmt::format("{} is not finite after the {} step", what, scheme_->name()));
+  check_state(cloud_, *material_, fmt::format("after the {} step", scheme_->name()));
   state_.top += dt * plate_velocity;
   lagrangian_update(cloud_, apparatus_, dt, state_.top, ops);
   if (bc.plates == Plates::rough) extend_interior_to_rough_plates(cloud_, ops);
-  if (const auto p = first_non_finite(cloud_, what); p >= 0)
-    throw StepFailure(p, fmt::format("{} is not finite after the move", what));
+  check_state(cloud_, *material_, "after the move");
   if (!(state_.top > 0)) throw StepFailure(-1, "the top plate has reached the bottom plate");
   return measure(cloud_, apparatus_, *material_);
 }

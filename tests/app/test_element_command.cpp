@@ -106,7 +106,42 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"element oedometer --e0 0.8 --program 400 --param c9=5 --out OUT", "'c9'"},
         BadInput{"element oedometer --e0 0.8 --program 400 --material clay --out OUT", "'clay'"},
         BadInput{"element oedometer --e0 0.8 --out OUT", "--program is required"},
-        BadInput{"element", "give a test"}));
+        BadInput{"element", "give a test"},
+        BadInput{std::string("element --config ") + MFSOIL_SOURCE_DIR + "/examples/element-tests.toml triaxial --e0 0.7 --out OUT",
+                 "--config and a test subcommand exclude each other"}));
+
+// A test that reaches a state the law does not admit fails (exit 1) where it does, naming the step and
+// the state, with the good rows in <name>.incomplete.csv and no figure.
+struct Impossible {
+  std::string args, expected;
+};
+
+void PrintTo(const Impossible& b, std::ostream* os) { *os << b.args; }
+
+class ElementImpossibleState : public testing::TestWithParam<Impossible> {};
+
+TEST_P(ElementImpossibleState, FailsAndKeepsTheGoodRows) {
+  const auto dir = scratch("impossible");
+  const auto r = mfsoil(GetParam().args + " --out " + (dir / "r.csv").string(), dir);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find(GetParam().expected), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("would reach sigma = ("), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "r.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "r.svg"));
+  const test::Csv csv = read_csv(dir / "r.incomplete.csv");
+  ASSERT_GT(csv.rows.size(), 1u);
+  for (const auto& row : csv.rows) {
+    EXPECT_GE(std::min({row[csv.column("sigma1")], row[csv.column("sigma2")], row[csv.column("sigma3")]}), 0.0) << row[0];
+    EXPECT_GT(row[csv.column("e")], 0.0) << row[0];
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, ElementImpossibleState,
+    testing::Values(Impossible{"element oedometer --e0 0.8 --program eps1=0.02/eps1=0.001", "tension"},
+                    Impossible{"element triaxial --e0 2.0", "tension"},
+                    Impossible{"element isotropic --e0 0.8 --program 1e7", "the void ratio e = "}));
 
 // The shipped example, and config files with one mistake each.
 TEST(ElementConfig, ShippedExampleWritesEveryCurveAndFigure) {

@@ -225,6 +225,46 @@ TEST(RunCommand, AFailingStepStopsWithStepAndPointAndKeepsTheGoodStateWithoutNaN
     }
 }
 
+// Impossible states stop every scheme (exit 1, step and point named, the good rows kept), however the
+// scheme got there: strain-controlled unloading into tension, and SPARC, which has no void-ratio guard
+// of its own, compressed until its void ratio would pass zero.
+class RunImpossibleState : public testing::TestWithParam<std::string> {};
+
+TEST_P(RunImpossibleState, UnloadingIntoTensionStopsTheRunWithTheGoodRows) {
+  const auto dir = scratch("run-tension-" + GetParam());
+  std::string text = replace(kOedometer, "program = [60, 30]", "program = [\"eps1=0.02\", \"eps1=0.001\"]");
+  text = replace(text, "strain_increment = 1e-4", "strain_increment = 1e-3\nmax_step_halvings = 0");
+  const auto r = mfsoil("run " + write_config(dir, text).string() + " --quiet --method " + GetParam() + " --out " +
+                            (dir / "out").string(), dir);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(", point "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("impossible state after the " + GetParam() + " step: principal stresses"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("tension"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out" / "curves.csv"));
+  EXPECT_NE(slurp(dir / "out" / "summary.json").find("\"status\": \"failed\""), std::string::npos);
+  const test::Csv csv = read_csv(dir / "out" / "curves.incomplete.csv");
+  ASSERT_GT(csv.rows.size(), 25u);  // through the loading (20 steps) and part of the unloading
+  for (const auto& row : csv.rows) EXPECT_GT(row[csv.column("sigma1")], 0.0) << row[0];
+}
+
+INSTANTIATE_TEST_SUITE_P(Schemes, RunImpossibleState, testing::Values("homogeneous", "sparc", "fpm"));
+
+TEST(RunCommand, SparcStopsBeforeTheVoidRatioPassesZero) {
+  const auto dir = scratch("run-sparc-void");
+  std::string text = replace(kOedometer, "program = [60, 30]", "program = [\"eps1=0.6\"]");
+  text = replace(text, "strain_increment = 1e-4", "strain_increment = 0.05\nmax_step_halvings = 0");
+  const auto r = mfsoil("run " + write_config(dir, text).string() + " --quiet --method sparc --out " + (dir / "out").string(), dir);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  // (1 + e0)(1 - eps1) - 1 < 0 from eps1 = 0.444: the 9th step of 0.05.
+  EXPECT_NE(r.err.find("step 9, point "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("the void ratio e = -0.01 is not positive"), std::string::npos) << r.err;
+  const test::Csv csv = read_csv(dir / "out" / "curves.incomplete.csv");
+  EXPECT_EQ(csv.rows.size(), 9u);
+  for (const auto& row : csv.rows) EXPECT_GT(row[csv.column("e")], 0.0);
+}
+
 // Bad input: exit code 2, one line on stderr naming the key (and its line or --set), no run output.
 struct BadRun {
   std::string name;
@@ -263,6 +303,16 @@ INSTANTIATE_TEST_SUITE_P(
         BadRun{"bad_test", "test = \"oedometer\"", "test = \"shear\"", "", "test.toml:1: key 'test' = \"shear\": must be"},
         BadRun{"jitter_range", "jitter = 0.1", "jitter = 0.5", "", "test.toml:5: key 'geometry.jitter' = 0.5: must lie in [0, 0.35]"},
         BadRun{"equal_targets", "program = [60, 30]", "program = [60, 60]", "", "key 'loading.program'"},
+        BadRun{"program_negative_stress", "program = [60, 30]", "program = [-100]", "",
+               "test.toml:10: key 'loading.program' = [ -100 ]: entry 1 (sigma1 = -100): must be > 0 (kPa)"},
+        BadRun{"program_nan", "program = [60, 30]", "program = [60, nan]", "",
+               "test.toml:10: key 'loading.program' = [ 60, nan ]: entry 2 (sigma1 = nan): must be > 0 (kPa)"},
+        BadRun{"program_negative_strain", "program = [60, 30]", "program = [\"eps1=-0.01\"]", "",
+               "entry 1 (eps1 = -0.01): must lie in [0, 0.9)"},
+        BadRun{"program_strain_too_large", "", "", "--set 'loading.program=[\"eps1=0.95\"]'",
+               "--set loading.program=[\"eps1=0.95\"]: key 'loading.program'"},
+        BadRun{"phase_negative_strain", "program = [60, 30]", "[[loading.phase]]\neps1 = -0.01", "",
+               "test.toml:11: key 'loading.phase[1].eps1' = -0.01: must lie in [0, 0.9)"},
         BadRun{"bad_material", "[time]", "[material]\nc3 = 2\n[time]", "", "test.toml:12: key 'material.c3' = 2"},
         BadRun{"bad_degree", "[output]", "[wmls]\ndegree = 2.5\n[output]", "", "key 'wmls.degree' = 2.5: must be a whole number"},
         BadRun{"dt_and_increment", "[time]", "[time]\ndt = 0.1", "", "give either dt or strain_increment"},

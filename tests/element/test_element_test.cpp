@@ -1,5 +1,6 @@
 // The element-test driver and the named laboratory tests, against the physics of barodesy and an
 // independent integration of the same equations (reference_integration.hpp).
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -260,6 +261,44 @@ TEST(ElementTest, UnreachableTargetFailsWithAMessage) {
   EXPECT_NE(r.failure.find("5000"), std::string::npos) << r.failure;
   EXPECT_GT(r.states.size(), 10u);  // the good states are kept
   for (const auto& s : r.states) EXPECT_TRUE(s.stress.allFinite());
+}
+
+// Impossible states end the test where they are reached, the states before kept, all of them admissible.
+void expect_stops_before_an_impossible_state(const Material& m, const LabTest& t, const std::string& why) {
+  const ElementResult r = run_element_test(m, t.initial, t.phases);
+  ASSERT_FALSE(r.ok()) << "completed: sigma1 = " << -r.states.back().stress[0] << " kPa, e = " << r.states.back().void_ratio;
+  EXPECT_NE(r.failure.find(why), std::string::npos) << r.failure;
+  EXPECT_NE(r.failure.find(fmt::format("step {} would reach sigma = (", r.accepted_steps + 1)), std::string::npos)
+      << r.failure;
+  EXPECT_EQ(r.states.size(), static_cast<std::size_t>(r.accepted_steps) + 1);  // every good state is kept
+  for (const ElementState& s : r.states) EXPECT_FALSE(m.inadmissible(Tensor(s.stress.asDiagonal()), s.void_ratio));
+}
+
+TEST(ElementTest, StrainControlledUnloadingStopsWhereTheSandWouldCarryTension) {
+  // Oedometric unloading by strain to nearly the initial height: the axial stress reaches zero at
+  // eps1 = 0.0068 and the law would carry on into tension (-31 kPa at eps1 = 0.001).
+  expect_stops_before_an_impossible_state(
+      hostun(), oedometer_test(0.8, 10, 1.0, {StrainTarget{0.02}, StrainTarget{0.001}}), "tension");
+}
+
+TEST(ElementTest, LooseSampleCollapsesIntoTensionAndStops) {
+  // e0 = 2 lies far above e_c: barodesy relaxes the axial stress through zero within a few steps.
+  expect_stops_before_an_impossible_state(hostun(), triaxial_test(2.0, 100, 0.3), "tension");
+}
+
+TEST(ElementTest, VoidRatioStopsAboveZero) {
+  // Isotropic compression to 1e7 kPa: e passes 0 near 2.4e5 kPa (e_c < 0 beyond 4e5 kPa).
+  expect_stops_before_an_impossible_state(hostun(), isotropic_test(0.8, 10, {StressTarget{1e7}}), "is not positive");
+}
+
+TEST(ElementTest, LinearElasticityMayEnterTension) {
+  // Hooke's law admits tension: unloading past the initial height completes, ending in tension
+  // (sigma1 = 10 kPa - M 0.01 = -110 kPa).
+  const LinearElastic m({1e4, 0.25});
+  const LabTest t = oedometer_test(0.8, 10, 1.0, {StrainTarget{0.02}, StrainTarget{-0.01}});
+  const ElementResult r = run_element_test(m, t.initial, t.phases);
+  ASSERT_TRUE(r.ok()) << r.failure;
+  EXPECT_LT(observe(r.states.back()).sigma[0], 0.0);
 }
 
 TEST(LabTests, RejectBadInputNamingIt) {

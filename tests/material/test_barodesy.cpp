@@ -149,6 +149,36 @@ TEST(Barodesy, RejectsParameterSetsWithoutPhysicalSense) {
   EXPECT_THROW(BarodesyParameters::with(BarodesyParameters::hostun(), {{"c7", 1.0}}), MaterialError);
 }
 
+// The admissible states: a void ratio in (0, ...) and finite values for every law; compression only
+// for barodesy, up to its tolerance of Barodesy::kTensionTolerance |T| (checked on both sides of it).
+TEST(Admissibility, BarodesyAdmitsCompressionOnlyAndEveryLawAPositiveVoidRatio) {
+  const LinearElastic elastic({1e4, 0.25});
+  for (const Material* m : {static_cast<const Material*>(&hostun()), static_cast<const Material*>(&elastic)}) {
+    EXPECT_FALSE(m->inadmissible(some_stress(3), 0.8)) << m->name();
+    EXPECT_FALSE(m->inadmissible(Tensor::Zero(), 0.8)) << m->name();  // stress-free: a fixed point of the law
+    const auto e_zero = m->inadmissible(some_stress(3), 0.0);
+    ASSERT_TRUE(e_zero) << m->name();
+    EXPECT_NE(e_zero->find("void ratio e = 0 is not positive"), std::string::npos) << *e_zero;
+    EXPECT_TRUE(m->inadmissible(some_stress(3), -0.01)) << m->name();
+    EXPECT_TRUE(m->inadmissible(some_stress(3), std::nan(""))) << m->name();
+    Tensor T = some_stress(3);
+    T(0, 1) = T(1, 0) = INFINITY;
+    EXPECT_TRUE(m->inadmissible(T, 0.8)) << m->name();
+  }
+  // A stress with one tensile principal direction, rotated out of the axes so that only the
+  // eigenvalues can tell: principal stresses (-100, -50, t) kPa.
+  const Tensor Q = rotation(Vector3(1, 2, 3).normalized(), 0.7);
+  const auto stress_with = [&](double t) { return Tensor(Q * diag(-100, -50, t) * Q.transpose()); };
+  const double n = norm(diag(-100, -50, 0));
+  EXPECT_FALSE(hostun().inadmissible(stress_with(0.0), 0.8));
+  EXPECT_FALSE(hostun().inadmissible(stress_with(0.5 * Barodesy::kTensionTolerance * n), 0.8));
+  const auto tension = hostun().inadmissible(stress_with(2 * Barodesy::kTensionTolerance * n), 0.8);
+  ASSERT_TRUE(tension);
+  EXPECT_NE(tension->find("tension"), std::string::npos) << *tension;
+  EXPECT_TRUE(hostun().inadmissible(stress_with(30.9), 0.8));
+  EXPECT_FALSE(elastic.inadmissible(stress_with(30.9), 0.8));  // Hooke's law is defined in tension
+}
+
 TEST(MaterialFactory, BuildsByNameAndRejectsUnknowns) {
   EXPECT_EQ(make_material("hostun")->name(), "barodesy");
   EXPECT_EQ(make_material("hostun", {{"c5", -4000}})->parameters().at("c5"), -4000);
