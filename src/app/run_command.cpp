@@ -91,7 +91,9 @@ void run(const RunArgs& a) {
     if (!a.out.empty() && std::filesystem::path(a.out) != std::filesystem::path(a.restart))
       throw std::invalid_argument("--restart: the run continues in its own folder; give no --out");
     out = a.restart;
-    checkpoint = scenario::read_checkpoint(scenario::latest_checkpoint(out));
+    scenario::RestartPoint from = scenario::read_latest_checkpoint(out);
+    if (!from.note.empty()) fmt::print(stderr, "mfsoil: warning: {}\n", from.note);
+    checkpoint = std::move(from.checkpoint);
     input = checkpoint->input;
   } else {
     if (a.config.empty()) throw std::invalid_argument("run: give a CONFIG file or --restart DIR");

@@ -181,6 +181,38 @@ TEST(RunCommand, RestartFromACheckpointMatchesTheUninterruptedRunBitForBit) {
   }
 }
 
+// A damaged newest checkpoint (a flipped bit) is reported and the older one beside it used: the run
+// still ends bit for bit as the uninterrupted one. A damaged sole checkpoint is refused (exit 2).
+TEST(RunCommand, RestartFallsBackOnTheOlderCheckpointWhenTheNewestIsDamaged) {
+  const auto dir = scratch("run-damaged");
+  const auto config = write_config(dir, kOedometer).string();
+  ASSERT_EQ(mfsoil("run " + config + " --quiet --out " + (dir / "whole").string(), dir).exit_code, 0);
+  ASSERT_EQ(mfsoil("run " + config + " --quiet --stop-after-steps 10 --out " + (dir / "split").string(), dir).exit_code, 0);
+  const fs::path newest = dir / "split" / "checkpoints" / "checkpoint_000000010.bin";
+  std::string bytes = slurp(newest);
+  bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x08);
+  std::ofstream(newest, std::ios::binary | std::ios::trunc) << bytes;
+  fs::copy(dir / "split", dir / "sole", fs::copy_options::recursive);
+  fs::remove(dir / "sole" / "checkpoints" / "checkpoint_000000007.bin");
+
+  const auto cont = mfsoil("run --quiet --restart " + (dir / "split").string(), dir);
+  ASSERT_EQ(cont.exit_code, 0) << cont.err;
+  EXPECT_NE(cont.err.find("warning: checkpoint " + newest.string() + ": damaged (checksum"), std::string::npos) << cont.err;
+  EXPECT_NE(cont.err.find("continuing from the older " + (dir / "split" / "checkpoints" / "checkpoint_000000007.bin").string()),
+            std::string::npos)
+      << cont.err;
+  EXPECT_NE(slurp(dir / "split" / "summary.json").find("\"restarted_from_step\": 7"), std::string::npos);
+  for (const char* f : {"curves.csv", "element.csv", "fields.pvd"})
+    EXPECT_TRUE(slurp(dir / "whole" / f) == slurp(dir / "split" / f)) << f << " differs";
+
+  const std::string sole_before = slurp(dir / "sole" / "summary.json");
+  const auto refused = mfsoil("run --quiet --restart " + (dir / "sole").string(), dir);
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  EXPECT_EQ(std::count(refused.err.begin(), refused.err.end(), '\n'), 1) << refused.err;
+  EXPECT_NE(refused.err.find("no intact checkpoint"), std::string::npos) << refused.err;
+  EXPECT_EQ(slurp(dir / "sole" / "summary.json"), sole_before);
+}
+
 // The same failure with time.max_step_halvings = 3: the failing step is tried again with 1/2, 1/4 and
 // 1/8 of the step, so the run gets closer to the void ratio's end (eps1 = 0.45 of the test below) before
 // it stops, the same way.
