@@ -1,3 +1,8 @@
+# Tests built with the sanitizers know it (MFSOIL_SANITIZE): the long lab runs take coarser settings
+# there (tests/sanitizer_scale.hpp) and the few tests that cannot run under them are left out.
+if(MFSOIL_SANITIZE)
+  add_compile_definitions(MFSOIL_SANITIZE)
+endif()
 add_subdirectory(tensor)
 add_subdirectory(material)
 add_subdirectory(element)

@@ -60,6 +60,12 @@ Run read_run(const std::string& where, const std::string& label) {
   }
   run.curves = io::read_csv(path);
   if (!run.curves.has("eps1")) throw std::invalid_argument(fmt::format("'{}' has no column 'eps1'", path.string()));
+  // An axial strain dh/h0 lies in (-1, 1); this also bounds the table's default rows (one per 0.01).
+  const auto& eps1 = run.curves.column("eps1");
+  for (std::size_t k = 0; k < eps1.size(); ++k)
+    if (!(std::abs(eps1[k]) < 1))
+      throw std::invalid_argument(fmt::format("'{}' row {}: eps1 = {:g} is not an axial strain (must lie in (-1, 1))",
+                                              path.string(), k + 1, eps1[k]));
   return run;
 }
 
@@ -80,6 +86,8 @@ std::optional<double> at_strain(const io::Table& t, const std::string& quantity,
 
 void compare(const Options& opt) {
   if (opt.runs.size() < 2) throw std::invalid_argument("compare: give at least two runs");
+  for (double e : opt.at)
+    if (!(std::abs(e) < 1)) throw std::invalid_argument(fmt::format("--at {:g}: must lie in (-1, 1) (an axial strain)", e));
   if (!opt.labels.empty() && opt.labels.size() != opt.runs.size()) {
     throw std::invalid_argument(
         fmt::format("compare: {} labels for {} runs (give one per run, or none)", opt.labels.size(), opt.runs.size()));

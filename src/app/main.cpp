@@ -2,13 +2,47 @@
 // soil mechanics. This file only dispatches; each subcommand lives in its own *_command.cpp.
 #include <fmt/format.h>
 
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
+#include <new>
+#include <string>
 #include <stdexcept>
 
 #include "app/commands.hpp"
 
+namespace {
+
+// Out of memory ends the program at once with one line, keeping what is on disk (the last checkpoint).
+// Unwinding cannot be trusted then: Eigen 3.4's DenseStorage::resize frees the old storage before it
+// allocates the new one, so the destructor of a matrix whose resize failed frees it a second time (glibc
+// aborts with "double free or corruption"). Called from operator new (the new-handler) and from malloc.
+void out_of_memory() {
+  static const char message[] =
+      "mfsoil: failed: out of memory (more than this machine gives the program; what was written so far is "
+      "kept)\n";
+  [[maybe_unused]] const auto written = write(STDERR_FILENO, message, sizeof message - 1);
+  std::_Exit(1);
+}
+
+}  // namespace
+
+// Eigen allocates with malloc, not operator new, and throws std::bad_alloc itself when malloc fails: the
+// program's malloc (glibc's, which this one forwards to) ends the program instead. Not under the
+// sanitizers, which bring their own malloc.
+#ifndef __SANITIZE_ADDRESS__
+extern "C" void* __libc_malloc(std::size_t size);
+extern "C" void* malloc(std::size_t size) {
+  void* p = __libc_malloc(size);
+  if (!p && size > 0) out_of_memory();
+  return p;
+}
+#endif
+
 int main(int argc, char** argv) {
+  std::set_new_handler(out_of_memory);
   CLI::App app{"mfsoil: meshfree soil mechanics (element tests, WMLS, FPM and SPARC)"};
   app.require_subcommand(1);
   mfsoil::app::add_element_command(app);
@@ -16,6 +50,17 @@ int main(int argc, char** argv) {
   mfsoil::app::add_run_command(app);
   mfsoil::app::add_compare_command(app);
   try {
+    // CLI11 would take an unknown command for a missing one ("A subcommand is required").
+    if (argc == 1 || argv[1][0] != '-') {
+      std::string known;
+      bool found = false;
+      for (const CLI::App* sub : app.get_subcommands({})) {
+        found = found || (argc > 1 && sub->check_name(argv[1]));
+        known += (known.empty() ? "" : ", ") + sub->get_name();
+      }
+      if (argc == 1) throw std::invalid_argument(fmt::format("give a command: {} (mfsoil --help)", known));
+      if (!found) throw std::invalid_argument(fmt::format("unknown command '{}' (commands: {})", argv[1], known));
+    }
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
     std::fputs(app.help().c_str(), stdout);
@@ -30,6 +75,8 @@ int main(int argc, char** argv) {
   } catch (const std::invalid_argument& e) {  // bad input found while running a command
     fmt::print(stderr, "mfsoil: error: {}\n", e.what());
     return 2;
+  } catch (const std::bad_alloc&) {  // a length beyond any allocation (std::bad_array_new_length)
+    out_of_memory();
   } catch (const std::exception& e) {  // a run that failed (divergence, I/O)
     fmt::print(stderr, "mfsoil: failed: {}\n", e.what());
     return 1;

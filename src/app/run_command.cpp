@@ -1,6 +1,7 @@
 // `mfsoil run`: a laboratory test on a point cloud, from a scenario config (docs/scenarios.md).
 #include <fmt/format.h>
 
+#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -13,6 +14,7 @@
 #include "app/schemes.hpp"
 #include "io/config.hpp"
 #include "scenario/checkpoint.hpp"
+#include "scenario/resources.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/simulation.hpp"
 
@@ -27,6 +29,7 @@ struct RunArgs {
   std::string restart;             // a run folder to continue
   long stop_after_steps = 0;       // hidden: stop with a checkpoint after this step (tests, splitting runs)
   bool quiet = false;
+  bool allow_large = false;        // run although the estimated memory or output exceeds the machine's
 };
 
 std::vector<std::pair<std::string, std::string>> parse_sets(const std::vector<std::string>& items) {
@@ -46,8 +49,9 @@ struct Prepared {
   std::unique_ptr<scenario::Scheme> scheme;
 };
 
-// Config text + overrides -> a validated scenario and its scheme; every error names key and line.
-Prepared prepare(const scenario::RunInput& input) {
+// Config text + overrides -> a validated scenario and its scheme; every error names key and line. Then the
+// resources the run needs against the machine's (scenario/resources.hpp).
+Prepared prepare(const scenario::RunInput& input, const std::filesystem::path& out, bool allow_large) {
   io::Config cfg = io::Config::parse(input.config_text, input.config_name);
   for (const auto& [k, v] : input.overrides) cfg.set(k, v);
   Prepared p;
@@ -64,6 +68,8 @@ Prepared prepare(const scenario::RunInput& input) {
     cfg.fail("method", e.what());
   }
   cfg.check_all_keys_used();
+  scenario::check_resources(p.scenario, scenario::estimate_resources(p.scenario), scenario::machine_resources(out),
+                            allow_large);
   return p;
 }
 
@@ -97,17 +103,13 @@ void run(const RunArgs& a) {
     input = checkpoint->input;
   } else {
     if (a.config.empty()) throw std::invalid_argument("run: give a CONFIG file or --restart DIR");
-    std::ifstream in(a.config, std::ios::binary);
-    if (!in) throw std::invalid_argument(fmt::format("CONFIG '{}': cannot be read", a.config));
-    std::stringstream text;
-    text << in.rdbuf();
     input.config_name = a.config;
-    input.config_text = text.str();
+    input.config_text = io::read_config_file(a.config);
     input.overrides = parse_sets(a.sets);
     if (!a.method.empty()) input.overrides.emplace_back("method", a.method);
     out = a.out.empty() ? std::filesystem::path("out") / std::filesystem::path(a.config).stem() : std::filesystem::path(a.out);
   }
-  Prepared p = prepare(input);
+  Prepared p = prepare(input, out, a.allow_large);
   if (!checkpoint) clear_previous_run(out);
   scenario::Simulation sim(input, std::move(p.scenario), std::move(p.material), std::move(p.scheme), out);
   if (checkpoint) sim.resume(*checkpoint);
@@ -140,10 +142,21 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--restart", a->restart, "continue the run in this folder from its last checkpoint")
       ->check(CLI::ExistingDirectory);
   cmd->add_flag("--quiet", a->quiet, "no progress and cloud-quality lines on stderr");
-  // Hidden (no group): for the restart tests, and to split a long run by hand.
-  cmd->add_option("--stop-after-steps", a->stop_after_steps, "stop with a checkpoint after this step")
-      ->group("")
-      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--allow-large", a->allow_large,
+                "run although the estimated memory or output exceeds what this machine has free");
+  // Hidden (no group): for the restart tests, and to split a long run by hand. Parsed here, since CLI11
+  // gives hidden options no name in its messages.
+  cmd->add_option_function<std::string>(
+         "--stop-after-steps",
+         [a](const std::string& text) {
+           long steps = 0;
+           const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), steps);
+           if (ec != std::errc() || end != text.data() + text.size() || steps < 1)
+             throw std::invalid_argument(fmt::format("--stop-after-steps {}: must be a whole number >= 1", text));
+           a->stop_after_steps = steps;
+         },
+         "stop with a checkpoint after this step")
+      ->group("");
   cmd->callback([a] { run(*a); });
 }
 

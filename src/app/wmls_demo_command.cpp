@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 
 #include <algorithm>
+#include <cmath>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -47,7 +48,23 @@ Curve moving_fit(int degree, double h, const wmls::Weight& weight, const char* o
     try {
       builder.build(example_points, Eigen::Vector3d(x, 0, 0), -1, all, h, s);
     } catch (const wmls::StencilError& e) {
-      throw std::invalid_argument(fmt::format("{} {:g} is too small for degree {}: {}", option, h, degree, e.what()));
+      // Whose fault: too few points within h (h too small), too few of them with a weight that counts
+      // (gamma so large that the weights vanish but at the centre), or neither (h so large that the
+      // points coincide at the scale of h).
+      const auto count = [&](bool weighted) {
+        return std::count_if(example_points.begin(), example_points.end(), [&](const Eigen::Vector3d& p) {
+          const double r = std::abs(p[0] - x);
+          return r < h && (!weighted || weight(r, h) > 1e-12 * weight(0.0, h));
+        });
+      };
+      const auto inside = count(false), weighted = count(true);
+      if (inside <= degree)
+        throw std::invalid_argument(fmt::format("{} {:g} is too small for degree {}: {}", option, h, degree, e.what()));
+      if (weighted <= degree)
+        throw std::invalid_argument(fmt::format("--gamma {:g} is too large for {} {:g}: only {} of the {} points within h "
+                                                "keep a weight above 1e-12 of the centre's: {}",
+                                                weight.gamma, option, h, weighted, inside, e.what()));
+      throw std::invalid_argument(fmt::format("{} {:g} gives no fit of degree {}: {}", option, h, degree, e.what()));
     }
     c.x.push_back(x);
     c.value.push_back(s.apply(0, example_values));
@@ -127,15 +144,18 @@ void add_wmls_demo_command(CLI::App& app) {
   cmd->callback([opt] {
     const int basis_size = opt->degree + 1;
     if (opt->degree < 0) throw std::invalid_argument(fmt::format("--degree must be >= 0, got {}", opt->degree));
-    if (!(opt->h > 0.0)) throw std::invalid_argument(fmt::format("--h must be > 0, got {:g}", opt->h));
+    if (!(opt->h > 0.0 && std::isfinite(opt->h)))
+      throw std::invalid_argument(fmt::format("--h must be a finite number > 0, got {:g}", opt->h));
     if (basis_size > static_cast<int>(example_points.size())) {
       throw std::invalid_argument(fmt::format("--degree {} needs at least {} points; the example has {}", opt->degree,
                                               basis_size, example_points.size()));
     }
-    if (!(opt->gamma > 0.0)) throw std::invalid_argument(fmt::format("--gamma must be > 0, got {:g}", opt->gamma));
+    if (!(opt->gamma > 0.0 && std::isfinite(opt->gamma)))
+      throw std::invalid_argument(fmt::format("--gamma must be a finite number > 0, got {:g}", opt->gamma));
     if (opt->figure_h.empty()) throw std::invalid_argument("--figure-h needs at least one smoothing length");
     for (double h : opt->figure_h) {
-      if (!(h > 0.0)) throw std::invalid_argument(fmt::format("--figure-h values must be > 0, got {:g}", h));
+      if (!(h > 0.0 && std::isfinite(h)))
+        throw std::invalid_argument(fmt::format("--figure-h values must be finite numbers > 0, got {:g}", h));
     }
     const wmls::Weight weight{wmls::weight_kind_from_name(opt->weight), opt->gamma};
     // Everything is computed before any file is opened, so bad input leaves nothing behind.

@@ -42,13 +42,30 @@ Config Config::parse(std::string_view text, std::string source_name) {
   return Config(shared, root, "");
 }
 
-Config Config::load(const std::filesystem::path& file) {
+std::string read_config_file(const std::filesystem::path& file) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(file, ec);
+  if (ec || !std::filesystem::exists(status)) throw ConfigError(fmt::format("{}: no such config file", file.string()));
+  if (!std::filesystem::is_regular_file(status))
+    throw ConfigError(fmt::format("{}: not a regular file (a config is read from a file, not a device, FIFO or folder)",
+                                  file.string()));
+  const std::uintmax_t size = std::filesystem::file_size(file, ec);
+  if (!ec && size > kMaxConfigBytes)
+    throw ConfigError(fmt::format("{}: {} bytes, more than the {} a config file may have", file.string(), size,
+                                  kMaxConfigBytes));
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw ConfigError(fmt::format("{}: cannot read the config file", file.string()));
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return parse(buffer.str(), file.string());
+  if (ec || !in) throw ConfigError(fmt::format("{}: cannot read the config file", file.string()));
+  // Read at most one byte more than allowed: a file that grew after the size was taken is refused too.
+  std::string text(kMaxConfigBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxConfigBytes)
+    throw ConfigError(fmt::format("{}: more than the {} bytes a config file may have", file.string(), kMaxConfigBytes));
+  if (in.bad()) throw ConfigError(fmt::format("{}: cannot read the config file", file.string()));
+  return text;
 }
+
+Config Config::load(const std::filesystem::path& file) { return parse(read_config_file(file), file.string()); }
 
 namespace {
 // A value as a message shows it: on one line (toml++ breaks some arrays over lines), and cut short when

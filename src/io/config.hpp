@@ -3,6 +3,7 @@
 // silently ignored setting. Every error is one line "FILE:LINE: key 'a.b' ...: why".
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -27,10 +28,19 @@ class ConfigError : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+// The largest config file read: a scenario of a thousand phases is about 30 kB.
+inline constexpr std::uintmax_t kMaxConfigBytes = 1u << 20;
+
+// The text of a config file: a regular file of at most kMaxConfigBytes. Anything else (a device such as
+// /dev/zero, a FIFO, a folder) is refused before it is opened, since reading it could block or never
+// end. Throws ConfigError "FILE: why".
+std::string read_config_file(const std::filesystem::path& file);
+
 // A view of one table of a configuration file.
 class Config {
  public:
-  // Parses the file; a syntax error becomes a ConfigError with its line and column.
+  // Reads (read_config_file) and parses the file; a syntax error becomes a ConfigError with its line and
+  // column.
   static Config load(const std::filesystem::path& file);
   static Config parse(std::string_view text, std::string source_name);  // for tests
 

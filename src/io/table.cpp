@@ -53,7 +53,11 @@ void write_csv(const Table& table, const std::filesystem::path& path) {
 }
 
 Table read_csv(const std::filesystem::path& path) {
-  std::ifstream in(path);
+  // Not a device or a FIFO, which could block or never end.
+  std::error_code status;
+  if (std::filesystem::exists(path, status) && !std::filesystem::is_regular_file(path, status))
+    throw std::invalid_argument(fmt::format("'{}': not a regular file", path.string()));
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw std::invalid_argument(fmt::format("cannot read '{}'", path.string()));
   auto fields = [](const std::string& line) {
     std::vector<std::string> out;
@@ -62,12 +66,18 @@ Table read_csv(const std::filesystem::path& path) {
     while (std::getline(ss, f, ',')) out.push_back(f);
     return out;
   };
+  // A line without the carriage return of a CRLF line end (files edited or exported on Windows).
+  const auto next_line = [&](std::string& line) {
+    if (!std::getline(in, line)) return false;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    return true;
+  };
   std::string line;
-  if (!std::getline(in, line) || line.empty())
-    throw std::invalid_argument(fmt::format("'{}': no header line", path.string()));
+  if (!next_line(line) || line.empty()) throw std::invalid_argument(fmt::format("'{}': no header line", path.string()));
+  if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // the UTF-8 byte-order mark of some spreadsheets
   Table table(fields(line));
   std::vector<double> values;
-  for (int number = 2; std::getline(in, line); ++number) {
+  for (int number = 2; next_line(line); ++number) {
     if (line.empty()) continue;
     const auto row = fields(line);
     if (row.size() != table.names().size()) {
@@ -79,9 +89,9 @@ Table read_csv(const std::filesystem::path& path) {
       double v = 0.0;
       const char* end = row[c].data() + row[c].size();
       const auto [ptr, ec] = std::from_chars(row[c].data(), end, v);
-      if (ec != std::errc() || ptr != end) {
-        throw std::invalid_argument(fmt::format("'{}' line {}, column '{}': '{}' is not a number", path.string(), number,
-                                                table.names()[c], row[c]));
+      if (ec != std::errc() || ptr != end || !std::isfinite(v)) {  // curves never hold NaN (write_csv)
+        throw std::invalid_argument(fmt::format("'{}' line {}, column '{}': '{}' is not a finite number", path.string(),
+                                                number, table.names()[c], row[c]));
       }
       values.push_back(v);
     }

@@ -26,8 +26,9 @@ class Table {
 // value is refused (std::runtime_error naming the column and row): results never carry NaN silently.
 void write_csv(const Table& table, const std::filesystem::path& path);
 
-// Reads such a file back (e.g. a run's curves.csv). Throws std::invalid_argument naming the file and the
-// line of an unreadable or missing file, a row of the wrong length or a field that is not a number.
+// Reads such a file back (e.g. a run's curves.csv), also with a UTF-8 byte-order mark and CRLF line
+// ends. Throws std::invalid_argument naming the file and the line of an unreadable or missing file (or
+// one that is not a regular file), a row of the wrong length or a field that is not a finite number.
 Table read_csv(const std::filesystem::path& path);
 
 }  // namespace mfsoil::io

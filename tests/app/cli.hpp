@@ -34,13 +34,20 @@ inline std::filesystem::path scratch(const std::string& name) {
   return dir;
 }
 
-// Runs `MFSOIL_BIN args` (args are passed to the shell as written); MFSOIL_BIN is set by CMake.
-inline Run mfsoil(const std::string& args, const std::filesystem::path& dir) {
-  const std::string program = MFSOIL_BIN;
+// Runs a shell command line, its output captured in dir.
+inline Run shell(const std::string& command, const std::filesystem::path& dir) {
   const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = program + " " + args + " >" + out.string() + " 2>" + err.string() + " </dev/null";
+  const std::string cmd = command + " >" + out.string() + " 2>" + err.string() + " </dev/null";
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+}
+
+// Runs `MFSOIL_BIN args` (args are passed to the shell as written); MFSOIL_BIN is set by CMake. With
+// timeout_seconds > 0 the program is killed after that long (exit code 124), for cases that once hung.
+inline Run mfsoil(const std::string& args, const std::filesystem::path& dir, int timeout_seconds = 0) {
+  const std::string program =
+      (timeout_seconds > 0 ? "timeout " + std::to_string(timeout_seconds) + " " : std::string()) + MFSOIL_BIN;
+  return shell(program + " " + args, dir);
 }
 
 // The files in dir other than the captured output.

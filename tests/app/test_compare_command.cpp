@@ -70,7 +70,50 @@ TEST(CompareCommand, BadInputIsOneLineAndLeavesNoOutput) {
   std::ofstream(dir / "b" / "curves.csv", std::ios::app) << "9,0.5,abc,1\n";
   const auto r = mfsoil::test::mfsoil("compare " + a + " " + b + out, dir);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("line 5, column 'q': 'abc' is not a number"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("line 5, column 'q': 'abc' is not a finite number"), std::string::npos) << r.err;
+  fs::remove_all(dir);
+}
+
+// A CSV saved by a spreadsheet on Windows: a UTF-8 byte-order mark and CRLF line ends. It reads as the
+// same curve.
+TEST(CompareCommand, ReadsCsvWithByteOrderMarkAndCrlf) {
+  const auto dir = scratch("compare-bom");
+  write_curves(dir / "a", "curves.csv", 10000.0, 0.02);
+  std::string text = slurp(dir / "a" / "curves.csv"), crlf = "\xEF\xBB\xBF";
+  for (const char ch : text) crlf += ch == '\n' ? std::string("\r\n") : std::string(1, ch);
+  std::ofstream(dir / "b.csv", std::ios::binary) << crlf;
+  const auto r = mfsoil::test::mfsoil("compare " + (dir / "a").string() + " " + (dir / "b.csv").string() +
+                                          " --at 0.01 --out " + (dir / "cmp").string(),
+                                      dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("| 0.01 | 100.00 | 100.00 | +0.00 % |"), std::string::npos) << r.out;
+  fs::remove_all(dir);
+}
+
+// Values that once made compare loop without end (an infinite eps1 as the top of the default rows) or
+// read without end (a device as a CSV) are refused at once.
+TEST(CompareCommand, RefusesCurvesThatAreNotAxialStrainsAndFilesThatAreNot) {
+  const auto dir = scratch("compare-inf");
+  write_curves(dir / "b", "curves.csv", 1.0, 0.01);
+  const std::string b = (dir / "b").string(), out = " --out " + (dir / "cmp").string();
+  const struct {
+    std::string last_row, args, why;
+  } cases[] = {
+      {"9,inf,1,1", "", "line 5, column 'eps1': 'inf' is not a finite number"},
+      {"9,1e300,1,1", "", "row 4: eps1 = 1e+300 is not an axial strain"},
+      {"", " --at 0.01,inf", "--at inf: must lie in (-1, 1)"},
+  };
+  for (const auto& c : cases) {
+    write_curves(dir / "a", "curves.csv", 1.0, 0.01);
+    if (!c.last_row.empty()) std::ofstream(dir / "a" / "curves.csv", std::ios::app) << c.last_row << "\n";
+    const auto r = mfsoil::test::mfsoil("compare " + (dir / "a").string() + " " + b + c.args + out, dir, 20);
+    EXPECT_EQ(r.exit_code, 2) << c.last_row << c.args << ": " << r.err;
+    EXPECT_NE(r.err.find(c.why), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "cmp"));
+  }
+  const auto r = mfsoil::test::mfsoil("compare /dev/zero " + b + out, dir, 20);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("'/dev/zero': not a regular file"), std::string::npos) << r.err;
   fs::remove_all(dir);
 }
 

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -343,6 +345,16 @@ INSTANTIATE_TEST_SUITE_P(
                "entry 1 (eps1 = -0.01): must lie in [0, 0.9)"},
         BadRun{"program_strain_too_large", "", "", "--set 'loading.program=[\"eps1=0.95\"]'",
                "--set loading.program=[\"eps1=0.95\"]: key 'loading.program'"},
+        BadRun{"dt_never_advances", "strain_increment = 1e-4", "dt = 1e-300", "",
+               "time.dt = 1e-300 moves the plate by 1e-303 m a step (to sigma1 = 60 kPa), which does not change its "
+               "position (0.1 m) in floating point"},
+        BadRun{"dt_beyond_max_steps", "strain_increment = 1e-4", "dt = 1e-9", "",
+               "more than time.max_steps = 1000000"},
+        BadRun{"cloud_beyond_the_machine", "", "", "--method sparc --set geometry.spacing=0.0001",
+               "of memory (1.003e+09 points, sparc with lu) and this machine has"},
+        BadRun{"height_beyond_the_cloud", "", "", "--set geometry.height=1e300",
+               "geometry.height over geometry.spacing = 0.025 m gives 4e+301 points along the sample"},
+        BadRun{"stop_after_negative", "", "", "--stop-after-steps -3", "--stop-after-steps -3: must be a whole number >= 1"},
         BadRun{"phase_negative_strain", "program = [60, 30]", "[[loading.phase]]\neps1 = -0.01", "",
                "test.toml:11: key 'loading.phase[1].eps1' = -0.01: must lie in [0, 0.9)"},
         BadRun{"bad_material", "[time]", "[material]\nc3 = 2\n[time]", "", "test.toml:12: key 'material.c3' = 2"},
@@ -365,6 +377,53 @@ INSTANTIATE_TEST_SUITE_P(
         BadRun{"neighbours_too_many", "[output]", "[wmls]\nneighbours = 200\n[output]", "",
                "key 'wmls.neighbours' = 200: the cloud has only 125 points"}),
     [](const testing::TestParamInfo<BadRun>& p) { return p.param.name; });
+
+// A config must be a regular file of sane size: a device or a FIFO once read without end or blocked.
+TEST(RunCommand, ConfigOnlyFromARegularFile) {
+  const auto dir = scratch("run-config-file");
+  ASSERT_EQ(mkfifo((dir / "fifo").c_str(), 0600), 0);
+  std::ofstream(dir / "large.toml") << std::string(2 << 20, '#');
+  for (const auto& [config, why] : std::vector<std::pair<std::string, std::string>>{
+           {"/dev/zero", "/dev/zero: not a regular file"},
+           {(dir / "fifo").string(), "fifo: not a regular file"},
+           {(dir / "large.toml").string(), "large.toml: 2097152 bytes, more than the 1048576 a config file may have"}}) {
+    for (const std::string& command : {"run " + config + " --out " + (dir / "out").string(),
+                                      "element --config " + config + " --out " + (dir / "out").string()}) {
+      const auto r = mfsoil(command, dir, 20);
+      EXPECT_EQ(r.exit_code, 2) << command << ": " << r.err;
+      EXPECT_NE(r.err.find(why), std::string::npos) << r.err;
+      EXPECT_FALSE(fs::exists(dir / "out"));
+    }
+  }
+}
+
+TEST(RunCommand, AllowLargeIsAcceptedAndChangesNothingForASmallRun) {
+  const auto dir = scratch("run-allow-large");
+  const auto config = write_config(dir, kOedometer).string();
+  ASSERT_EQ(mfsoil("run " + config + " --quiet --out " + (dir / "a").string(), dir).exit_code, 0);
+  const auto r = mfsoil("run " + config + " --quiet --allow-large --out " + (dir / "b").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(slurp(dir / "a" / "curves.csv") == slurp(dir / "b" / "curves.csv"));
+}
+
+#ifndef MFSOIL_SANITIZE  // the sanitizers reserve more address space than any limit would allow
+// Under an address-space limit the resource check refuses a cloud that needs more, and with
+// --allow-large the run that cannot get its memory says so in one line (never "std::bad_alloc").
+TEST(RunCommand, OutOfMemoryIsRefusedOrReportedNeverBadAlloc) {
+  const auto dir = scratch("run-memory");
+  const auto config = write_config(dir, replace(kOedometer, "spacing = 0.025", "spacing = 0.003")).string();
+  const std::string limit = "(ulimit -v 100000; " + std::string(MFSOIL_BIN) + " run " + config + " --quiet --out " +
+                            (dir / "out").string();
+  auto r = test::shell(limit + ")", dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("this machine has"), std::string::npos) << r.err;
+  r = test::shell(limit + " --allow-large)", dir);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("mfsoil: failed: out of memory"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("bad_alloc"), std::string::npos) << r.err;
+}
+#endif
 
 TEST(RunCommand, RestartWithoutCheckpointOrWithOverridesIsBadInput) {
   const auto dir = scratch("run-bad-restart");

@@ -1,0 +1,143 @@
+// The resources a run needs, estimated before anything is built (scenario/resources.hpp): the point
+// count of the generators, the steps of the program, and the refusals with their numbers.
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include "checkpoint_sample.hpp"
+#include "io/config.hpp"
+#include "scenario/homogeneous_scheme.hpp"
+#include "scenario/resources.hpp"
+#include "scenario/scenario.hpp"
+#include "scenario/simulation.hpp"
+
+namespace mfsoil::scenario {
+namespace {
+
+Scenario scenario(const std::string& text) {
+  const io::Config cfg = io::Config::parse(text, "test.toml");
+  return read_scenario(cfg);
+}
+
+std::string oedometer(const std::string& geometry, const std::string& program, const std::string& time) {
+  return fmt::format(R"(test = "oedometer"
+method = "homogeneous"
+[geometry]
+{}
+[initial]
+e0 = 0.8
+sigma0 = 10
+[loading]
+program = {}
+[time]
+{}
+)",
+                     geometry, program, time);
+}
+
+std::string triaxial(const std::string& geometry) {
+  return fmt::format(R"(test = "triaxial"
+method = "sparc"
+[geometry]
+{}
+[initial]
+e0 = 0.67
+[loading]
+sigma_c = 100
+eps1_max = 0.1
+)",
+                     geometry);
+}
+
+std::string refusal(const Scenario& s, const MachineResources& have, bool allow_large = false) {
+  try {
+    check_resources(s, estimate_resources(s), have, allow_large);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+const MachineResources kLarge{1e15, 1e15};
+
+// The estimate counts the points exactly as the generators place them, on lattices and rings of every
+// kind: cubes, flat and tall cuboids, odd spacings, cylinders from one ring to many.
+TEST(Resources, PointCountIsTheGenerators) {
+  for (const std::string g : {"spacing = 0.01", "spacing = 0.013\nwidth_y = 0.05\nheight = 0.03", "spacing = 0.0071",
+                              "spacing = 0.02\nheight = 0.3\nwidth_z = 0.07"}) {
+    const Scenario s = scenario(oedometer(g, "[100]", "strain_increment = 1e-3"));
+    EXPECT_EQ(estimate_resources(s).points, double(make_initial_cloud(s).size())) << g;
+  }
+  for (const std::string g : {"spacing = 0.01", "spacing = 0.0095", "spacing = 0.015\ndiameter = 0.07", "spacing = 0.004"}) {
+    const Scenario s = scenario(triaxial(g));
+    EXPECT_EQ(estimate_resources(s).points, double(make_initial_cloud(s).size())) << g;
+  }
+}
+
+TEST(Resources, StepsFollowTheProgram) {
+  // Strain targets: exact, 20 steps of 1e-3 up and 19 down.
+  Scenario s = scenario(oedometer("spacing = 0.025", "[\"eps1=0.02\", \"eps1=0.001\"]", "strain_increment = 1e-3"));
+  EXPECT_EQ(estimate_resources(s).steps, 39);
+  // With dt: the plate moves 1e-3 m/s x 0.01 s = 1e-5 m, 1e-4 of the 0.1 m height, a step.
+  s = scenario(oedometer("spacing = 0.025", "[\"eps1=0.02\"]", "dt = 0.01"));
+  EXPECT_EQ(estimate_resources(s).steps, 200);
+  // Stress targets: the strains at which the element test reaches them, against the steps the
+  // homogeneous run of the same program takes.
+  const std::string text = oedometer("spacing = 0.025", "[60, 30, 100]", "strain_increment = 1e-4");
+  s = scenario(text);
+  const double estimate = estimate_resources(s).steps;
+  auto material = s.make_material();
+  auto scheme = std::make_unique<HomogeneousScheme>(*material);
+  Simulation sim(RunInput{"test.toml", text, {}}, s, std::move(material), std::move(scheme), test::scratch_dir("res-steps"));
+  RunOptions quiet;
+  quiet.quiet = true;
+  const RunResult r = sim.run(quiet);
+  ASSERT_EQ(r.status, RunStatus::complete) << r.message;
+  std::printf("estimated %.0f steps, the run took %ld\n", estimate, r.steps);
+  EXPECT_NEAR(estimate, double(r.steps), 0.02 * double(r.steps));  // each phase's last step is a part step
+}
+
+TEST(Resources, ATimeStepThatCannotAdvanceTheTestIsRefused) {
+  // 1e-300 s moves the plate by 1e-303 m: 0.1 m - 1e-303 m is 0.1 m in floating point.
+  std::string why = refusal(scenario(oedometer("spacing = 0.025", "[60, 30]", "dt = 1e-300")), kLarge, true);
+  EXPECT_NE(why.find("time.dt = 1e-300 moves the plate by 1e-303 m a step (to sigma1 = 60 kPa), which does not change "
+                     "its position (0.1 m) in floating point"),
+            std::string::npos)
+      << why;
+  // 1e-9 s moves it (by 1e-12 m) but would need 6.7e8 steps to the targets.
+  why = refusal(scenario(oedometer("spacing = 0.025", "[60, 30]", "dt = 1e-9")), kLarge, true);
+  EXPECT_NE(why.find("time.dt = 1e-09 needs about 6.7"), std::string::npos) << why;
+  EXPECT_NE(why.find("more than time.max_steps = 1000000"), std::string::npos) << why;
+  EXPECT_EQ(refusal(scenario(oedometer("spacing = 0.025", "[60, 30]", "dt = 1e-9\nmax_steps = 1e9")), kLarge), "accepted");
+}
+
+TEST(Resources, ACloudTooLargeForTheMachineIsRefusedWithTheNumbersUnlessAllowed) {
+  // The issue's case: 7.6 million points for SPARC with its LU.
+  const Scenario s = scenario(triaxial("spacing = 0.00047"));
+  const ResourceEstimate need = estimate_resources(s);
+  EXPECT_GT(need.points, 7e6);
+  EXPECT_EQ(need.linear_solver, "lu");
+  const std::string why = refusal(s, {16.0 * (1ull << 30), 1e15});
+  EXPECT_NE(why.find("the run needs about "), std::string::npos) << why;
+  EXPECT_NE(why.find(fmt::format("of memory ({:.4g} points, sparc with lu) and this machine has 16 GiB available; "
+                                 "--allow-large runs it anyway",
+                                 need.points)),
+            std::string::npos)
+      << why;
+  EXPECT_EQ(refusal(s, {16.0 * (1ull << 30), 1e15}, true), "accepted");
+  // The output: every 25 steps a VTU of a few hundred bytes a point, on 200 steps.
+  EXPECT_NE(refusal(s, {1e15, 1e9}).find("the run writes about "), std::string::npos);
+  // A small cloud passes on a small machine.
+  EXPECT_EQ(refusal(scenario(triaxial("spacing = 0.025")), {1e9, 1e9}), "accepted");
+}
+
+TEST(Resources, ACloudBeyondTheOrderingOfPointsIsRefusedEvenWhenAllowed) {
+  const std::string why = refusal(scenario(oedometer("spacing = 0.025\nheight = 1e300", "[60]", "strain_increment = 1e-3")),
+                                  kLarge, true);
+  EXPECT_NE(why.find("geometry.height over geometry.spacing = 0.025 m gives 4e+301 points along the sample"),
+            std::string::npos)
+      << why;
+}
+
+}  // namespace
+}  // namespace mfsoil::scenario
