@@ -26,6 +26,35 @@ struct Config::Shared {
   }
 };
 
+namespace {
+// Text as a message shows it: on one line (toml++ breaks some arrays over lines, a --set value may hold
+// a line break), and cut short when long, since an error message is one line whatever the file holds.
+std::string one_line(std::string_view in) {
+  std::string text;
+  for (const char ch : in) {
+    const bool space = ch == '\n' || ch == '\r' || ch == '\t' || ch == ' ';
+    if (!space) text += ch;
+    else if (!text.empty() && text.back() != ' ') text += ' ';
+  }
+  constexpr std::size_t kLongest = 80;
+  if (text.size() > kLongest) text = text.substr(0, kLongest) + "...";
+  return text;
+}
+
+std::string show(const toml::node& n) {
+  std::ostringstream out;
+  if (n.is_string())
+    out << '"' << n.as_string()->get() << '"';
+  else if (n.is_table())
+    out << "a table";
+  else if (n.is_array())
+    out << *n.as_array();
+  else
+    n.visit([&](const auto& v) { out << v; });
+  return one_line(out.str());
+}
+}  // namespace
+
 Config::Config(std::shared_ptr<Shared> shared, const toml::table* table, std::string prefix)
     : shared_(std::move(shared)), table_(table), prefix_(std::move(prefix)) {}
 
@@ -36,7 +65,7 @@ Config Config::parse(std::string_view text, std::string source_name) {
     shared->root = toml::parse(text, shared->source);
   } catch (const toml::parse_error& e) {
     throw ConfigError(fmt::format("{}:{}:{}: {}", shared->source, e.source().begin.line, e.source().begin.column,
-                                  e.description()));
+                                  one_line(e.description())));
   }
   const toml::table* root = &shared->root;
   return Config(shared, root, "");
@@ -67,30 +96,6 @@ std::string read_config_file(const std::filesystem::path& file) {
 
 Config Config::load(const std::filesystem::path& file) { return parse(read_config_file(file), file.string()); }
 
-namespace {
-// A value as a message shows it: on one line (toml++ breaks some arrays over lines), and cut short when
-// long, since an error message is one line whatever the file holds.
-std::string show(const toml::node& n) {
-  std::ostringstream out;
-  if (n.is_string())
-    out << '"' << n.as_string()->get() << '"';
-  else if (n.is_table())
-    out << "a table";
-  else if (n.is_array())
-    out << *n.as_array();
-  else
-    n.visit([&](const auto& v) { out << v; });
-  std::string text;
-  for (const char ch : out.str()) {
-    const bool space = ch == '\n' || ch == '\r' || ch == '\t' || ch == ' ';
-    if (!space) text += ch;
-    else if (!text.empty() && text.back() != ' ') text += ' ';
-  }
-  constexpr std::size_t kLongest = 80;
-  if (text.size() > kLongest) text = text.substr(0, kLongest) + "...";
-  return text;
-}
-}  // namespace
 
 const toml::node* Config::get(std::string_view key) const {
   const toml::node* n = table_->get(key);
@@ -223,7 +228,7 @@ void Config::check_all_keys_used() const {
 }
 
 void Config::set(std::string_view dotted_key, std::string_view value) {
-  const std::string label = fmt::format("--set {}={}", dotted_key, value);
+  const std::string label = one_line(fmt::format("--set {}={}", dotted_key, value));
   std::vector<std::string> parts;
   for (std::size_t start = 0;;) {
     const std::size_t dot = dotted_key.find('.', start);
