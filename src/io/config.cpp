@@ -26,31 +26,21 @@ struct Config::Shared {
   }
 };
 
-Config::Config(std::shared_ptr<Shared> shared, const toml::table* table, std::string prefix)
-    : shared_(std::move(shared)), table_(table), prefix_(std::move(prefix)) {}
-
-Config Config::parse(std::string_view text, std::string source_name) {
-  auto shared = std::make_shared<Shared>();
-  shared->source = std::move(source_name);
-  try {
-    shared->root = toml::parse(text, shared->source);
-  } catch (const toml::parse_error& e) {
-    throw ConfigError(fmt::format("{}:{}:{}: {}", shared->source, e.source().begin.line, e.source().begin.column,
-                                  e.description()));
-  }
-  const toml::table* root = &shared->root;
-  return Config(shared, root, "");
-}
-
-Config Config::load(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw ConfigError(fmt::format("{}: cannot read the config file", file.string()));
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return parse(buffer.str(), file.string());
-}
-
 namespace {
+// Text as a message shows it: on one line (toml++ breaks some arrays over lines, a --set value may hold
+// a line break), and cut short when long, since an error message is one line whatever the file holds.
+std::string one_line(std::string_view in) {
+  std::string text;
+  for (const char ch : in) {
+    const bool space = ch == '\n' || ch == '\r' || ch == '\t' || ch == ' ';
+    if (!space) text += ch;
+    else if (!text.empty() && text.back() != ' ') text += ' ';
+  }
+  constexpr std::size_t kLongest = 80;
+  if (text.size() > kLongest) text = text.substr(0, kLongest) + "...";
+  return text;
+}
+
 std::string show(const toml::node& n) {
   std::ostringstream out;
   if (n.is_string())
@@ -61,9 +51,51 @@ std::string show(const toml::node& n) {
     out << *n.as_array();
   else
     n.visit([&](const auto& v) { out << v; });
-  return out.str();
+  return one_line(out.str());
 }
 }  // namespace
+
+Config::Config(std::shared_ptr<Shared> shared, const toml::table* table, std::string prefix)
+    : shared_(std::move(shared)), table_(table), prefix_(std::move(prefix)) {}
+
+Config Config::parse(std::string_view text, std::string source_name) {
+  auto shared = std::make_shared<Shared>();
+  shared->source = std::move(source_name);
+  try {
+    shared->root = toml::parse(text, shared->source);
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(fmt::format("{}:{}:{}: {}", shared->source, e.source().begin.line, e.source().begin.column,
+                                  one_line(e.description())));
+  }
+  const toml::table* root = &shared->root;
+  return Config(shared, root, "");
+}
+
+std::string read_config_file(const std::filesystem::path& file) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(file, ec);
+  if (ec || !std::filesystem::exists(status)) throw ConfigError(fmt::format("{}: no such config file", file.string()));
+  if (!std::filesystem::is_regular_file(status))
+    throw ConfigError(fmt::format("{}: not a regular file (a config is read from a file, not a device, FIFO or folder)",
+                                  file.string()));
+  const std::uintmax_t size = std::filesystem::file_size(file, ec);
+  if (!ec && size > kMaxConfigBytes)
+    throw ConfigError(fmt::format("{}: {} bytes, more than the {} a config file may have", file.string(), size,
+                                  kMaxConfigBytes));
+  std::ifstream in(file, std::ios::binary);
+  if (ec || !in) throw ConfigError(fmt::format("{}: cannot read the config file", file.string()));
+  // Read at most one byte more than allowed: a file that grew after the size was taken is refused too.
+  std::string text(kMaxConfigBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxConfigBytes)
+    throw ConfigError(fmt::format("{}: more than the {} bytes a config file may have", file.string(), kMaxConfigBytes));
+  if (in.bad()) throw ConfigError(fmt::format("{}: cannot read the config file", file.string()));
+  return text;
+}
+
+Config Config::load(const std::filesystem::path& file) { return parse(read_config_file(file), file.string()); }
+
 
 const toml::node* Config::get(std::string_view key) const {
   const toml::node* n = table_->get(key);
@@ -196,7 +228,7 @@ void Config::check_all_keys_used() const {
 }
 
 void Config::set(std::string_view dotted_key, std::string_view value) {
-  const std::string label = fmt::format("--set {}={}", dotted_key, value);
+  const std::string label = one_line(fmt::format("--set {}={}", dotted_key, value));
   std::vector<std::string> parts;
   for (std::size_t start = 0;;) {
     const std::size_t dot = dotted_key.find('.', start);

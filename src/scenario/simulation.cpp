@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "scenario/observers.hpp"
+#include "scenario/state_check.hpp"
 
 namespace mfsoil::scenario {
 
@@ -22,32 +23,6 @@ std::string point_description(const cloud::PointCloud& c, wmls::PointIndex p) {
   const Vector3& x = c.position[static_cast<std::size_t>(p)];
   return fmt::format(", point {} ({}, x = ({:.4g}, {:.4g}, {:.4g}) m)", p, cloud::to_string(c.tag[static_cast<std::size_t>(p)]),
                      x[0], x[1], x[2]);
-}
-
-// The first point whose state is not finite, or -1.
-wmls::PointIndex first_non_finite(const cloud::PointCloud& c, std::string& what) {
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    const char* bad = nullptr;
-    if (!c.position[i].allFinite()) bad = "position";
-    else if (!c.velocity[i].allFinite()) bad = "velocity";
-    else if (!all_finite(c.stress[i])) bad = "stress";
-    else if (!std::isfinite(c.void_ratio[i])) bad = "void_ratio";
-    else if (!std::isfinite(c.density[i])) bad = "density";
-    if (bad) {
-      what = bad;
-      return static_cast<wmls::PointIndex>(i);
-    }
-  }
-  for (const auto& [name, v] : c.scalar_fields)
-    for (std::size_t i = 0; i < v.size(); ++i)
-      if (!std::isfinite(v[i])) return what = name, static_cast<wmls::PointIndex>(i);
-  for (const auto& [name, v] : c.vector_fields)
-    for (std::size_t i = 0; i < v.size(); ++i)
-      if (!v[i].allFinite()) return what = name, static_cast<wmls::PointIndex>(i);
-  for (const auto& [name, v] : c.tensor_fields)
-    for (std::size_t i = 0; i < v.size(); ++i)
-      if (!v[i].allFinite()) return what = name, static_cast<wmls::PointIndex>(i);
-  return -1;
 }
 
 std::string signal_name(int signal) {
@@ -174,12 +149,6 @@ Simulation::StepPlan Simulation::choose_step_length(const LoadingPhase& p) const
   return plan;
 }
 
-void Simulation::check_finite(const std::string& after) const {
-  std::string what;
-  if (const auto p = first_non_finite(cloud_, what); p >= 0)
-    throw StepFailure(p, fmt::format("{} is not finite after {}", what, after));
-}
-
 // The scheme's step, the move, and what the lab measures then.
 Measurement Simulation::step_once(const Discretisation& ops, double dt, double plate_velocity, StepReport& report) {
   BoundaryConditions bc;
@@ -188,11 +157,11 @@ Measurement Simulation::step_once(const Discretisation& ops, double dt, double p
   bc.confining_pressure = scenario_.test == TestKind::triaxial ? scenario_.loading.sigma_c : 0.0;
   if (scenario_.initial.gravity) bc.gravity = Vector3(-9.81, 0, 0);
   report = scheme_->step(cloud_, ops, bc, dt);
-  check_finite(fmt::format("the {} step", scheme_->name()));
+  check_state(cloud_, *material_, fmt::format("after the {} step", scheme_->name()));
   state_.top += dt * plate_velocity;
   lagrangian_update(cloud_, apparatus_, dt, state_.top, ops);
   if (bc.plates == Plates::rough) extend_interior_to_rough_plates(cloud_, ops);
-  check_finite("the move");
+  check_state(cloud_, *material_, "after the move");
   if (!(state_.top > 0)) throw StepFailure(-1, "the top plate has reached the bottom plate");
   return measure(cloud_, apparatus_, reference_, *material_);
 }

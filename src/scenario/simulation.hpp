@@ -90,7 +90,6 @@ class Simulation {
   StepPlan choose_step_length(const LoadingPhase& phase) const;
   Measurement take_step(const Discretisation& ops, StepPlan& plan, const Snapshot& before, StepReport& report);
   Measurement step_once(const Discretisation& ops, double dt, double plate_velocity, StepReport& report);
-  void check_finite(const std::string& after) const;
   void land_on_stress_target(const Discretisation& ops, const LoadingPhase& phase, StepPlan& plan, Measurement& m,
                              const Snapshot& before, StepReport& report);
   void record(const StepPlan& plan, const Measurement& m);

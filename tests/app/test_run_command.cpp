@@ -4,10 +4,12 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <csignal>
+
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -189,6 +191,38 @@ TEST(RunCommand, RestartFromACheckpointMatchesTheUninterruptedRunBitForBit) {
   }
 }
 
+// A damaged newest checkpoint (a flipped bit) is reported and the older one beside it used: the run
+// still ends bit for bit as the uninterrupted one. A damaged sole checkpoint is refused (exit 2).
+TEST(RunCommand, RestartFallsBackOnTheOlderCheckpointWhenTheNewestIsDamaged) {
+  const auto dir = scratch("run-damaged");
+  const auto config = write_config(dir, kOedometer).string();
+  ASSERT_EQ(mfsoil("run " + config + " --quiet --out " + (dir / "whole").string(), dir).exit_code, 0);
+  ASSERT_EQ(mfsoil("run " + config + " --quiet --stop-after-steps 10 --out " + (dir / "split").string(), dir).exit_code, 0);
+  const fs::path newest = dir / "split" / "checkpoints" / "checkpoint_000000010.bin";
+  std::string bytes = slurp(newest);
+  bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x08);
+  std::ofstream(newest, std::ios::binary | std::ios::trunc) << bytes;
+  fs::copy(dir / "split", dir / "sole", fs::copy_options::recursive);
+  fs::remove(dir / "sole" / "checkpoints" / "checkpoint_000000007.bin");
+
+  const auto cont = mfsoil("run --quiet --restart " + (dir / "split").string(), dir);
+  ASSERT_EQ(cont.exit_code, 0) << cont.err;
+  EXPECT_NE(cont.err.find("warning: checkpoint " + newest.string() + ": damaged (checksum"), std::string::npos) << cont.err;
+  EXPECT_NE(cont.err.find("continuing from the older " + (dir / "split" / "checkpoints" / "checkpoint_000000007.bin").string()),
+            std::string::npos)
+      << cont.err;
+  EXPECT_NE(slurp(dir / "split" / "summary.json").find("\"restarted_from_step\": 7"), std::string::npos);
+  for (const char* f : {"curves.csv", "element.csv", "fields.pvd"})
+    EXPECT_TRUE(slurp(dir / "whole" / f) == slurp(dir / "split" / f)) << f << " differs";
+
+  const std::string sole_before = slurp(dir / "sole" / "summary.json");
+  const auto refused = mfsoil("run --quiet --restart " + (dir / "sole").string(), dir);
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  EXPECT_EQ(std::count(refused.err.begin(), refused.err.end(), '\n'), 1) << refused.err;
+  EXPECT_NE(refused.err.find("no intact checkpoint"), std::string::npos) << refused.err;
+  EXPECT_EQ(slurp(dir / "sole" / "summary.json"), sole_before);
+}
+
 // The same failure with time.max_step_halvings = 3: the failing step is tried again with 1/2, 1/4 and
 // 1/8 of the step, so the run gets closer to the void ratio's end (eps1 = 0.45 of the test below) before
 // it stops, the same way.
@@ -233,6 +267,46 @@ TEST(RunCommand, AFailingStepStopsWithStepAndPointAndKeepsTheGoodStateWithoutNaN
     }
 }
 
+// Impossible states stop every scheme (exit 1, step and point named, the good rows kept), however the
+// scheme got there: strain-controlled unloading into tension, and SPARC, which has no void-ratio guard
+// of its own, compressed until its void ratio would pass zero.
+class RunImpossibleState : public testing::TestWithParam<std::string> {};
+
+TEST_P(RunImpossibleState, UnloadingIntoTensionStopsTheRunWithTheGoodRows) {
+  const auto dir = scratch("run-tension-" + GetParam());
+  std::string text = replace(kOedometer, "program = [60, 30]", "program = [\"eps1=0.02\", \"eps1=0.001\"]");
+  text = replace(text, "strain_increment = 1e-4", "strain_increment = 1e-3\nmax_step_halvings = 0");
+  const auto r = mfsoil("run " + write_config(dir, text).string() + " --quiet --method " + GetParam() + " --out " +
+                            (dir / "out").string(), dir);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(", point "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("impossible state after the " + GetParam() + " step: principal stresses"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("tension"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out" / "curves.csv"));
+  EXPECT_NE(slurp(dir / "out" / "summary.json").find("\"status\": \"failed\""), std::string::npos);
+  const test::Csv csv = read_csv(dir / "out" / "curves.incomplete.csv");
+  ASSERT_GT(csv.rows.size(), 25u);  // through the loading (20 steps) and part of the unloading
+  for (const auto& row : csv.rows) EXPECT_GT(row[csv.column("sigma1")], 0.0) << row[0];
+}
+
+INSTANTIATE_TEST_SUITE_P(Schemes, RunImpossibleState, testing::Values("homogeneous", "sparc", "fpm"));
+
+TEST(RunCommand, SparcStopsBeforeTheVoidRatioPassesZero) {
+  const auto dir = scratch("run-sparc-void");
+  std::string text = replace(kOedometer, "program = [60, 30]", "program = [\"eps1=0.6\"]");
+  text = replace(text, "strain_increment = 1e-4", "strain_increment = 0.05\nmax_step_halvings = 0");
+  const auto r = mfsoil("run " + write_config(dir, text).string() + " --quiet --method sparc --out " + (dir / "out").string(), dir);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  // (1 + e0)(1 - eps1) - 1 < 0 from eps1 = 0.444: the 9th step of 0.05.
+  EXPECT_NE(r.err.find("step 9, point "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("the void ratio e = -0.01 is not positive"), std::string::npos) << r.err;
+  const test::Csv csv = read_csv(dir / "out" / "curves.incomplete.csv");
+  EXPECT_EQ(csv.rows.size(), 9u);
+  for (const auto& row : csv.rows) EXPECT_GT(row[csv.column("e")], 0.0);
+}
+
 // Bad input: exit code 2, one line on stderr naming the key (and its line or --set), no run output.
 struct BadRun {
   std::string name;
@@ -271,6 +345,26 @@ INSTANTIATE_TEST_SUITE_P(
         BadRun{"bad_test", "test = \"oedometer\"", "test = \"shear\"", "", "test.toml:1: key 'test' = \"shear\": must be"},
         BadRun{"jitter_range", "jitter = 0.1", "jitter = 0.5", "", "test.toml:5: key 'geometry.jitter' = 0.5: must lie in [0, 0.35]"},
         BadRun{"equal_targets", "program = [60, 30]", "program = [60, 60]", "", "key 'loading.program'"},
+        BadRun{"program_negative_stress", "program = [60, 30]", "program = [-100]", "",
+               "test.toml:10: key 'loading.program' = [ -100 ]: entry 1 (sigma1 = -100): must be > 0 (kPa)"},
+        BadRun{"program_nan", "program = [60, 30]", "program = [60, nan]", "",
+               "test.toml:10: key 'loading.program' = [ 60, nan ]: entry 2 (sigma1 = nan): must be > 0 (kPa)"},
+        BadRun{"program_negative_strain", "program = [60, 30]", "program = [\"eps1=-0.01\"]", "",
+               "entry 1 (eps1 = -0.01): must lie in [0, 0.9)"},
+        BadRun{"program_strain_too_large", "", "", "--set 'loading.program=[\"eps1=0.95\"]'",
+               "--set loading.program=[\"eps1=0.95\"]: key 'loading.program'"},
+        BadRun{"dt_never_advances", "strain_increment = 1e-4", "dt = 1e-300", "",
+               "time.dt = 1e-300 moves the plate by 1e-303 m a step (to sigma1 = 60 kPa), which does not change its "
+               "position (0.1 m) in floating point"},
+        BadRun{"dt_beyond_max_steps", "strain_increment = 1e-4", "dt = 1e-9", "",
+               "more than time.max_steps = 1000000"},
+        BadRun{"cloud_beyond_the_machine", "", "", "--method sparc --set geometry.spacing=0.0001",
+               "of memory (1.003e+09 points, sparc with lu) and this machine has"},
+        BadRun{"height_beyond_the_cloud", "", "", "--set geometry.height=1e300",
+               "geometry.height over geometry.spacing = 0.025 m gives 4e+301 points along the sample"},
+        BadRun{"stop_after_negative", "", "", "--stop-after-steps -3", "--stop-after-steps -3: must be a whole number >= 1"},
+        BadRun{"phase_negative_strain", "program = [60, 30]", "[[loading.phase]]\neps1 = -0.01", "",
+               "test.toml:11: key 'loading.phase[1].eps1' = -0.01: must lie in [0, 0.9)"},
         BadRun{"bad_material", "[time]", "[material]\nc3 = 2\n[time]", "", "test.toml:12: key 'material.c3' = 2"},
         BadRun{"bad_degree", "[output]", "[wmls]\ndegree = 2.5\n[output]", "", "key 'wmls.degree' = 2.5: must be a whole number"},
         BadRun{"dt_and_increment", "[time]", "[time]\ndt = 0.1", "", "give either dt or strain_increment"},
@@ -291,6 +385,53 @@ INSTANTIATE_TEST_SUITE_P(
         BadRun{"neighbours_too_many", "[output]", "[wmls]\nneighbours = 200\n[output]", "",
                "key 'wmls.neighbours' = 200: the cloud has only 125 points"}),
     [](const testing::TestParamInfo<BadRun>& p) { return p.param.name; });
+
+// A config must be a regular file of sane size: a device or a FIFO once read without end or blocked.
+TEST(RunCommand, ConfigOnlyFromARegularFile) {
+  const auto dir = scratch("run-config-file");
+  ASSERT_EQ(mkfifo((dir / "fifo").c_str(), 0600), 0);
+  std::ofstream(dir / "large.toml") << std::string(2 << 20, '#');
+  for (const auto& [config, why] : std::vector<std::pair<std::string, std::string>>{
+           {"/dev/zero", "/dev/zero: not a regular file"},
+           {(dir / "fifo").string(), "fifo: not a regular file"},
+           {(dir / "large.toml").string(), "large.toml: 2097152 bytes, more than the 1048576 a config file may have"}}) {
+    for (const std::string& command : {"run " + config + " --out " + (dir / "out").string(),
+                                      "element --config " + config + " --out " + (dir / "out").string()}) {
+      const auto r = mfsoil(command, dir, 20);
+      EXPECT_EQ(r.exit_code, 2) << command << ": " << r.err;
+      EXPECT_NE(r.err.find(why), std::string::npos) << r.err;
+      EXPECT_FALSE(fs::exists(dir / "out"));
+    }
+  }
+}
+
+TEST(RunCommand, AllowLargeIsAcceptedAndChangesNothingForASmallRun) {
+  const auto dir = scratch("run-allow-large");
+  const auto config = write_config(dir, kOedometer).string();
+  ASSERT_EQ(mfsoil("run " + config + " --quiet --out " + (dir / "a").string(), dir).exit_code, 0);
+  const auto r = mfsoil("run " + config + " --quiet --allow-large --out " + (dir / "b").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(slurp(dir / "a" / "curves.csv") == slurp(dir / "b" / "curves.csv"));
+}
+
+#ifndef MFSOIL_SANITIZE  // the sanitizers reserve more address space than any limit would allow
+// Under an address-space limit the resource check refuses a cloud that needs more, and with
+// --allow-large the run that cannot get its memory says so in one line (never "std::bad_alloc").
+TEST(RunCommand, OutOfMemoryIsRefusedOrReportedNeverBadAlloc) {
+  const auto dir = scratch("run-memory");
+  const auto config = write_config(dir, replace(kOedometer, "spacing = 0.025", "spacing = 0.003")).string();
+  const std::string limit = "(ulimit -v 100000; " + std::string(MFSOIL_BIN) + " run " + config + " --quiet --out " +
+                            (dir / "out").string();
+  auto r = test::shell(limit + ")", dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("this machine has"), std::string::npos) << r.err;
+  r = test::shell(limit + " --allow-large)", dir);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("mfsoil: failed: out of memory"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("bad_alloc"), std::string::npos) << r.err;
+}
+#endif
 
 TEST(RunCommand, RestartWithoutCheckpointOrWithOverridesIsBadInput) {
   const auto dir = scratch("run-bad-restart");

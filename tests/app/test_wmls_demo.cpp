@@ -88,8 +88,8 @@ TEST(WmlsDemo, BadInputGivesOneLineErrorExitTwoAndNoFile) {
   const fs::path d = scratch("bad");
   const std::vector<std::pair<std::string, std::string>> cases{
       {"--degree -1 --h 3", "--degree must be >= 0"},
-      {"--degree 2 --h 0", "--h must be > 0"},
-      {"--degree 2 --h -1", "--h must be > 0"},
+      {"--degree 2 --h 0", "--h must be a finite number > 0"},
+      {"--degree 2 --h -1", "--h must be a finite number > 0"},
       {"--degree 2 --h abc", "--h"},
       {"--degree 5 --h 3", "needs at least 6 points; the example has 5"},  // too few points for the degree
       {"--degree 3 --h 1", "--h 1 is too small for degree 3"},              // too few points inside h
