@@ -21,15 +21,14 @@ find_package(nanoflann REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
-# hypre (libhypre-dev, built with OpenMPI) ships no CMake or pkg-config file: found by its header and
-# library, with the MPI it needs.
+# PETSc (petsc-dev, built with OpenMPI, hypre, MUMPS and ML) runs every linear solve: found by its
+# pkg-config file, with the MPI it needs (its pkg-config file does not name MPI's headers).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PETSC REQUIRED IMPORTED_TARGET PETSc>=3.18)
 set(MPI_CXX_SKIP_MPICXX ON)  # the C API only; OpenMPI's deprecated C++ bindings are not needed
 find_package(MPI REQUIRED COMPONENTS CXX)
-find_path(HYPRE_INCLUDE_DIR HYPRE_parcsr_ls.h PATH_SUFFIXES hypre REQUIRED)
-find_library(HYPRE_LIBRARY NAMES HYPRE REQUIRED)
-add_library(MFSOIL::hypre INTERFACE IMPORTED)
-target_include_directories(MFSOIL::hypre SYSTEM INTERFACE ${HYPRE_INCLUDE_DIR})
-target_link_libraries(MFSOIL::hypre INTERFACE ${HYPRE_LIBRARY} MPI::MPI_CXX)
+add_library(MFSOIL::petsc INTERFACE IMPORTED)
+target_link_libraries(MFSOIL::petsc INTERFACE PkgConfig::PETSC MPI::MPI_CXX)
 
 add_library(mfsoil_warnings INTERFACE)
 target_compile_options(mfsoil_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor

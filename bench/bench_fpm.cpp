@@ -12,15 +12,13 @@ namespace {
 
 using namespace mfsoil;
 
-// range(0): spacing in 0.1 mm; range(1): 0 = one sparse LU per step (reused by the corrections),
-// 3, 4, 5 = BoomerAMG, ILU(0), ILUT of the matrix preconditioning the Newton-Krylov corrections,
-// numbered as in bench_sparc.cpp; range(2): 0, or ILUT's cap of entries per row (with drop 1e-2).
+// range(0): spacing in 0.1 mm; range(1): the [solver] preset as in bench_sparc.cpp ("direct": one LU
+// of A per step, reused by the corrections; the iterative ones: their preconditioner of A preconditions
+// the Newton-Krylov corrections).
 void BM_FpmStep(benchmark::State& state) {
   const double spacing = static_cast<double>(state.range(0)) * 1e-4;
   fpm::FpmSettings settings;
-  settings.linear_solver = bench::solver_kind(state.range(1));
-  settings.linear_tolerance = bench::solver_tolerance(state.range(1));
-  bench::cap_ilut(settings, state.range(2));
+  settings.solver = bench::preset(state.range(1));
   const auto material = make_material("hostun");
   const cloud::PointCloud initial = bench::sample(spacing);
   const scenario::BoundaryConditions bc = bench::conditions();
@@ -59,7 +57,6 @@ void BM_FpmStep(benchmark::State& state) {
   state.counters["linear_its"] = linear / n;
   state.counters["peak_rss_MiB"] = bench::peak_rss_mib();
 }
-BENCHMARK(BM_FpmStep)->ArgsProduct({{95, 44, 20}, {0, 3, 4, 5}, {0}})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_FpmStep)->ArgsProduct({{95, 44, 20}, {5}, {40}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_FpmStep)->ArgsProduct({{95, 44, 20}, {0, 1, 2, 3, 4}})->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace

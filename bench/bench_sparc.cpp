@@ -15,23 +15,19 @@ namespace {
 
 using namespace mfsoil;
 
-// range(0): spacing in units of 0.1 mm; range(1): linear solver, 0 = sparse LU of the assembled
-// Jacobian, 1 = BiCGSTAB with the sparse LU of the compact preconditioner, 2 = BiCGSTAB with its
-// incomplete LU, 3 = flexible GMRES on the matrix-free Jacobian preconditioned by inner GMRES on the
-// compact matrix with BoomerAMG, 4 = GMRES with hypre's ILU(0) of the compact matrix, 5 = with its ILUT;
-// range(2): 0, or ILUT's cap of entries per row (drop 1e-2). inner_its: the V-cycles of case 3.
+// range(0): spacing in units of 0.1 mm; range(1): the [solver] preset, an index into
+// solve::solver_presets() (0 "auto", 1 "direct": MUMPS's LU of the assembled Jacobian; the others the
+// matrix-free Jacobian, preconditioned from the compact matrix).
 void BM_SparcStep(benchmark::State& state) {
   const double spacing = static_cast<double>(state.range(0)) * 1e-4;
   sparc::SparcSettings settings;
-  settings.linear_solver = bench::solver_kind(state.range(1));
-  settings.linear_tolerance = bench::solver_tolerance(state.range(1));
-  bench::cap_ilut(settings, state.range(2));
+  settings.solver = bench::preset(state.range(1));
   const auto material = make_material("hostun");
   const cloud::PointCloud initial = bench::sample(spacing);
   const scenario::BoundaryConditions bc = bench::conditions();
   sparc::Sparc scheme(*material, settings);
   double t_search = 0, t_stencils = 0, t_assembly = 0, t_solve = 0, t_setup = 0, t_residual = 0, newton = 0,
-         linear = 0, inner = 0, neighbours = 0;
+         linear = 0, neighbours = 0;
   for (auto _ : state) {
     state.PauseTiming();
     cloud::PointCloud c = initial;
@@ -53,7 +49,6 @@ void BM_SparcStep(benchmark::State& state) {
     t_residual += bench::seconds_of(report, "residual");
     newton += report.iterations;
     linear += report.linear_iterations;
-    inner += report.inner_iterations;
   }
   const double n = static_cast<double>(state.iterations());
   state.counters["points"] = static_cast<double>(initial.size());
@@ -66,10 +61,8 @@ void BM_SparcStep(benchmark::State& state) {
   state.counters["amg_setup_s"] = t_setup / n;
   state.counters["newton_its"] = newton / n;
   state.counters["linear_its"] = linear / n;
-  state.counters["inner_its"] = inner / n;
   state.counters["peak_rss_MiB"] = bench::peak_rss_mib();
 }
-BENCHMARK(BM_SparcStep)->ArgsProduct({{95, 44, 20}, {0, 1, 2, 3, 4, 5}, {0}})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_SparcStep)->ArgsProduct({{95, 44, 20}, {5}, {40}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_SparcStep)->ArgsProduct({{95, 44, 20}, {0, 1, 2, 3, 4}})->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace

@@ -19,11 +19,13 @@
 namespace mfsoil::bench {
 
 // The triaxial cylinder (0.1 m x 0.1 m) of dense Hostun sand at sigma_c = 100 kPa, moving with the
-// homogeneous field of the plate (-1e-4 m/s top plate; lateral expansion 0.3 of the axial rate).
-inline cloud::PointCloud sample(double spacing) {
+// homogeneous field of the plate (-1e-4 m/s top plate; lateral expansion 0.3 of the axial rate);
+// jitter: the points' random displacement as a fraction of the spacing (cloud::CylinderSpec).
+inline cloud::PointCloud sample(double spacing, double jitter = 0.0) {
   cloud::CylinderSpec spec;
   spec.height = spec.diameter = 0.1;
   spec.spacing = spacing;
+  spec.jitter = jitter;
   spec.smoothing_ratio = 2.2;
   cloud::PointCloud c = cloud::make_cylinder(spec);
   for (std::size_t i = 0; i < c.size(); ++i) {
@@ -49,20 +51,11 @@ inline double seconds_of(const scenario::StepReport& r, const char* key) {
   return it == r.seconds.end() ? 0.0 : it->second;
 }
 
-// The benchmarks' solver argument: the index into solve::linear_solver_kinds() ("lu", "bicgstab",
-// "bicgstab-ilut", "gmres-amg", "gmres-ilu", "gmres-ilut"), and the linear tolerance used with it:
-// GMRES with these preconditioners stalls near 1e-10 (docs/benchmarks.md); Newton's own target is
-// unchanged, an inexact solve only costs it iterations, which the figures show.
-inline const std::string& solver_kind(long index) { return solve::linear_solver_kinds().at(static_cast<std::size_t>(index)); }
-inline double solver_tolerance(long index) { return index >= 3 ? 1e-8 : 1e-10; }
-
-// The benchmarks' third argument: 0 (hypre's ILUT defaults), or ILUT's cap of entries per row, taken with
-// drop 1e-2 (the {sparc,fpm}.ilu_row_entries and ilu_drop of docs/benchmarks.md).
-template <class Settings>
-void cap_ilut(Settings& settings, long row_entries) {
-  if (row_entries <= 0) return;
-  settings.ilu_row_entries = static_cast<int>(row_entries);
-  settings.ilu_drop = 1e-2;
+// The benchmarks' solver argument: the index into solve::solver_presets() ("auto", "direct", ...).
+inline solve::SolverSettings preset(long index) {
+  solve::SolverSettings s;
+  s.preset = solve::solver_presets().at(static_cast<std::size_t>(index));
+  return s;
 }
 
 inline double seconds(std::chrono::steady_clock::time_point t0) {

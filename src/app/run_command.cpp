@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -55,10 +56,17 @@ Prepared prepare(const scenario::RunInput& input) {
   p.material = p.scenario.make_material();
   SchemeOptions options;
   options.jaumann = p.scenario.jaumann;
+  // [solver]: the linear solves of the schemes that have them; kept (unchecked) for the homogeneous
+  // scheme, so that --method can switch, as the other method's table is.
+  const std::optional<io::Config> solver = p.scenario.method == "homogeneous" ? std::nullopt : cfg.table("solver");
+  if (p.scenario.method == "homogeneous") cfg.skip("solver");
+  options.solver_table = solver ? &*solver : nullptr;
   const io::Config* table = p.scenario.method_table ? &*p.scenario.method_table : nullptr;
   try {
     p.scheme = make_scheme(p.scenario.method, *p.material, options, table);
   } catch (const io::ConfigError&) {
+    throw;
+  } catch (const solve::SettingsError&) {  // the command line's PETSc options: no key of the file to name
     throw;
   } catch (const std::invalid_argument& e) {  // not available: name where the method was chosen
     cfg.fail("method", e.what());
@@ -107,12 +115,17 @@ void run(const RunArgs& a) {
   }
   Prepared p = prepare(input);
   if (!checkpoint) clear_previous_run(out);
+  const scenario::Scheme& scheme = *p.scheme;
   scenario::Simulation sim(input, std::move(p.scenario), std::move(p.material), std::move(p.scheme), out);
   if (checkpoint) sim.resume(*checkpoint);
-  if (!a.quiet)
-    fmt::print(stderr, "{} {} with {} on {} points -> {}{}\n", checkpoint ? "continuing" : "running",
+  if (!a.quiet) {
+    // The linear solver follows the cloud ([solver] preset "auto"): the line says which one this run takes.
+    const std::string solver = linear_solver_of(scheme, sim.cloud().size());
+    fmt::print(stderr, "{} {} with {} on {} points -> {}{}{}\n", checkpoint ? "continuing" : "running",
                scenario::to_string(sim.scenario().test), sim.scenario().method, sim.cloud().size(), out.string(),
-               checkpoint ? fmt::format(" from step {}", sim.state().step) : "");
+               checkpoint ? fmt::format(" from step {}", sim.state().step) : "",
+               solver.empty() ? "" : fmt::format("; linear solver {}", solver));
+  }
   scenario::RunOptions options;
   options.stop_after_steps = a.stop_after_steps;
   options.quiet = a.quiet;

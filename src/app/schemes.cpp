@@ -6,6 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "scenario/homogeneous_scheme.hpp"
 
@@ -15,22 +16,40 @@
 namespace mfsoil::app {
 namespace {
 
-// The names solve::make_linear_solver knows, quoted, for the error that names the key.
-void check_linear_solver(const io::Config& table, const std::string& kind) {
-  const auto& kinds = solve::linear_solver_kinds();
-  if (std::find(kinds.begin(), kinds.end(), kind) != kinds.end()) return;
-  std::string expected;
-  for (std::size_t k = 0; k < kinds.size(); ++k)
-    expected += fmt::format("{}\"{}\"", k == 0 ? "" : k + 1 == kinds.size() ? " or " : ", ", kinds[k]);
-  table.fail("linear_solver", "must be " + expected);
+// The keys the [solver] table took over from [sparc] and [fpm]: an error naming the new one.
+void reject_solver_keys(const io::Config& t) {
+  for (const auto& [old_key, new_key] : {std::pair{"linear_solver", "solver.preset"}, std::pair{"linear_tolerance", "solver.tolerance"},
+                                         std::pair{"ilu_drop", "solver.options"}, std::pair{"ilu_row_entries", "solver.options"},
+                                         std::pair{"amg_inner_tolerance", "solver.options"}}) {
+    if (t.contains(old_key))
+      t.fail(old_key, fmt::format("the linear solver is chosen in the [solver] table now: use {} (docs/scenarios.md)", new_key));
+  }
 }
 
-// "gmres-ilut"'s fill: the ilu_drop and ilu_row_entries keys of a method's table (solve::PreconditionerOptions).
-void read_ilut(const io::Config& t, double& drop, int& row_entries) {
-  drop = t.number("ilu_drop", drop, [](double x) { return x >= 0 && x < 1; }, "must lie in [0, 1)");
-  row_entries = static_cast<int>(t.number("ilu_row_entries", row_entries,
-                                          [](double x) { return x >= 1 && x <= 100000 && x == std::floor(x); },
-                                          "must be a whole number in [1, 100000]"));
+// The [solver] table (docs/scenarios.md), checked by setting up a small solve with it: a preset or an
+// option PETSc refuses is an error naming the key, and one of the command line's names the command line.
+solve::SolverSettings read_solver(const io::Config* table, solve::System system) {
+  solve::SolverSettings s;
+  if (table) {
+    const io::Config& t = *table;
+    s.preset = t.string("preset", s.preset);
+    const auto& presets = solve::solver_presets();
+    if (std::find(presets.begin(), presets.end(), s.preset) == presets.end()) {
+      std::string expected;
+      for (std::size_t k = 0; k < presets.size(); ++k)
+        expected += fmt::format("{}\"{}\"", k == 0 ? "" : k + 1 == presets.size() ? " or " : ", ", presets[k]);
+      t.fail("preset", "must be " + expected);
+    }
+    s.options = t.string("options", s.options);
+    s.tolerance = t.number("tolerance", s.tolerance, [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
+  }
+  try {
+    solve::check_settings(system, s);
+  } catch (const solve::SettingsError& e) {
+    if (e.command_line || !table) throw solve::SettingsError(fmt::format("a PETSc option of the command line: {}", e.what()), true);
+    table->fail(s.options.empty() ? "preset" : "options", fmt::format("PETSc: {}", e.what()));
+  }
+  return s;
 }
 
 }  // namespace
@@ -53,14 +72,9 @@ std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Mat
       s.max_halvings = static_cast<int>(t.number("max_halvings", s.max_halvings,
                                                  [](double x) { return x >= 0 && x <= 50 && x == std::floor(x); },
                                                  "must be a whole number in [0, 50]"));
-      s.linear_solver = t.string("linear_solver", s.linear_solver);
-      check_linear_solver(t, s.linear_solver);
-      s.linear_tolerance = t.number("linear_tolerance", s.linear_tolerance,
-                                    [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
-      read_ilut(t, s.ilu_drop, s.ilu_row_entries);
-      s.amg_inner_tolerance = t.number("amg_inner_tolerance", s.amg_inner_tolerance,
-                                       [](double x) { return x >= 0 && x < 1; }, "must lie in [0, 1)");
+      reject_solver_keys(t);
     }
+    s.solver = read_solver(options.solver_table, solve::System::velocity);
     return std::make_unique<sparc::Sparc>(material, s);
   }
   // ---- register further schemes here: read their settings from *method_table (may be nullptr) ----
@@ -81,18 +95,21 @@ std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Mat
       s.max_newton_iterations = static_cast<int>(t.number("max_newton_iterations", s.max_newton_iterations,
                                                           [](double x) { return x >= 0 && x <= 1000 && x == std::floor(x); },
                                                           "must be a whole number in [0, 1000]"));
-      s.linear_solver = t.string("linear_solver", s.linear_solver);
-      check_linear_solver(t, s.linear_solver);
-      s.linear_tolerance = t.number("linear_tolerance", s.linear_tolerance,
-                                    [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
-      read_ilut(t, s.ilu_drop, s.ilu_row_entries);
+      reject_solver_keys(t);
       s.refactor_after = static_cast<int>(t.number("refactor_after", s.refactor_after,
                                                    [](double x) { return x >= 0 && x <= 1000 && x == std::floor(x); },
                                                    "must be a whole number in [0, 1000]"));
     }
+    s.solver = read_solver(options.solver_table, solve::System::velocity_pressure);
     return std::make_unique<fpm::Fpm>(material, s);
   }
   throw std::invalid_argument(fmt::format("unknown method '{}': give fpm, sparc or homogeneous", method));
+}
+
+std::string linear_solver_of(const scenario::Scheme& scheme, std::size_t points) {
+  if (const auto* s = dynamic_cast<const sparc::Sparc*>(&scheme)) return s->linear_solver(points);
+  if (const auto* f = dynamic_cast<const fpm::Fpm*>(&scheme)) return f->linear_solver(points);
+  return {};
 }
 
 }  // namespace mfsoil::app

@@ -1,7 +1,6 @@
 #include "fpm/fpm.hpp"
 
 #include <Eigen/SVD>
-#include <Eigen/SparseLU>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -14,7 +13,6 @@
 #include <vector>
 
 #include "scenario/kinematics.hpp"
-#include "solve/gmres.hpp"
 #include "scenario/point_conditions.hpp"
 #include "scenario/step_jacobian.hpp"
 
@@ -441,8 +439,8 @@ class Corrections {
  public:
   using Solve = std::function<void(const Eigen::VectorXd& rhs, Eigen::VectorXd& out)>;  // out = A^{-1} rhs
 
-  // krylov: the GMRES of the Newton steps (its tolerance is the forcing term).
-  Corrections(const Step& step, Solve solve, double target, Eigen::VectorXd x, solve::GmresSettings krylov)
+  // krylov: the Krylov solver of the Newton steps (its tolerance is the forcing term).
+  Corrections(const Step& step, Solve solve, double target, Eigen::VectorXd x, solve::LinearSolver& krylov)
       : step_(step), solve_(std::move(solve)), target_(target), x_(std::move(x)), krylov_(krylov) {
     worst_ = step_.residual(x_, state_, r_, &worst_point_);
   }
@@ -523,7 +521,8 @@ class Corrections {
       };
       const solve::LinearOperator precondition = [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) { solve_(y, z); };
       Eigen::VectorXd dx = Eigen::VectorXd::Zero(x_.size());
-      const solve::SolveReport krylov = solve::gmres(jacobian, precondition, -r_, dx, krylov_, "FPM's Newton-Krylov solve");
+      krylov_.set_operator(jacobian, precondition, x_.size());
+      const solve::SolveReport krylov = krylov_.solve(-r_, dx);
       ++newton_steps_;
       krylov_iterations_ += krylov.iterations;
       const double norm0 = r_.norm();
@@ -567,13 +566,26 @@ class Corrections {
   Solve solve_;
   double target_;
   Eigen::VectorXd x_, r_, trial_r_;
-  solve::GmresSettings krylov_;
+  solve::LinearSolver& krylov_;
   int newton_steps_ = 0, krylov_iterations_ = 0;
   Step::State state_, trial_state_;
   double worst_ = 0.0;
   wmls::PointIndex worst_point_ = -1;
   std::string failure_;
 };
+
+// The near-null space of A Q for the iterative solvers: the six rigid-body motions in the unknowns of
+// the condition directions (scenario::rigid_body_modes), and a uniform correction pressure.
+Eigen::MatrixXd near_null_space(const cloud::PointCloud& cloud, const scenario::BoundaryConditions& bc) {
+  std::vector<PointConditions> conditions;
+  conditions.reserve(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) conditions.push_back(scenario::point_conditions(cloud, i, bc));
+  const Eigen::MatrixXd rigid = scenario::rigid_body_modes(cloud, conditions, 4);
+  Eigen::MatrixXd modes = Eigen::MatrixXd::Zero(rigid.rows(), 7);
+  modes.leftCols<6>() = rigid;
+  for (Eigen::Index i = 3; i < modes.rows(); i += 4) modes(i, 6) = 1.0;
+  return modes;
+}
 
 }  // namespace
 
@@ -588,16 +600,16 @@ FpmSystem step_system(const Material& material, const FpmSettings& settings, con
 
 Fpm::Fpm(const Material& material, FpmSettings settings)
     : material_(material), settings_(std::move(settings)),
-      solver_(solve::make_linear_solver(settings_.linear_solver, settings_.linear_tolerance, 3000,
-                                          {.unknowns_per_point = 4, .ilu_drop = settings_.ilu_drop,
-                                           .ilu_row_entries = settings_.ilu_row_entries})) {
+      solver_(std::make_unique<solve::LinearSolver>(solve::System::velocity_pressure, settings_.solver)),
+      newton_(std::make_unique<solve::LinearSolver>(solve::System::velocity_pressure, settings_.solver,
+                                                    solve::Role::newton)) {
   if (!(settings_.dt_virt_factor >= 0.0)) throw std::invalid_argument("FPM: dt_virt_factor must be >= 0");
   if (!(settings_.moduli_floor > 0.0 && settings_.moduli_floor < 1.0))
     throw std::invalid_argument("FPM: moduli_floor must lie in (0, 1)");
-  if (solver_->matrix_free() && (settings_.max_corrections == 0 || settings_.max_newton_iterations == 0)) {
-    throw std::invalid_argument(fmt::format("FPM: linear_solver '{}' works through the Newton-Krylov corrections: "
-                                            "max_corrections and max_newton_iterations must be > 0",
-                                            settings_.linear_solver));
+  const std::string& preset = settings_.solver.preset;
+  if (preset != "auto" && preset != "direct" && (settings_.max_corrections == 0 || settings_.max_newton_iterations == 0)) {
+    throw std::invalid_argument(fmt::format("FPM: the solver preset '{}' works through the Newton-Krylov corrections: "
+                                            "max_corrections and max_newton_iterations must be > 0", preset));
   }
 }
 
@@ -611,33 +623,38 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
 
   auto start = clock::now();
   const Step step(material_, settings_, cloud, operators, bc, dt);
-  const bool iterative = solver_->name() != "lu";
+  const bool direct = solver_->direct(n);
+  if (!direct && (settings_.max_corrections == 0 || settings_.max_newton_iterations == 0)) {
+    throw scenario::StepFailure(-1, fmt::format("FPM: an iterative solve ({} points) works through the Newton-Krylov "
+                                                "corrections: fpm.max_corrections and fpm.max_newton_iterations must "
+                                                "be > 0, or solver.preset \"direct\"", n));
+  }
   const auto size = static_cast<Eigen::Index>(4 * n);
-  const bool keep = !iterative && settings_.max_corrections > 0 && settings_.refactor_after > 0;
-  const bool fresh = !keep || refactor_ || !lu_ || lu_->rows() != size;
+  const bool keep = direct && settings_.max_corrections > 0 && settings_.refactor_after > 0;
+  const bool fresh = !keep || refactor_ || solver_->size() != size;
   refactor_ = true;  // until this step has succeeded
   solve::SparseMatrix a;
   Eigen::VectorXd b;
-  if (fresh || iterative) step.assemble(a, b);
+  if (fresh || !direct) step.assemble(a, b);
   report.seconds["assembly"] = seconds_since(start);
 
   start = clock::now();
   Eigen::VectorXd x = step.initial_guess();
-  // "lu": the factors of A are reused by every correction (the corrections are the same operator with
-  // new right-hand sides) and, with refactor_after, by the next steps. "bicgstab*": each solve through
-  // solve::LinearSolver. The gmres-* kinds, for clouds beyond the LU: their preconditioner of A Q
-  // (Step::rotation: a positive diagonal in every row) serves as the preconditioner of the Newton-Krylov
-  // corrections straight from v^n, with no solve of A itself (no iterative solver converges on A at
-  // 1e4 points, docs/benchmarks.md, and the corrections reach the same fixed point whatever
-  // approximation of A they use).
-  const bool matrix_free = solver_->matrix_free();
+  // Direct: the factors of A are reused by every correction (the corrections are the same operator with
+  // new right-hand sides) and, with refactor_after, by the next steps. Iterative, for clouds beyond the
+  // direct solve: the preconditioner of A Q (Step::rotation: a positive diagonal in every row) serves as
+  // the preconditioner of the Newton-Krylov corrections straight from v^n, with no solve of A itself (the
+  // corrections reach the same fixed point whatever approximation of A they use).
   Corrections::Solve apply_inverse;
-  solve::GmresSettings krylov{.tolerance = 1e-3, .max_iterations = 200, .restart = 200};
-  solve::SparseMatrix q, aq;
-  if (matrix_free) {
+  newton_->set_tolerance(1e-3);
+  newton_->set_max_iterations(direct ? 200 : 3000);
+  solve::SparseMatrix q;
+  if (!direct) {
     q = step.rotation();
-    aq = a * q;
-    const solve::SolveReport set = solver_->setup_preconditioner(aq);
+    solver_->set_near_null_space(near_null_space(cloud, bc));
+    solver_->set_matrix(a * q);
+    a = solve::SparseMatrix();  // the solver keeps its own copy
+    const solve::SolveReport set = solver_->setup();
     report.seconds["preconditioner setup"] = set.setup_seconds;
     if (!set.ok) throw scenario::StepFailure(-1, "FPM: " + set.message);
     apply_inverse = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
@@ -645,36 +662,25 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
       solver_->apply_preconditioner(rhs, u);
       out.noalias() = q * u;
     };
-    krylov = {.tolerance = 1e-3, .max_iterations = 3000, .restart = 300};
   } else {
     auto solve = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
-      if (iterative) return solver_->solve(a, rhs, out, &a);
-      solve::SolveReport rep;
-      out = lu_->solve(rhs);
-      rep.ok = lu_->info() == Eigen::Success && out.allFinite();
-      if (!rep.ok) rep.message = "the sparse LU solve failed";
-      return rep;
+      out = Eigen::VectorXd::Zero(rhs.size());
+      return solver_->solve(rhs, out);
     };
-    if (!iterative && fresh) {
-      lu_ = std::make_unique<Eigen::SparseLU<solve::SparseMatrix, Eigen::COLAMDOrdering<int>>>();
-      lu_->analyzePattern(a);
-      lu_->factorize(a);
-      if (lu_->info() != Eigen::Success)
-        throw scenario::StepFailure(-1, "FPM: sparse LU factorisation failed: " + lu_->lastErrorMessage());
-      report.seconds["factorisation"] = seconds_since(start);
-    }
-    if (fresh || iterative) {
+    if (fresh) {
+      solver_->set_matrix(a);
+      a = solve::SparseMatrix();
+      const solve::SolveReport set = solver_->setup();
+      report.seconds["factorisation"] = set.setup_seconds;
+      if (!set.ok) throw scenario::StepFailure(-1, "FPM: the velocity-pressure system: " + set.message);
       const solve::SolveReport solved = solve(b, x);
       if (!solved.ok) throw scenario::StepFailure(-1, "FPM: the velocity-pressure system: " + solved.message);
       report.iterations = 1;
-      report.linear_iterations = solved.iterations;
     }
     apply_inverse = [&, solve](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
-      out = Eigen::VectorXd::Zero(rhs.size());
       const solve::SolveReport corrected = solve(rhs, out);
       if (!corrected.ok) throw scenario::StepFailure(-1, "FPM: a correction solve: " + corrected.message);
       ++report.iterations;
-      report.linear_iterations += corrected.iterations;
     };
   }
 
@@ -684,19 +690,17 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   // sample. Corrections with the same linear operator (a defect correction: A dx = -R(v)) remove it
   // until the step's equations hold with the law's stress (docs/fpm.md); max_corrections = 0 is the
   // paper's single solve.
-  Corrections corrections(step, apply_inverse, settings_.tolerance * step.stress_scale(), std::move(x), krylov);
+  Corrections corrections(step, apply_inverse, settings_.tolerance * step.stress_scale(), std::move(x), *newton_);
   report.seconds["linear solve"] = seconds_since(start);
   start = clock::now();
   if (settings_.max_corrections > 0) {
-    if (!matrix_free) corrections.defect_corrections(settings_.max_corrections);
+    if (direct) corrections.defect_corrections(settings_.max_corrections);
     if (!corrections.converged() && settings_.max_newton_iterations > 0)
       corrections.newton_krylov(settings_.max_newton_iterations);
     if (!corrections.converged()) throw scenario::StepFailure(corrections.worst_point(), corrections.failure());
   }
-  if (matrix_free) {
-    report.iterations = corrections.newton_steps();
-    report.linear_iterations = corrections.krylov_iterations();
-  }
+  if (!direct) report.iterations = corrections.newton_steps();
+  report.linear_iterations = corrections.krylov_iterations();
   report.seconds["corrections"] = seconds_since(start);
   const Step::State& state = corrections.state();
   x = corrections.x();

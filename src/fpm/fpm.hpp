@@ -21,8 +21,6 @@
 // (measured, docs/fpm.md).
 #pragma once
 
-#include <Eigen/SparseLU>
-
 #include <memory>
 #include <string>
 
@@ -62,22 +60,17 @@ struct FpmSettings {
   // Where the defect corrections stall (A, with isotropic moduli, misses the law's anisotropic tangent:
   // past the peak, beside rough plates), at most this many Newton steps from the best iterate: the
   // Jacobian of the step's equations applied from the law's tangent (as SPARC's), GMRES preconditioned
-  // by A, a backtracking line search (docs/fpm.md). The gmres-* linear solvers go straight to these
+  // by A, a backtracking line search (docs/fpm.md). The iterative linear solvers go straight to these
   // steps. 30: on the shipped rough-plate case (273 points) 3-8 were needed. 0: the defect corrections
   // alone.
   int max_newton_iterations = 30;
-  // solve::make_linear_solver: "lu", "bicgstab", "bicgstab-ilut" (solves with A), or "gmres-amg",
-  // "gmres-ilu", "gmres-ilut", whose preconditioner of A (set up once per step) preconditions the
-  // Newton-Krylov corrections; of these only "gmres-ilut" suits FPM's matrix (docs/benchmarks.md)
-  std::string linear_solver = "lu";
-  double linear_tolerance = 1e-10;   // relative residual target of an iterative linear solver
-  // "gmres-ilut": hypre's ILUT of A, entries below ilu_drop dropped, at most ilu_row_entries per row of
-  // L and U (solve::PreconditionerOptions). 1e-2 and 40 make large regular clouds several times faster
-  // but are not robust on distorted ones (docs/benchmarks.md).
-  double ilu_drop = 1e-4;
-  int ilu_row_entries = 1000;
-  // "lu" with corrections: the LU factors of A are kept from step to step, and a step with kept factors
-  // starts straight with the corrections from v^n (A changes slowly, and the corrections converge to the
+  // The linear solves (the scenario's [solver] table). A direct one (MUMPS's LU) solves A itself, for the
+  // first solve and every defect correction; an iterative one never does: its preconditioner of A (set up
+  // once per step) preconditions the Newton-Krylov corrections, which start from v^n and go straight to
+  // Newton (docs/fpm.md). "auto" takes the direct one on small clouds.
+  solve::SolverSettings solver;
+  // A direct solve with corrections: the LU factors of A are kept from step to step, and a step with
+  // kept factors starts straight with the corrections from v^n (A changes slowly, and the corrections converge to the
   // step's equations with the law's stress whatever A they use); a step whose corrections needed more
   // than refactor_after solves, or that failed, makes the next one assemble and factor A afresh. 0: a
   // fresh A every step. The result differs only within the corrections' tolerance; a restart (which
@@ -87,7 +80,7 @@ struct FpmSettings {
 };
 
 // The step's first linear system A x = b (4 unknowns per point: v, eps) and the rotation Q into the
-// condition directions that the AMG solver works in (on A Q, for u = Q^T x). For the solver tests.
+// condition directions that the iterative solvers work in (on A Q, for u = Q^T x). For the solver tests.
 struct FpmSystem {
   solve::SparseMatrix matrix;
   Eigen::VectorXd rhs;
@@ -102,6 +95,8 @@ class Fpm final : public scenario::Scheme {
   Fpm(const Material& material, FpmSettings settings = {});
   std::string_view name() const override { return "fpm"; }
   const FpmSettings& settings() const { return settings_; }
+  // The linear solver it takes for a cloud of this many points, e.g. "fgmres + gamg" (the progress line).
+  std::string linear_solver(std::size_t points) const { return solver_->describe(points); }
 
   // Keeps in the cloud (so that a checkpoint holds them): "velocity_gradient" (L^{n+1}, the next step's
   // checking deformations and boundary linearisation), and for inspection "shear_modulus",
@@ -113,9 +108,9 @@ class Fpm final : public scenario::Scheme {
  private:
   const Material& material_;
   FpmSettings settings_;
-  std::unique_ptr<solve::LinearSolver> solver_;
-  // The kept factors of A (refactor_after), and whether the next step must factor afresh.
-  std::unique_ptr<Eigen::SparseLU<solve::SparseMatrix, Eigen::COLAMDOrdering<int>>> lu_;
+  // The solver of A, which keeps its factors from step to step (refactor_after), and whether the next
+  // step must factor afresh; the Krylov solver of the Newton steps, preconditioned by it.
+  std::unique_ptr<solve::LinearSolver> solver_, newton_;
   bool refactor_ = true;
 };
 

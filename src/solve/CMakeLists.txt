@@ -1,2 +1,2 @@
-# Linear solvers behind one small interface: Eigen's factorisations, and GMRES with hypre's BoomerAMG.
-mfsoil_module(solve PUBLIC Eigen3::Eigen PRIVATE fmt::fmt MFSOIL::hypre)
+# Every linear solve, through PETSc (KSP, PC, MATSHELL), behind a small interface without PETSc's types.
+mfsoil_module(solve PUBLIC Eigen3::Eigen PRIVATE fmt::fmt MFSOIL::petsc)

@@ -4,154 +4,585 @@
 // the pointer is checked by the size it comes with); Eigen is a system header for everything else.
 #pragma GCC diagnostic ignored "-Wnull-dereference"
 
-#include <Eigen/IterativeLinearSolvers>
-#include <Eigen/SparseLU>
+#include <Eigen/Geometry>
+#include <Eigen/QR>
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <exception>
+#include <limits>
+#include <sstream>
 #include <stdexcept>
-#include <string>
 #include <utility>
+
+#include "solve/petsc_calls.hpp"
 
 namespace mfsoil::solve {
 namespace {
 
-double relative_residual(const SparseMatrix& a, const Eigen::VectorXd& b, const Eigen::VectorXd& x) {
-  const double nb = b.norm();
-  return nb > 0.0 ? (a * x - b).norm() / nb : (a * x).norm();
+using petsc::check;
+using petsc::Options;
+using petsc::OptionsText;
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-using SparseLu = Eigen::SparseLU<SparseMatrix, Eigen::COLAMDOrdering<int>>;
-
-class SparseLuSolver final : public LinearSolver {
- public:
-  std::string_view name() const override { return "lu"; }
-  SolveReport solve(const SparseMatrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x,
-                    const SparseMatrix* /*preconditioner*/) override {
-    SolveReport report;
-    // The pattern changes whenever the neighbours do, so the symbolic analysis is redone every time.
-    lu_.analyzePattern(a);
-    lu_.factorize(a);
-    if (lu_.info() != Eigen::Success) {
-      report.message = "sparse LU factorisation failed: " + lu_.lastErrorMessage();
-      return report;
-    }
-    x = lu_.solve(b);
-    report.relative_residual = relative_residual(a, b, x);
-    report.ok = lu_.info() == Eigen::Success && x.allFinite();
-    if (!report.ok) report.message = "sparse LU solve gave a non-finite solution";
-    return report;
-  }
-
- private:
-  SparseLu lu_;
-};
-
-using Ilut = Eigen::IncompleteLUT<double, int>;
-void configure(SparseLu&) {}
-void configure(Ilut& ilut) {
-  ilut.setDroptol(1e-4);
-  ilut.setFillfactor(4);
+// The preset's PETSc options for a system of `points` points (docs/benchmarks.md: which converge, at
+// what cost, and why these).
+std::string preset_options(System system, std::string_view preset, std::size_t points) {
+  (void)system;
+  if (preset == "auto") preset = points <= kDirectPoints ? "direct" : "gamg";
+  // SuperLU: on this machine's clouds up to 1e3 points the fastest of PETSc's sparse LUs (MUMPS, UMFPACK,
+  // PETSc's own), 1.8 times faster than MUMPS on SPARC's exact Jacobian (docs/benchmarks.md).
+  if (preset == "direct") return "-ksp_type preonly -pc_type lu -pc_factor_mat_solver_type superlu";
+  // GMRES keeps up to 300 vectors: on distorted clouds the compact matrix's preconditioner leaves 100-200
+  // iterations, and a shorter restart stagnates (PETSc allocates the vectors only as they are needed).
+  const std::string krylov = "-ksp_type gmres -ksp_gmres_restart 300";
+  if (preset == "gamg") return krylov + " -pc_type gamg -pc_gamg_sym_graph true -pc_gamg_agg_nsmooths 0";
+  if (preset == "gmres-lu") return krylov + " -pc_type lu -pc_factor_mat_solver_type superlu";
+  throw std::invalid_argument(fmt::format("unknown solver preset '{}'", preset));
 }
 
-// Eigen's iterative solvers factor their preconditioner from the operator in compute(); this one is
-// factored beforehand from a separate matrix, and compute() leaves it alone.
-template <typename Factorisation>
-class SeparatePreconditioner {
- public:
-  using StorageIndex = int;
-  enum { ColsAtCompileTime = Eigen::Dynamic, MaxColsAtCompileTime = Eigen::Dynamic };
-  template <typename M> SeparatePreconditioner& analyzePattern(const M&) { return *this; }
-  template <typename M> SeparatePreconditioner& factorize(const M&) { return *this; }
-  template <typename M> SeparatePreconditioner& compute(const M&) { return *this; }
-  Eigen::VectorXd solve(const Eigen::VectorXd& b) const { return factorisation_->solve(b); }
-  Eigen::ComputationInfo info() const { return factorisation_->info(); }
-  void use(Factorisation* f) { factorisation_ = f; }
+// The texts of a solver's options database: the preset's (or the Newton solves' defaults), then the
+// scenario's.
+std::vector<OptionsText> option_texts(System system, Role role, const SolverSettings& settings, std::size_t points) {
+  std::vector<OptionsText> texts;
+  if (role == Role::newton) texts.push_back({"-newton_ksp_type gmres -newton_ksp_gmres_restart 200", ""});
+  else texts.push_back({preset_options(system, settings.preset, points), ""});
+  if (!settings.options.empty()) texts.push_back({settings.options, "solver.options"});
+  return texts;
+}
 
- private:
-  Factorisation* factorisation_ = nullptr;
-};
+// A copy of a in PETSc's compressed rows (AIJ), with the point's unknowns as a block.
+Mat to_petsc(const SparseMatrix& a, int block) {
+  Eigen::SparseMatrix<double, Eigen::RowMajor, PetscInt> rows = a;
+  rows.makeCompressed();
+  Mat m = nullptr;
+  check(MatCreate(PETSC_COMM_SELF, &m));
+  check(MatSetSizes(m, static_cast<PetscInt>(a.rows()), static_cast<PetscInt>(a.cols()), static_cast<PetscInt>(a.rows()),
+                    static_cast<PetscInt>(a.cols())));
+  check(MatSetBlockSize(m, block));
+  check(MatSetType(m, MATSEQAIJ));
+  check(MatSeqAIJSetPreallocationCSR(m, rows.outerIndexPtr(), rows.innerIndexPtr(), rows.valuePtr()));
+  // -mat_type (e.g. baij: the point's block stored whole, so that ILU and the smoothers invert 3 x 3 or
+  // 4 x 4 blocks instead of single entries).
+  char type[64] = "";
+  PetscBool given = PETSC_FALSE;
+  check(PetscOptionsGetString(nullptr, nullptr, "-mat_type", type, sizeof type, &given));
+  if (given) check(MatConvert(m, type, MAT_INPLACE_MATRIX, &m));
+  return m;
+}
 
-template <typename Factorisation>
-class BicgstabSolver final : public LinearSolver {
- public:
-  BicgstabSolver(std::string name, double tolerance, int max_iterations) : name_(std::move(name)) {
-    configure(factorisation_);
-    solver_.setTolerance(tolerance);
-    solver_.setMaxIterations(max_iterations);
+void copy_in(const Eigen::VectorXd& from, Vec to) {
+  PetscScalar* v = nullptr;
+  check(VecGetArray(to, &v));
+  Eigen::Map<Eigen::VectorXd>(v, from.size()) = from;
+  check(VecRestoreArray(to, &v));
+}
+void copy_out(Vec from, Eigen::VectorXd& to) {
+  PetscInt n = 0;
+  check(VecGetLocalSize(from, &n));
+  const PetscScalar* v = nullptr;
+  check(VecGetArrayRead(from, &v));
+  to = Eigen::Map<const Eigen::VectorXd>(v, n);
+  check(VecRestoreArrayRead(from, &v));
+}
+
+// The span of modes as a MatNullSpace (orthonormalised, dependent columns dropped: MatNullSpace wants
+// an orthonormal basis), or nullptr for none.
+MatNullSpace near_null_space(const Eigen::MatrixXd& modes) {
+  if (modes.cols() == 0) return nullptr;
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(modes);
+  const Eigen::Index rank = qr.rank();
+  if (rank == 0) return nullptr;
+  const Eigen::MatrixXd q = Eigen::MatrixXd(qr.householderQ()).leftCols(rank);
+  std::vector<Vec> vecs(static_cast<std::size_t>(rank));
+  for (Eigen::Index k = 0; k < rank; ++k) {
+    Vec& v = vecs[static_cast<std::size_t>(k)];
+    check(VecCreateSeq(PETSC_COMM_SELF, static_cast<PetscInt>(q.rows()), &v));
+    copy_in(q.col(k), v);
   }
-  std::string_view name() const override { return name_; }
-  void set_tolerance(double relative_residual) override { solver_.setTolerance(relative_residual); }
-  SolveReport solve(const SparseMatrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x,
-                    const SparseMatrix* preconditioner) override {
+  MatNullSpace space = nullptr;
+  const PetscErrorCode code = MatNullSpaceCreate(PETSC_COMM_SELF, PETSC_FALSE, static_cast<PetscInt>(rank), vecs.data(), &space);
+  for (Vec& v : vecs) VecDestroy(&v);
+  check(code);
+  return space;
+}
+
+}  // namespace
+
+const std::vector<std::string>& solver_presets() {
+  static const std::vector<std::string> presets{"auto", "direct", "gamg", "gmres-lu"};
+  return presets;
+}
+
+int unknowns_per_point(System system) { return system == System::velocity ? 3 : 4; }
+
+namespace {
+
+// The state of one solver: its options, KSP, shell operator and vectors.
+struct Engine {
+  System system;
+  SolverSettings settings;
+  Role role;
+  int block;
+  double tolerance;
+  int max_iterations = 3000;
+  PetscInt options_max_iterations = 0;  // -ksp_max_it of the options, which wins over max_iterations
+  std::unique_ptr<Options> options;
+  Eigen::Index rows = 0;
+  KSP ksp = nullptr;
+  Mat shell = nullptr;  // the operator when given by its action
+  Vec rhs = nullptr, sol = nullptr;
+  bool has_pmat = false;
+  LinearOperator action, precondition;
+  Eigen::VectorXd in, out;
+  // The rows solved are S A x = S b, S = diag(+-1) turning over the rows whose diagonal entry in the
+  // preconditioner's matrix is negative (traction rows, FPM's pressure rows): smoothers, AMG's strength
+  // of connection and incomplete factors assume a positive diagonal; the solution and the residual's
+  // norm do not change. Empty: S = I (no preconditioner's matrix yet).
+  Eigen::VectorXd sign;
+  Eigen::MatrixXd modes;
+  std::vector<Field> fields;
+  std::exception_ptr failure;  // thrown by a callback from inside PETSc, rethrown once PETSc has returned
+  // A trial (check_settings, describe): the options resolved for `resolution` points instead of the
+  // system's own, with or without the command line's, and what it reads not counted as used.
+  bool trial = false, with_command_line = true;
+  std::size_t resolution = 0;
+
+  Engine(System s, SolverSettings set, Role r)
+      : system(s), settings(std::move(set)), role(r), block(unknowns_per_point(s)), tolerance(settings.tolerance) {}
+  ~Engine() { release(); }
+
+  // The relative tolerance and the iteration limit in force (the options' -ksp_max_it wins).
+  void apply_tolerances() {
+    if (ksp == nullptr) return;
+    const PetscInt its = options_max_iterations > 0 ? options_max_iterations : max_iterations;
+    check(KSPSetTolerances(ksp, tolerance, PETSC_DEFAULT, PETSC_DEFAULT, its));
+  }
+
+  void release() {
+    if (!petsc::running()) return;
+    KSPDestroy(&ksp);
+    MatDestroy(&shell);
+    VecDestroy(&sign_vec);
+    sign.resize(0);
+    VecDestroy(&rhs);
+    VecDestroy(&sol);
+    options.reset();
+    rows = 0;
+    has_pmat = false;
+  }
+
+  Vec sign_vec = nullptr;  // S as a PETSc vector, for the shell's rows
+  Vec signs() {
+    if (sign_vec == nullptr) {
+      check(VecDuplicate(rhs, &sign_vec));
+      copy_in(sign, sign_vec);
+    }
+    return sign_vec;
+  }
+  Eigen::VectorXd turned(const Eigen::VectorXd& y) const { return sign.size() > 0 ? Eigen::VectorXd(sign.cwiseProduct(y)) : y; }
+
+  static PetscErrorCode multiply(Mat m, Vec x, Vec y) {
+    Engine* self = nullptr;
+    MatShellGetContext(m, &self);
+    const PetscErrorCode code = self->call(self->action, x, y);
+    if (code == 0 && self->sign.size() > 0) check(VecPointwiseMult(y, y, self->signs()));
+    return code;
+  }
+  static PetscErrorCode apply(PC pc, Vec x, Vec y) {
+    Engine* self = nullptr;
+    PCShellGetContext(pc, &self);
+    return self->call(self->precondition, x, y);
+  }
+  PetscErrorCode call(const LinearOperator& f, Vec x, Vec y) {
+    try {
+      copy_out(x, in);
+      f(in, out);
+      if (out.size() != in.size()) throw std::logic_error("a linear operator gave a vector of the wrong size");
+      copy_in(out, y);
+    } catch (...) {
+      failure = std::current_exception();
+      return PETSC_ERR_USER;
+    }
+    return 0;
+  }
+  void rethrow() {
+    if (!failure) return;
+    std::exception_ptr f = std::exchange(failure, nullptr);
+    std::rethrow_exception(f);
+  }
+
+  // The options, shell operator and vectors of a system of n unknowns, the options resolved for its
+  // number of points; and a KSP.
+  void prepare(Eigen::Index n) {
+    if (n % block != 0) throw std::invalid_argument(fmt::format("a system of {} unknowns is not in blocks of {}", n, block));
+    if (ksp != nullptr && n == rows) return;
+    release();
+    const std::size_t points = resolution > 0 ? resolution : static_cast<std::size_t>(n / block);
+    options = std::make_unique<Options>(option_texts(system, role, settings, points), with_command_line, !trial);
+    const Options::Scope scope(*options);
+    rows = n;
+    const auto size = static_cast<PetscInt>(n);
+    check(MatCreateShell(PETSC_COMM_SELF, size, size, size, size, this, &shell));
+    check(MatShellSetOperation(shell, MATOP_MULT, reinterpret_cast<void (*)(void)>(&Engine::multiply)));
+    check(MatSetBlockSize(shell, block));
+    check(VecCreateSeq(PETSC_COMM_SELF, size, &rhs));
+    check(VecSetBlockSize(rhs, block));
+    check(VecDuplicate(rhs, &sol));
+    make_ksp();
+  }
+
+  // A fresh KSP from the options (in scope). One per preconditioner's matrix: a field split keeps the
+  // sets and sub-solvers of the matrix it was set up with.
+  void make_ksp() {
+    KSPDestroy(&ksp);
+    check(KSPCreate(PETSC_COMM_SELF, &ksp));
+    // Right preconditioning: the residual the Krylov method measures is that of the system itself, so
+    // the tolerance means |b - A x| <= tol |b| whatever the preconditioner (Newton's forcing term).
+    check(KSPSetPCSide(ksp, PC_RIGHT));
+    if (role == Role::newton) {
+      check(KSPSetOptionsPrefix(ksp, "newton_"));
+      PC pc = nullptr;
+      check(KSPGetPC(ksp, &pc));
+      check(PCSetType(pc, PCSHELL));
+      check(PCShellSetContext(pc, this));
+      check(PCShellSetApply(pc, &Engine::apply));
+      check(PCShellSetName(pc, "the system's preconditioner"));
+    }
+    check(KSPSetTolerances(ksp, tolerance, PETSC_DEFAULT, PETSC_DEFAULT, max_iterations));
+    check(KSPSetFromOptions(ksp));
+    PetscInt its = 0;
+    check(KSPGetTolerances(ksp, nullptr, nullptr, nullptr, &its));
+    options_max_iterations = its != max_iterations ? its : 0;
+  }
+
+  // The named sets of unknowns of a field split, if the preconditioner is one: those given, or for
+  // velocity and pressure the velocity ("v") and the pressure ("p") of every point; each with the
+  // near-null space restricted to it. Without sets PETSc splits by the block's unknowns.
+  void define_fields(const Options::Scope&) {
+    PC pc = nullptr;
+    check(KSPGetPC(ksp, &pc));
+    PetscBool split = PETSC_FALSE;
+    check(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(pc), PCFIELDSPLIT, &split));
+    if (!split) return;
+    std::vector<Field> sets = fields;
+    if (sets.empty() && system == System::velocity_pressure) {
+      Field v{"v", {}}, p{"p", {}};
+      for (Eigen::Index i = 0; i < rows; ++i) (i % 4 == 3 ? p : v).indices.push_back(static_cast<int>(i));
+      sets = {v, p};
+    }
+    for (const Field& f : sets) {
+      IS is = nullptr;
+      check(ISCreateGeneral(PETSC_COMM_SELF, static_cast<PetscInt>(f.indices.size()), f.indices.data(), PETSC_COPY_VALUES, &is));
+      if (modes.cols() > 0) {
+        Eigen::MatrixXd restricted(static_cast<Eigen::Index>(f.indices.size()), modes.cols());
+        for (std::size_t k = 0; k < f.indices.size(); ++k) restricted.row(static_cast<Eigen::Index>(k)) = modes.row(f.indices[k]);
+        MatNullSpace space = near_null_space(restricted);
+        if (space != nullptr) {
+          check(PetscObjectCompose(reinterpret_cast<PetscObject>(is), "nearnullspace", reinterpret_cast<PetscObject>(space)));
+          check(MatNullSpaceDestroy(&space));
+        }
+      }
+      const PetscErrorCode code = PCFieldSplitSetIS(pc, f.name.c_str(), is);
+      ISDestroy(&is);
+      check(code);
+    }
+  }
+
+  // op: the operator (the shell), or nullptr for the assembled p itself; p: the preconditioner's
+  // matrix (a new one: a fresh KSP), or nullptr for op itself.
+  void set_operators(Mat op, const SparseMatrix* p) {
+    const Options::Scope scope(*options);
+    Mat pmat = op;
+    if (p != nullptr) {
+      make_ksp();
+      apply_tolerances();
+      sign = p->diagonal().unaryExpr([](double d) { return d < 0.0 ? -1.0 : 1.0; });
+      VecDestroy(&sign_vec);
+      pmat = to_petsc(sign.asDiagonal() * *p, block);
+      MatNullSpace space = near_null_space(modes);
+      if (space != nullptr) {
+        MatSetNearNullSpace(pmat, space);
+        MatNullSpaceDestroy(&space);
+      }
+    }
+    const PetscErrorCode code = KSPSetOperators(ksp, op != nullptr ? op : pmat, pmat);
+    if (p != nullptr) MatDestroy(&pmat);  // the KSP keeps its own reference
+    check(code);
+    if (p != nullptr) define_fields(scope);
+    has_pmat = true;
+  }
+
+  std::string describe() const {
+    const Options::Scope scope(*options);
+    KSPType ksp_type = nullptr;
+    PCType pc_type = nullptr;
+    PC pc = nullptr;
+    check(KSPGetType(ksp, &ksp_type));
+    check(KSPGetPC(ksp, &pc));
+    check(PCGetType(pc, &pc_type));
+    std::string text = fmt::format("{} + {}", ksp_type, pc_type);
+    PetscBool factor = PETSC_FALSE;
+    check(PetscObjectTypeCompareAny(reinterpret_cast<PetscObject>(pc), &factor, PCLU, PCCHOLESKY, PCILU, ""));
+    if (factor) {
+      MatSolverType package = nullptr;
+      check(PCFactorGetMatSolverType(pc, &package));
+      if (package != nullptr) text += fmt::format(" ({})", package);
+    }
+    return text;
+  }
+
+  SolveReport setup() {
     SolveReport report;
-    factorisation_.compute(preconditioner != nullptr ? *preconditioner : a);
-    if (factorisation_.info() != Eigen::Success) {
-      report.message = "the preconditioner's factorisation failed";
-      return report;
+    if (!has_pmat) throw std::logic_error("LinearSolver::setup before an operator was set");
+    const Options::Scope scope(*options);
+    const auto start = std::chrono::steady_clock::now();
+    const PetscErrorCode code = KSPSetUp(ksp);
+    report.setup_seconds = seconds_since(start);
+    rethrow();
+    if (code != 0) {
+      try {
+        check(code);
+      } catch (const petsc::Failure& e) {
+        report.message = fmt::format("{}: the setup failed: {}", describe(), e.what());
+        return report;
+      }
     }
-    solver_.preconditioner().use(&factorisation_);
-    solver_.compute(a);
-    x = solver_.solveWithGuess(b, x);
-    report.iterations = static_cast<int>(solver_.iterations());
-    report.relative_residual = relative_residual(a, b, x);
-    report.ok = solver_.info() == Eigen::Success && x.allFinite();
-    if (!report.ok) {
-      report.message = fmt::format("BiCGSTAB did not converge in {} iterations (relative residual {:.3g})",
-                                   report.iterations, report.relative_residual);
-    }
+    report.ok = true;
     return report;
   }
-
- private:
-  std::string name_;
-  Factorisation factorisation_;
-  Eigen::BiCGSTAB<SparseMatrix, SeparatePreconditioner<Factorisation>> solver_;
 };
 
 }  // namespace
 
-std::unique_ptr<LinearSolver> make_gmres_amg(double tolerance, int max_iterations, const PreconditionerOptions& amg);
-std::unique_ptr<LinearSolver> make_gmres_ilu(std::string name, double tolerance, int max_iterations,
-                                             const PreconditionerOptions& options);
+struct LinearSolver::Impl : Engine {
+  using Engine::Engine;
+};
 
-SolveReport LinearSolver::solve_operator(const LinearOperator&, const Eigen::VectorXd&, Eigen::VectorXd&,
-                                         const SparseMatrix&, bool) {
-  SolveReport report;
-  report.message = fmt::format("the linear solver '{}' needs an assembled matrix", name());
+LinearSolver::LinearSolver(System system, SolverSettings settings, Role role)
+    : impl_(std::make_unique<Impl>(system, std::move(settings), role)) {
+  const auto& presets = solver_presets();
+  if (std::find(presets.begin(), presets.end(), impl_->settings.preset) == presets.end())
+    throw std::invalid_argument(fmt::format("unknown solver preset '{}'", impl_->settings.preset));
+}
+
+LinearSolver::~LinearSolver() = default;
+
+bool LinearSolver::direct(std::size_t points) const {
+  return impl_->role == Role::system &&
+         (impl_->settings.preset == "direct" || (impl_->settings.preset == "auto" && points <= kDirectPoints));
+}
+
+std::string LinearSolver::describe(std::size_t points) const {
+  if (impl_->ksp != nullptr && static_cast<std::size_t>(impl_->rows / impl_->block) == points) return impl_->describe();
+  Engine probe(impl_->system, impl_->settings, impl_->role);
+  probe.trial = true;
+  probe.prepare(static_cast<Eigen::Index>(points) * probe.block);
+  return probe.describe();
+}
+
+void LinearSolver::set_matrix(const SparseMatrix& a) {
+  impl_->prepare(a.rows());
+  impl_->set_operators(nullptr, &a);
+}
+
+
+void LinearSolver::set_operator(LinearOperator a, const SparseMatrix& p) {
+  impl_->prepare(p.rows());
+  impl_->action = std::move(a);
+  impl_->set_operators(impl_->shell, &p);
+}
+
+void LinearSolver::set_operator(LinearOperator a) {
+  if (!impl_->has_pmat) throw std::logic_error("LinearSolver::set_operator(a) before a preconditioner's matrix");
+  impl_->action = std::move(a);
+}
+
+void LinearSolver::set_operator(LinearOperator a, LinearOperator preconditioner, Eigen::Index rows) {
+  if (impl_->role != Role::newton) throw std::logic_error("LinearSolver: a preconditioner of its own only for Role::newton");
+  impl_->prepare(rows);
+  impl_->action = std::move(a);
+  impl_->precondition = std::move(preconditioner);
+  impl_->set_operators(impl_->shell, nullptr);
+}
+
+void LinearSolver::set_near_null_space(Eigen::MatrixXd modes) { impl_->modes = std::move(modes); }
+
+void LinearSolver::set_fields(std::vector<Field> fields) { impl_->fields = std::move(fields); }
+
+void LinearSolver::set_tolerance(double relative_residual) {
+  impl_->tolerance = std::max(relative_residual, impl_->settings.tolerance);
+  impl_->apply_tolerances();
+}
+
+void LinearSolver::set_max_iterations(int iterations) {
+  impl_->max_iterations = iterations;
+  impl_->apply_tolerances();
+}
+
+SolveReport LinearSolver::setup() { return impl_->setup(); }
+
+SolveReport LinearSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+  Impl& s = *impl_;
+  SolveReport report = s.setup();
+  if (!report.ok) return report;
+  const Options::Scope scope(*s.options);
+  KSPType type = nullptr;
+  check(KSPGetType(s.ksp, &type));
+  const bool krylov = std::string_view(type) != KSPPREONLY;
+  // A direct solve takes no initial guess (nor does anything from a non-finite one).
+  if (x.size() != b.size() || !krylov || !x.allFinite()) x = Eigen::VectorXd::Zero(b.size());
+  copy_in(s.turned(b), s.rhs);
+  copy_in(x, s.sol);
+  check(KSPSetInitialGuessNonzero(s.ksp, x.isZero(0.0) ? PETSC_FALSE : PETSC_TRUE));
+  KSPConvergedReason reason = KSP_CONVERGED_ITERATING;
+  PetscInt iterations = 0, total = 0;
+  PetscReal norm = 0.0;
+  const double b_norm = b.norm();
+  // A Krylov method stops on its own estimate of the residual, which rounding (loss of orthogonality,
+  // a preconditioner far from A^{-1}) can put far below the true one: measured 7.5e-10 against 1.4e-8
+  // on a distorted cloud's Newton system. So the true residual is checked, and the solve continues
+  // from the iterate (a restart) while it is above the tolerance and falls.
+  double true_residual = std::numeric_limits<double>::infinity();
+  for (int restart = 0;; ++restart) {
+    const PetscErrorCode code = KSPSolve(s.ksp, s.rhs, s.sol);
+    s.rethrow();
+    if (code != 0) {
+      try {
+        check(code);
+      } catch (const petsc::Failure& e) {
+        report.ok = false;
+        report.message = fmt::format("{}: {}", s.describe(), e.what());
+        return report;
+      }
+    }
+    check(KSPGetConvergedReason(s.ksp, &reason));
+    check(KSPGetIterationNumber(s.ksp, &iterations));
+    total += iterations;
+    if (!krylov) break;
+    check(KSPGetResidualNorm(s.ksp, &norm));
+    if (reason <= 0) break;
+    Mat op = nullptr;
+    check(KSPGetOperators(s.ksp, &op, nullptr));
+    Vec r = nullptr;
+    check(VecDuplicate(s.rhs, &r));
+    check(MatMult(op, s.sol, r));
+    s.rethrow();
+    check(VecAYPX(r, -1.0, s.rhs));
+    PetscReal r_norm = 0.0;
+    check(VecNorm(r, NORM_2, &r_norm));
+    VecDestroy(&r);
+    const double previous = true_residual;
+    true_residual = b_norm > 0.0 ? r_norm / b_norm : r_norm;
+    norm = r_norm;
+    PetscReal rtol = 0.0;
+    PetscInt limit = 0;
+    check(KSPGetTolerances(s.ksp, &rtol, nullptr, nullptr, &limit));
+    if (true_residual <= rtol || !(true_residual < 0.5 * previous) || total >= limit || restart == 10) break;
+    check(KSPSetInitialGuessNonzero(s.ksp, PETSC_TRUE));
+  }
+  iterations = total;
+  copy_out(s.sol, x);
+  report.reason = KSPConvergedReasons[reason];
+  report.iterations = krylov ? static_cast<int>(iterations) : 0;
+  report.relative_residual = krylov ? (b_norm > 0.0 ? norm / b_norm : norm) : 0.0;
+  PetscReal rtol = 0.0;
+  check(KSPGetTolerances(s.ksp, &rtol, nullptr, nullptr, nullptr));
+  // Converged by the method's own test, but the true residual stayed above the tolerance: reported as
+  // PETSc's reason with the true residual beside it.
+  report.ok = reason > 0 && x.allFinite() && (!krylov || report.relative_residual <= 1.01 * rtol);
+  if (!report.ok) {
+    std::string why = report.reason;
+    if (reason == KSP_DIVERGED_PC_FAILED) {
+      PC pc = nullptr;
+      PCFailedReason failed = PC_NOERROR;
+      check(KSPGetPC(s.ksp, &pc));
+      check(PCGetFailedReason(pc, &failed));
+      why += fmt::format(" ({})", PCFailedReasons[failed]);
+    } else if (reason > 0 && !x.allFinite()) {
+      why = "a non-finite solution";
+    } else if (reason > 0) {
+      why += fmt::format(" by its own estimate, but the true residual stalled above {:.3g}", rtol);
+    }
+    report.message = krylov ? fmt::format("{} did not converge: {} after {} iterations (relative residual {:.3g})",
+                                          s.describe(), why, report.iterations, report.relative_residual)
+                            : fmt::format("{} failed: {}", s.describe(), why);
+  }
   return report;
 }
 
-SolveReport LinearSolver::setup_preconditioner(const SparseMatrix&) {
-  SolveReport report;
-  report.message = fmt::format("the linear solver '{}' has no preconditioner of its own", name());
-  return report;
+void LinearSolver::apply_preconditioner(const Eigen::VectorXd& y, Eigen::VectorXd& z) {
+  Impl& s = *impl_;
+  const SolveReport set = s.setup();
+  if (!set.ok) throw std::runtime_error(set.message);
+  const Options::Scope scope(*s.options);
+  PC pc = nullptr;
+  check(KSPGetPC(s.ksp, &pc));
+  copy_in(s.turned(y), s.rhs);
+  const PetscErrorCode code = PCApply(pc, s.rhs, s.sol);
+  s.rethrow();
+  check(code);
+  copy_out(s.sol, z);
 }
 
-void LinearSolver::apply_preconditioner(const Eigen::VectorXd&, Eigen::VectorXd&) {
-  throw std::logic_error(fmt::format("the linear solver '{}' has no preconditioner of its own", name()));
-}
+Eigen::Index LinearSolver::size() const { return impl_->rows; }
 
-const std::vector<std::string>& linear_solver_kinds() {
-  static const std::vector<std::string> kinds{"lu", "bicgstab", "bicgstab-ilut", "gmres-amg", "gmres-ilu", "gmres-ilut"};
-  return kinds;
-}
-
-std::unique_ptr<LinearSolver> make_linear_solver(std::string_view kind, double tolerance, int max_iterations,
-                                                 PreconditionerOptions amg) {
-  if (kind == "lu") return std::make_unique<SparseLuSolver>();
-  if (kind == "bicgstab") return std::make_unique<BicgstabSolver<SparseLu>>("bicgstab", tolerance, max_iterations);
-  if (kind == "bicgstab-ilut") {
-    return std::make_unique<BicgstabSolver<Ilut>>("bicgstab-ilut", tolerance, max_iterations);
+void check_settings(System system, const SolverSettings& settings) {
+  const auto& presets = solver_presets();
+  if (std::find(presets.begin(), presets.end(), settings.preset) == presets.end())
+    throw SettingsError(fmt::format("unknown preset '{}'", settings.preset), false);
+  // PETSc reads a word that follows a value, or begins the text, as nothing at all: a missing dash would
+  // pass unnoticed.
+  std::istringstream words(settings.options);
+  bool after_value = true;
+  for (std::string word; words >> word;) {
+    const bool option = word.size() > 1 && word[0] == '-' && std::isdigit(static_cast<unsigned char>(word[1])) == 0 && word[1] != '.';
+    if (!option && after_value)
+      throw SettingsError(fmt::format("'{}' is not an option: PETSc's options begin with a dash (-ksp_type gmres)", word), false);
+    after_value = !option;
   }
-  if (kind == "gmres-amg") return make_gmres_amg(tolerance, max_iterations, amg);
-  if (kind == "gmres-ilu" || kind == "gmres-ilut") {
-    PreconditionerOptions ilu = amg;
-    ilu.ilu_type = kind == "gmres-ilu" ? 0 : 1;
-    ilu.ilu_level = 0;
-    return make_gmres_ilu(std::string(kind), tolerance, max_iterations, ilu);
+  // The corners of a cube, each coupled to its three edge neighbours in every unknown: a small regular
+  // system with the rigid-body motions of the corners as its near-null space.
+  const int block = unknowns_per_point(system);
+  std::vector<Eigen::Triplet<double, int>> entries;
+  Eigen::MatrixXd modes = Eigen::MatrixXd::Zero(8 * block, 6);
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d x(i & 1, (i >> 1) & 1, (i >> 2) & 1);
+    for (int c = 0; c < block; ++c) {
+      entries.emplace_back(block * i + c, block * i + c, 3.5);
+      for (int bit : {1, 2, 4}) entries.emplace_back(block * i + c, block * (i ^ bit) + c, -1.0);
+    }
+    for (int a = 0; a < 3; ++a) {
+      modes(block * i + a, a) = 1.0;
+      modes.block<3, 1>(block * i, 3 + a) = Eigen::Vector3d::Unit(a).cross(x - Eigen::Vector3d::Constant(0.5));
+    }
   }
-  throw std::invalid_argument(fmt::format(
-      "unknown linear solver '{}' (expected 'lu', 'bicgstab', 'bicgstab-ilut', 'gmres-amg', 'gmres-ilu' or 'gmres-ilut')", kind));
+  SparseMatrix a(8 * block, 8 * block);
+  a.setFromTriplets(entries.begin(), entries.end());
+  for (const std::size_t points : {std::size_t{8}, kDirectPoints + 1}) {
+    for (const bool command_line : {false, true}) {
+      std::string why;
+      try {
+        Engine trial(system, settings, Role::system);
+        trial.trial = true;
+        trial.resolution = points;
+        trial.with_command_line = command_line;
+        trial.modes = modes;
+        trial.prepare(a.rows());
+        trial.set_operators(nullptr, &a);
+        const SolveReport set = trial.setup();
+        if (!set.ok) why = set.message;
+      } catch (const petsc::Failure& e) {
+        why = e.what();
+      }
+      if (!why.empty()) throw SettingsError(why, command_line);
+    }
+  }
 }
 
 }  // namespace mfsoil::solve

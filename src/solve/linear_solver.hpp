@@ -1,10 +1,14 @@
-// Sparse linear solves behind one small interface, so that the schemes do not depend on which solver
-// runs: Eigen's direct and incomplete factorisations, and restarted GMRES with hypre's algebraic
-// multigrid (BoomerAMG) for the clouds that outgrow them.
+// Every linear solve of the schemes, through PETSc: one KSP (Krylov method and preconditioner, or a
+// direct factorisation) per system, configured by a named preset, the scenario's [solver] options and
+// the command line's PETSc options, in that order. Matrices keep the point's unknowns as a block;
+// a matrix known only by its action is a MATSHELL with an assembled preconditioner's matrix beside it.
+// PETSc's types stay inside src/solve/.
 #pragma once
 
+#include <Eigen/Core>
 #include <Eigen/SparseCore>
 
+#include <cstddef>
 #include <functional>
 #include <memory>
 #include <string>
@@ -21,113 +25,115 @@ using LinearOperator = std::function<void(const Eigen::VectorXd& x, Eigen::Vecto
 
 struct SolveReport {
   bool ok = false;
-  int iterations = 0;         // 0 for a direct solver
-  int inner_iterations = 0;   // of an inner solve inside the preconditioner (PreconditionerOptions)
-  double relative_residual = 0.0;  // |A x - b| / |b| of the returned x
-  std::string message;        // why it failed, for the caller's error
-  double setup_seconds = 0.0; // of the preconditioner, included in the solve's time (benchmarks)
+  int iterations = 0;              // of the Krylov method; 0 for a direct solve
+  double relative_residual = 0.0;  // |b - A x| / |b| as the Krylov method measured it (0 for a direct solve)
+  std::string reason;              // PETSc's converged reason, e.g. "CONVERGED_RTOL", "DIVERGED_ITS"
+  std::string message;             // why it failed, naming the solver and the reason, for the caller's error
+  double setup_seconds = 0.0;      // of the preconditioner (or factorisation), included in the solve's time
+};
+
+// The scenario's [solver] table (docs/scenarios.md).
+struct SolverSettings {
+  // One of solver_presets(): "auto" a direct solve up to kDirectPoints points and "gamg" beyond;
+  // "direct" a sparse LU (SuperLU) of the assembled matrix; "gamg" GMRES preconditioned by PETSc's
+  // algebraic multigrid on the preconditioner's matrix, with the rigid-body motions as its near-null
+  // space; "gmres-lu" GMRES preconditioned by the LU of the preconditioner's matrix, for distorted clouds
+  // (docs/benchmarks.md says which converge where).
+  std::string preset = "auto";
+  // PETSc options applied after the preset's ("-ksp_type fgmres -pc_type gamg"); the command line's
+  // options come after these.
+  std::string options;
+  // The tightest relative residual asked of an iterative solve: Newton's forcing term asks for less,
+  // never for more (docs/sparc.md).
+  double tolerance = 1e-8;
+};
+const std::vector<std::string>& solver_presets();
+
+// "auto" solves directly up to this many points: the direct solve of the tests' and examples' clouds
+// (100-600 points) is the most robust and there as fast as GAMG; beyond, its fill-in grows as N^2 in 3D
+// and GAMG is 4 times faster at 1e3 points (docs/benchmarks.md).
+constexpr std::size_t kDirectPoints = 1000;
+
+// The kind of system, which fixes the block (unknowns per point) and the presets' preconditioners:
+// velocity (SPARC: 3 per point, the rigid-body motions its near-null space), or velocity and pressure
+// (FPM: 4 per point, fields 0-2 and 3 for a field split).
+enum class System { velocity, velocity_pressure };
+int unknowns_per_point(System system);
+
+// Who the solve is for: the scheme's system (the presets and every option without a prefix apply), or
+// the Krylov solves of FPM's Newton steps, preconditioned by the system's solver (options with the
+// prefix "newton_", e.g. -newton_ksp_monitor; GMRES by default).
+enum class Role { system, newton };
+
+// A setting that cannot configure a solve: an unknown preset, an options text PETSc cannot read, a type
+// or value it refuses. command_line: the option came from the command line (or PETSC_OPTIONS), not from
+// the settings.
+struct SettingsError : std::invalid_argument {
+  SettingsError(const std::string& what, bool from_command_line)
+      : std::invalid_argument(what), command_line(from_command_line) {}
+  bool command_line;
+};
+// Throws SettingsError (with PETSc's reason) unless the settings and the command line's options set up
+// a solve of a small system of the given kind, with "auto" resolved both ways. Monitors and views are
+// not triggered, and the options it reads do not count as used.
+void check_settings(System system, const SolverSettings& settings);
+
+struct Field {
+  std::string name;
+  std::vector<int> indices;  // rows of the system, ascending
 };
 
 class LinearSolver {
  public:
-  virtual ~LinearSolver() = default;
-  virtual std::string_view name() const = 0;
-  // Solves A x = b; x is the initial guess for an iterative solver. preconditioner: a matrix close to A
-  // but cheaper to factor (e.g. with a compact stencil), which an iterative solver factors instead of A;
-  // a direct solver ignores it. Never throws on a singular or non-converging system: the report says
-  // so, and the caller decides (e.g. a smaller time step).
-  virtual SolveReport solve(const SparseMatrix& a, const Eigen::VectorXd& b, Eigen::VectorXd& x,
-                            const SparseMatrix* preconditioner = nullptr) = 0;
+  LinearSolver(System system, SolverSettings settings, Role role = Role::system);
+  ~LinearSolver();
+  LinearSolver(const LinearSolver&) = delete;
+  LinearSolver& operator=(const LinearSolver&) = delete;
 
-  // The relative residual target of an iterative solver from the next solve on (a Newton method's
-  // forcing term: no more accuracy than the next iterate needs); a direct solver ignores it.
-  virtual void set_tolerance(double /*relative_residual*/) {}
+  // Whether the settings give a direct solve for a cloud of this many points (then the scheme hands
+  // over the assembled matrix itself).
+  bool direct(std::size_t points) const;
+  // The Krylov method and preconditioner for a cloud of this many points, e.g. "fgmres + gamg",
+  // "preonly + lu (mumps)": the progress line names it.
+  std::string describe(std::size_t points) const;
 
-  // Whether solve_operator works: a Krylov solver needs A only through its action.
-  virtual bool matrix_free() const { return false; }
-  // Solves A x = b with A given by its action and preconditioned from the matrix `preconditioner`
-  // (close to A, e.g. compact). reuse_preconditioner: it is the matrix of the previous call (the same
-  // operator with a new right-hand side), so its setup is kept. The default reports that the solver
-  // needs the matrix itself.
-  virtual SolveReport solve_operator(const LinearOperator& a, const Eigen::VectorXd& b, Eigen::VectorXd& x,
-                                     const SparseMatrix& preconditioner, bool reuse_preconditioner = false);
+  // A = a, assembled; it is also the preconditioner's matrix. The solver keeps its own copy, and the
+  // factorisation or preconditioner of it until the next set_*: solves with the same operator reuse it.
+  void set_matrix(const SparseMatrix& a);
+  // A given by its action (a MATSHELL), preconditioned from the assembled matrix p (close to A).
+  void set_operator(LinearOperator a, const SparseMatrix& p);
+  // A new action, keeping the preconditioner's matrix and the preconditioner built from it (set up
+  // once, reused while the operator changes).
+  void set_operator(LinearOperator a);
+  // A (of `rows` rows) by its action, preconditioned by `preconditioner` (z = M^{-1} y, e.g. another
+  // solver's apply_preconditioner) instead of a preconditioner of the options: Role::newton only.
+  void set_operator(LinearOperator a, LinearOperator preconditioner, Eigen::Index rows);
+  // The near-null space of the next preconditioner's matrix (columns in its unknowns, e.g. the
+  // rigid-body motions): GAMG builds its coarse space on it, BoomerAMG interpolates it. Empty: none.
+  void set_near_null_space(Eigen::MatrixXd modes);
+  // Named sets of unknowns for a field split (-pc_type fieldsplit; -fieldsplit_<name>_pc_type ...),
+  // taken at the next preconditioner's matrix. Without them a velocity-pressure system splits into
+  // "v" and "p", a velocity system into its block's unknowns.
+  void set_fields(std::vector<Field> fields);
+  // The relative residual of the next solves (Newton's forcing term); never below settings.tolerance.
+  void set_tolerance(double relative_residual);
+  // The iteration limit of the Krylov method, unless the options give -ksp_max_it.
+  void set_max_iterations(int iterations);
 
-  // The preconditioner alone, for a caller's own Krylov method (a fixed linear operator M^{-1} close to
-  // matrix^{-1}): set it up from `matrix` (the report says whether that worked), then apply z = M^{-1} y
-  // as often as needed. The default reports that the kind has none (the direct solver: use solve).
-  virtual SolveReport setup_preconditioner(const SparseMatrix& matrix);
-  virtual void apply_preconditioner(const Eigen::VectorXd& y, Eigen::VectorXd& z);
+  // Sets up the preconditioner (or factorisation) of the current operator now, if not yet done.
+  SolveReport setup();
+  // Solves A x = b; x is the initial guess. Never throws on a system that does not converge, nor on a
+  // failed factorisation: the report says so, with PETSc's reason, and the caller decides.
+  SolveReport solve(const Eigen::VectorXd& b, Eigen::VectorXd& x);
+  // z = M^{-1} y with the preconditioner of the current operator (set up if needed).
+  void apply_preconditioner(const Eigen::VectorXd& y, Eigen::VectorXd& z);
 
-  // Vectors (columns, in the unknowns of the preconditioner's matrix) on which that matrix is nearly
-  // singular: e.g. the rigid-body motions of a sample that only inertia resists, whose eigenvalues are
-  // rho h^2 / (dt^2 E) ~ 1e-6 of the rest and which no V-cycle or incomplete factor reduces. An iterative
-  // solver corrects them by a Galerkin coarse solve on their span (deflation), taken at the next setup;
-  // a direct solver needs no help and ignores them.
-  virtual void set_near_null_space(Eigen::MatrixXd /*modes*/) {}
+  // Rows of the current operator, 0 before the first set_*.
+  Eigen::Index size() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
-
-// How BoomerAMG treats the unknowns: several per point, stored point by point (x y z [p] of point 0,
-// then of point 1, ...). nodal = 0: the unknown-based approach (each field coarsened and interpolated
-// on its own); > 0: hypre's nodal coarsening with that block norm (1 Frobenius, 4 row sum, ...).
-struct PreconditionerOptions {
-  int unknowns_per_point = 1;
-  int nodal = 0;
-  double strong_threshold = 0.5;  // hypre's advice for 3D (its default 0.25 is for 2D)
-  // GMRES's Krylov space before a restart: 300, because with the compact preconditioner SPARC needs
-  // 200-400 iterations and restarting every 60 stagnated (docs/benchmarks.md).
-  int restart = 300;
-  // hypre's numbers (HYPRE_BoomerAMGSetRelaxType, SetCoarsenType, SetInterpType); -1 keeps hypre's default.
-  int relax_type = -1;
-  int coarsen_type = -1;
-  int interp_type = -1;
-  int sweeps = -1;  // relaxation sweeps per level, down and up
-  // A complex smoother on the finest smooth_levels levels (hypre's SetSmoothType: 5 ILU, 6 Schwarz;
-  // -1 none). 5 on the finest level: BoomerAMG's point smoothers diverge on the WMLS rows (not
-  // diagonally dominant), the ILU smoother does not; with it GMRES needs 249 / 435 iterations for SPARC's
-  // step at 1 140 / 9 984 points, against 530 / >1 000 with the default smoother and 441 / 1 370 with
-  // ILU(0) alone (docs/benchmarks.md). Schwarz (6) did not converge.
-  int smooth_type = 5;
-  int smooth_levels = 1;
-  // hypre's ILU, as the preconditioner ("gmres-ilu") or smoother: 0 ILU(k), 1 ILUT; fill level k;
-  // ILUT's drop threshold.
-  int ilu_type = 0;
-  int ilu_level = 1;
-  // ILUT drops entries below ilu_drop (relative to the row) and keeps at most ilu_row_entries per row of
-  // L and of U (hypre's SetDropThreshold and SetMaxNnzPerRow; 1000 is hypre's own default). FPM's rows
-  // reach the neighbours' neighbours (about 800 entries), and uncapped hypre's ILUT fills in nearly as an
-  // LU (setup 7.5 s at 1 140 points, 394 s at 9 984). Capped at 40 with drop 1e-2 it sets up in 0.63 s
-  // and preconditions FPM's Newton-Krylov better (45 GMRES iterations instead of 90; SPARC's compact
-  // matrix: 0.46 s instead of 6.0 s, 367 instead of 237 iterations), but on the jittered clouds of the
-  // solver tests it diverges where the uncapped one converges: a choice per problem, so not the default.
-  double ilu_drop = 1e-4;
-  int ilu_row_entries = 1000;
-  // inner_tolerance > 0: each application of the preconditioner is an inner GMRES on the preconditioner's
-  // matrix to this relative residual (preconditioned by the V-cycle or ILU and the deflation), and the
-  // outer GMRES is flexible. SPARC's compact matrix is an excellent preconditioner of its exact Jacobian
-  // (solved exactly it leaves 4-5 GMRES iterations at 1e3 and 1e4 points), but one V-cycle of it is not:
-  // the outer iterations then grow with the cloud (82, 138). Solved to 1e-6 (7 inner iterations with
-  // the deflation) the outer iterations stay at 5-7 (docs/benchmarks.md). 0: one application, plain GMRES.
-  // Inner iterations per application: 7-11 suffice where the V-cycle works; one that has not reached
-  // 1e-2 after them fails the solve (the V-cycle does not work on the matrix).
-  double inner_tolerance = 0.0;
-  int inner_max_iterations = 50;
-};
-
-// "lu": Eigen's SparseLU with COLAMD ordering of A (direct and robust; its fill-in grows fast in 3D,
-// so it suits small clouds). "bicgstab": BiCGSTAB on A, preconditioned by the sparse LU of the
-// preconditioner matrix (of A when none is given); tolerance is its relative residual target.
-// "bicgstab-ilut": the same with an incomplete LU (IncompleteLUT, drop tolerance 1e-4, fill factor 4)
-// instead of the full LU of the preconditioner. "gmres-amg": restarted GMRES, right-preconditioned by
-// one BoomerAMG V-cycle of the preconditioner matrix, or with PreconditionerOptions::inner_tolerance by
-// an inner GMRES on that matrix (the outer one then flexible); matrix-free (solve_operator). "gmres-ilu": the same
-// GMRES with hypre's ILU(0) of that matrix (reverse Cuthill-McKee order), "gmres-ilut": with its ILUT
-// (drop tolerance ilu_drop, at most ilu_row_entries per row). Which of them converges on the schemes'
-// systems: docs/benchmarks.md.
-// Throws std::invalid_argument naming an unknown kind.
-std::unique_ptr<LinearSolver> make_linear_solver(std::string_view kind, double tolerance = 1e-10,
-                                                 int max_iterations = 500, PreconditionerOptions amg = {});
-
-// The kinds make_linear_solver knows, for the checks of configuration files.
-const std::vector<std::string>& linear_solver_kinds();
 
 }  // namespace mfsoil::solve

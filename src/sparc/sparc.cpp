@@ -329,22 +329,16 @@ class Step {
   }
 };
 
-// The inner tolerance of the preconditioner: SparcSettings::amg_inner_tolerance for "gmres-amg", none
-// (one application) for the other kinds.
-double inner_tolerance(const SparcSettings& settings) {
-  return settings.linear_solver == "gmres-amg" ? settings.amg_inner_tolerance : 0.0;
-}
-
 }  // namespace
 
 StepSystem step_system(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
                        const scenario::Discretisation& operators, const scenario::BoundaryConditions& bc, double dt,
-                       const Eigen::VectorXd& velocity) {
+                       const Eigen::VectorXd& velocity, bool exact_jacobian) {
   const auto step = std::make_shared<const Step>(material, settings, cloud, operators, bc, dt);
   const auto it = std::make_shared<Iterate>();
-  step->evaluate(velocity, Derivatives::full, *it);
+  step->evaluate(velocity, exact_jacobian ? Derivatives::full : Derivatives::gradient, *it);
   StepSystem system;
-  system.jacobian = step->jacobian(*it);
+  if (exact_jacobian) system.jacobian = step->jacobian(*it);
   system.compact = step->jacobian(*it, true);
   system.rotation = step->rotation();
   system.residual = it->residual;
@@ -354,12 +348,7 @@ StepSystem step_system(const Material& material, const SparcSettings& settings, 
 
 Sparc::Sparc(const Material& material, SparcSettings settings)
     : material_(material), settings_(std::move(settings)),
-      solver_(solve::make_linear_solver(settings_.linear_solver, settings_.linear_tolerance, 3000,
-                                          {.unknowns_per_point = 3, .ilu_drop = settings_.ilu_drop,
-                                           .ilu_row_entries = settings_.ilu_row_entries,
-                                           .inner_tolerance = inner_tolerance(settings_)})) {
-  if (!(settings_.amg_inner_tolerance >= 0.0 && settings_.amg_inner_tolerance < 1.0))
-    throw std::invalid_argument("SPARC: amg_inner_tolerance must lie in [0, 1)");
+      solver_(std::make_unique<solve::LinearSolver>(solve::System::velocity, settings_.solver)) {
   if (!(settings_.tolerance > 0.0)) throw std::invalid_argument("SPARC: tolerance must be positive");
   if (settings_.max_iterations < 1) throw std::invalid_argument("SPARC: max_iterations must be at least 1");
   if (settings_.max_halvings < 0) throw std::invalid_argument("SPARC: max_halvings must be >= 0");
@@ -377,20 +366,14 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
 
   Step step(material_, settings_, cloud, operators, bc, dt);
   const double target = settings_.tolerance * step.stress_scale();
-  // A matrix-free solver gets the exact Jacobian as an operator and the compact matrix for its
-  // preconditioner, in the unknowns of the condition directions (Step::rotation); the others the
-  // assembled Jacobian.
-  const bool matrix_free = solver_->matrix_free();
-  const bool iterative = solver_->name() != "lu";
+  // A direct solve (small clouds) gets the assembled exact Jacobian; an iterative one the exact Jacobian
+  // as an operator and the compact matrix as the preconditioner's, in the unknowns of the condition
+  // directions (Step::rotation), with the rigid-body motions as its near-null space.
+  const bool matrix_free = !solver_->direct(cloud.size());
   const Derivatives derivatives = matrix_free ? Derivatives::gradient : Derivatives::full;
   const solve::SparseMatrix q = matrix_free ? step.rotation() : solve::SparseMatrix();
   if (matrix_free) solver_->set_near_null_space(step.rigid_body_modes());
-  // With inner iterations the outer GMRES is flexible and absorbs a preconditioner a Newton iterate
-  // old: BoomerAMG is set up once per step from the first iterate's compact matrix (its setup was two
-  // thirds of the step; the iterations did not change: 15 and 16 at 1 140 and 9 984 points).
-  const bool reuse_preconditioner = inner_tolerance(settings_) > 0.0;
-  solve::SparseMatrix pre;  // the preconditioner's matrix: the compact one (times Q for the matrix-free kinds)
-  Eigen::VectorXd v = step.initial_guess();
+  Eigen::VectorXd v = step.initial_guess(), x(v.size());
   Iterate it, trial;
   auto start = clock::now();
   step.evaluate(v, derivatives, it);
@@ -407,39 +390,37 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
     start = clock::now();
     Eigen::VectorXd dv = Eigen::VectorXd::Zero(v.size());
     solve::SolveReport solved;
-    // Inexact Newton: the linear residual need only fall to a tenth of the target, since the next
-    // iterate's residual is then that of the linear model up to O(|dv|^2); the last Newton step of a
-    // tight solve otherwise spends most of the iterations (1e-8 asked where 1e-4 sufficed).
-    // The 2-norm bounds the largest row, which the target is stated for.
-    if (iterative) {
-      const double forcing = 0.1 * target / it.residual.norm();
-      solver_->set_tolerance(std::max(settings_.linear_tolerance, std::min(forcing, 0.1)));
-    }
     if (matrix_free) {
-      const bool reuse = reuse_preconditioner && report.iterations > 1;
-      if (!reuse) pre = step.jacobian(it, true) * q;
-      t_jacobian += seconds_since(start);
-      start = clock::now();
-      Eigen::VectorXd x(v.size());
+      // Inexact Newton: the linear residual need only fall to a tenth of the target, since the next
+      // iterate's residual is then that of the linear model up to O(|dv|^2); the last Newton step of a
+      // tight solve otherwise spends most of the iterations (1e-8 asked where 1e-4 sufficed).
+      // The 2-norm bounds the largest row, which the target is stated for.
+      solver_->set_tolerance(std::min(0.1 * target / it.residual.norm(), 0.1));
       const solve::LinearOperator jq = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) {
         x.noalias() = q * u;
         step.apply_jacobian(it, x, y);
       };
-      Eigen::VectorXd u = Eigen::VectorXd::Zero(v.size());
-      solved = solver_->solve_operator(jq, -it.residual, u, pre, reuse);
-      report.seconds["preconditioner setup"] += solved.setup_seconds;
-      dv.noalias() = q * u;
-    } else {
-      const solve::SparseMatrix jac = step.jacobian(it);
-      if (iterative) pre = step.jacobian(it, true);
+      // The preconditioner is set up once per step, from the first iterate's compact matrix: the
+      // Krylov method absorbs a preconditioner a Newton iterate old (the iterations did not change),
+      // and the setup is a large part of the step.
+      if (report.iterations == 1) solver_->set_operator(jq, step.jacobian(it, true) * q);
+      else solver_->set_operator(jq);
       t_jacobian += seconds_since(start);
       start = clock::now();
-      solved = solver_->solve(jac, -it.residual, dv, iterative ? &pre : nullptr);
+      Eigen::VectorXd u = Eigen::VectorXd::Zero(v.size());
+      solved = solver_->solve(-it.residual, u);
+      dv.noalias() = q * u;
+    } else {
+      solver_->set_matrix(step.jacobian(it));
+      t_jacobian += seconds_since(start);
+      start = clock::now();
+      solved = solver_->solve(-it.residual, dv);
     }
+    report.seconds["preconditioner setup"] += solved.setup_seconds;
     t_solve += seconds_since(start);
     report.linear_iterations += solved.iterations;
-    report.inner_iterations += solved.inner_iterations;
-    if (!solved.ok) throw scenario::StepFailure(-1, "SPARC: " + solved.message);
+    if (!solved.ok)
+      throw scenario::StepFailure(-1, fmt::format("SPARC: Newton iteration {}: {}", report.iterations, solved.message));
     // Backtracking on the residual norm (the Jacobian of the rate-independent law jumps where a point's
     // stretching changes direction, so a full step can overshoot).
     start = clock::now();

@@ -33,23 +33,11 @@ struct SparcSettings {
   // Backtracking line search: the Newton step is halved until the residual norm falls (Armijo, 1e-4),
   // at most this many times; a step still not accepted ends the step with StepFailure.
   int max_halvings = 10;
-  // One of solve::linear_solver_kinds(): "lu" (default), "bicgstab", "bicgstab-ilut", or a "gmres-*"
-  // kind, which gets the exact Jacobian as an operator (never assembled), a preconditioner from the
-  // compact matrix (inner GMRES with BoomerAMG, or hypre's ILU(0) or ILUT), the rigid-body modes to
-  // deflate and Newton's forcing term as its tolerance. "gmres-amg" is the one whose iterations grow
-  // least with the cloud, on clouds that start regular; on jittered ones only "gmres-ilut" converges
-  // (docs/benchmarks.md).
-  std::string linear_solver = "lu";
-  // The iterative solvers' relative residual target: the tightest Newton asks for; each Newton step asks
-  // only for a tenth of its residual target (the forcing term, sparc.cpp), never tighter than this.
-  double linear_tolerance = 1e-10;
-  // "gmres-ilut": hypre's ILUT of the compact matrix, as FPM's (fpm/fpm.hpp, solve::PreconditionerOptions)
-  double ilu_drop = 1e-4;
-  int ilu_row_entries = 1000;
-  // "gmres-amg": each preconditioning is an inner GMRES on the compact matrix to this relative residual,
-  // preconditioned by one V-cycle and the rigid-body deflation (solve::PreconditionerOptions); 0 gives
-  // one V-cycle. With 1e-6 the outer iterations stay at 5-7 per Newton step from 1e3 to 1e5 points.
-  double amg_inner_tolerance = 1e-6;
+  // The linear solves (the scenario's [solver] table): a direct one (MUMPS's LU) of the assembled exact
+  // Jacobian, or an iterative one on the exact Jacobian as an operator (never assembled), preconditioned
+  // from the compact matrix with the rigid-body motions as its near-null space, to Newton's forcing
+  // term (never below solver.tolerance). "auto" takes the direct one on small clouds (docs/sparc.md).
+  solve::SolverSettings solver;
 };
 
 // The step's nonlinear system at a velocity field v (3 entries per point, x y z): its residual, one row
@@ -68,9 +56,11 @@ struct StepSystem {
   // conditions passed to step_system, which must outlive it.
   solve::LinearOperator action;
 };
+// exact_jacobian = false leaves `jacobian` empty (the neighbours-of-neighbours matrix is large: the
+// solver study at 1e5 points needs only the action and the compact matrix).
 StepSystem step_system(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
                        const scenario::Discretisation& operators, const scenario::BoundaryConditions& bc, double dt,
-                       const Eigen::VectorXd& velocity);
+                       const Eigen::VectorXd& velocity, bool exact_jacobian = true);
 
 class Sparc final : public scenario::Scheme {
  public:
@@ -78,6 +68,8 @@ class Sparc final : public scenario::Scheme {
   Sparc(const Material& material, SparcSettings settings = {});
   std::string_view name() const override { return "sparc"; }
   const SparcSettings& settings() const { return settings_; }
+  // The linear solver it takes for a cloud of this many points, e.g. "fgmres + gamg" (the progress line).
+  std::string linear_solver(std::size_t points) const { return solver_->describe(points); }
 
   scenario::StepReport step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
                             const scenario::BoundaryConditions& bc, double dt) override;

@@ -266,13 +266,21 @@ INSTANTIATE_TEST_SUITE_P(
         BadRun{"bad_material", "[time]", "[material]\nc3 = 2\n[time]", "", "test.toml:12: key 'material.c3' = 2"},
         BadRun{"bad_degree", "[output]", "[wmls]\ndegree = 2.5\n[output]", "", "key 'wmls.degree' = 2.5: must be a whole number"},
         BadRun{"dt_and_increment", "[time]", "[time]\ndt = 0.1", "", "give either dt or strain_increment"},
-        BadRun{"bad_linear_solver", "", "", "--method sparc --set sparc.linear_solver=amg",
-               "key 'sparc.linear_solver' = \"amg\": must be \"lu\", \"bicgstab\", \"bicgstab-ilut\", \"gmres-amg\", "
-               "\"gmres-ilu\" or \"gmres-ilut\""},
-        BadRun{"bad_ilu_row_entries", "", "", "--method fpm --set fpm.ilu_row_entries=0",
-               "--set fpm.ilu_row_entries=0: key 'fpm.ilu_row_entries' = 0: must be a whole number in [1, 100000]"},
-        BadRun{"bad_amg_inner_tolerance", "", "", "--method sparc --set sparc.amg_inner_tolerance=1",
-               "--set sparc.amg_inner_tolerance=1: key 'sparc.amg_inner_tolerance' = 1: must lie in [0, 1)"},
+        BadRun{"moved_linear_solver", "", "", "--method sparc --set sparc.linear_solver=lu",
+               "--set sparc.linear_solver=lu: key 'sparc.linear_solver' = \"lu\": the linear solver is chosen in the "
+               "[solver] table now: use solver.preset"},
+        BadRun{"moved_ilu_row_entries", "", "", "--method fpm --set fpm.ilu_row_entries=40",
+               "key 'fpm.ilu_row_entries' = 40: the linear solver is chosen in the [solver] table now: use solver.options"},
+        BadRun{"bad_preset", "", "", "--method sparc --set solver.preset=amg",
+               "key 'solver.preset' = \"amg\": must be \"auto\", \"direct\", \"gamg\" or \"gmres-lu\""},
+        BadRun{"bad_solver_tolerance", "", "", "--method fpm --set solver.tolerance=1",
+               "--set solver.tolerance=1: key 'solver.tolerance' = 1: must lie in (0, 1)"},
+        BadRun{"bad_petsc_type", "[time]", "[solver]\noptions = \"-pc_type gamgg\"\n[time]", "--method sparc",
+               "test.toml:12: key 'solver.options' = \"-pc_type gamgg\": PETSc: Unable to find requested PC type gamgg"},
+        BadRun{"petsc_option_without_dash", "[time]", "[solver]\noptions = \"ksp_type gmres\"\n[time]", "--method fpm",
+               "key 'solver.options' = \"ksp_type gmres\": PETSc: 'ksp_type' is not an option"},
+        BadRun{"bad_petsc_command_line", "", "", "--method sparc -ksp_type gmress",
+               "mfsoil: error: a PETSc option of the command line: Unable to find requested KSP type gmress"},
         BadRun{"set_out_of_range", "", "", "--set geometry.spacing=-1",
                "--set geometry.spacing=-1: key 'geometry.spacing' = -1: must be > 0"},
         BadRun{"set_unknown_key", "", "", "--set geometry.spacng=0.01", "--set geometry.spacng=0.01: unknown key 'geometry.spacng'"},
@@ -283,6 +291,22 @@ INSTANTIATE_TEST_SUITE_P(
         BadRun{"neighbours_too_many", "[output]", "[wmls]\nneighbours = 200\n[output]", "",
                "key 'wmls.neighbours' = 200: the cloud has only 125 points"}),
     [](const testing::TestParamInfo<BadRun>& p) { return p.param.name; });
+
+// PETSc's options of the command line reach the solver as in any PETSc program (here its converged
+// reason on stdout), the progress line names the solver the cloud got, and an option that nothing used
+// (misspelt) is reported in one line at the end without failing the run.
+TEST(RunCommand, PetscOptionsReachTheSolverAndUnusedOnesAreReported) {
+  const auto dir = scratch("run-petsc-options");
+  const auto r = mfsoil("run " + write_config(dir, kOedometer).string() + " --method sparc --stop-after-steps 2 --out " +
+                            (dir / "out").string() + " -ksp_converged_reason -ksp_monitr",
+                        dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("Linear solve converged due to CONVERGED_ITS"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("on 125 points"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("linear solver preonly + lu (superlu)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("mfsoil: warning: PETSc option not used: -ksp_monitr\n"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("-ksp_converged_reason"), std::string::npos) << r.err;
+}
 
 TEST(RunCommand, RestartWithoutCheckpointOrWithOverridesIsBadInput) {
   const auto dir = scratch("run-bad-restart");

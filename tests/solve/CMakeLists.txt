@@ -1,2 +1,2 @@
-# The linear solvers on the systems the schemes give them: a small SPARC Jacobian and an FPM system.
+# The PETSc solver layer on the systems the schemes give it: SPARC's Jacobian and FPM's matrix.
 mfsoil_module_tests(solve LIBS mfsoil_sparc mfsoil_fpm mfsoil_scenario)

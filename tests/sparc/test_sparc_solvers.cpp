@@ -1,6 +1,6 @@
 // One SPARC step with the matrix-free Newton (the exact Jacobian as an operator, GMRES preconditioned
-// from the compact matrix: by hypre's ILUT, or by inner GMRES iterations with BoomerAMG and the
-// rigid-body deflation) gives the velocities of the assembled Jacobian and the sparse LU.
+// from the compact matrix: by its LU, or by GAMG with the rigid-body motions as its near-null space)
+// gives the velocities of the assembled Jacobian and the direct solve.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -30,32 +30,32 @@ double unresolved_rigid_velocity(const test_support::GeneralState& s, double dt)
   return sparc::SparcSettings{}.tolerance * scenario::stress_scale(s.cloud, s.bc) * dt / rho_h;
 }
 
-// One step from s with the sparse LU and with `kind` (linear_tolerance 1e-8: above the accuracy GMRES
-// reaches with ILUT on the jittered cloud, tests/solve/test_gmres_amg.cpp), checked against each other.
+// One step from s with the direct solve and with the preset `kind` (solver.tolerance 1e-8, the default),
+// checked against each other.
 // Both Newton runs stop at the same residual target (1e-9 of the stress scale) on the same root, and
 // each linear solve is inexact (Newton's forcing: its residual a tenth of that target). The deformation
 // is pinned by the target: what differs there is the distance of two iterates inside it (measured
-// 2.5e-8 of the largest velocity with ILUT, 3.8e-10 with AMG); a wrong Jacobian action would give an
+// below 1e-7 of the largest velocity); a wrong Jacobian action would give an
 // O(1) difference or no convergence in 3 iterations. The rigid-body motions that only inertia resists
 // (lateral translation and rotation about the axis between smooth plates) are not: a rigid velocity w
 // changes each momentum row by h rho w / dt only, so any w below target dt / (rho h) passes Newton's test
-// (1.7e-3 of the largest velocity here; measured 1.25e-4 and 1.1e-5, the forcing's share of it).
+// (1.7e-3 of the largest velocity here; the forcing's share of it).
 scenario::StepReport check_against_lu(const test_support::GeneralState& s, const char* kind) {
   const auto m = make_material("hostun");
-  auto run = [&](const char* solver, scenario::StepReport& report) {
+  auto run = [&](const char* preset, scenario::StepReport& report) {
     sparc::SparcSettings settings;
-    settings.linear_solver = solver;
-    settings.linear_tolerance = 1e-8;
+    settings.solver.preset = preset;
     sparc::Sparc scheme(*m, settings);
     return test_support::stepped(s, scheme, 0.1, report);
   };
   scenario::StepReport lu_report, report;
-  const cloud::PointCloud lu = run("lu", lu_report);
+  const cloud::PointCloud lu = run("direct", lu_report);
   const auto d = test_support::step_difference(lu, run(kind, report));
-  std::printf("%zu points: Newton %d / %d iterations (lu / %s), %d linear (outer) and %d inner iterations; largest "
-              "velocity difference %.2e of the largest velocity (rigid %.2e, deformation %.2e), stress %.2e\n",
-              lu.size(), lu_report.iterations, report.iterations, kind, report.linear_iterations,
-              report.inner_iterations, d.velocity, d.rigid, d.deformation, d.stress);
+  std::printf("%zu points: Newton %d / %d iterations (direct / %s), %d linear iterations; largest velocity difference "
+              "%.2e of the largest velocity (rigid %.2e, deformation %.2e), stress %.2e\n",
+              lu.size(), lu_report.iterations, report.iterations, kind, report.linear_iterations, d.velocity, d.rigid,
+              d.deformation, d.stress);
+  EXPECT_GT(report.linear_iterations, 0);
   EXPECT_LT(d.deformation, 1e-6);
   EXPECT_LT(d.rigid, unresolved_rigid_velocity(s, 0.1) / largest_velocity(lu));
   EXPECT_LT(d.stress, 1e-8);
@@ -64,23 +64,22 @@ scenario::StepReport check_against_lu(const test_support::GeneralState& s, const
   return report;
 }
 
-TEST(SparcSolvers, GmresIlutStepGivesTheVelocitiesOfLu) {
+TEST(SparcSolvers, GmresLuStepGivesTheVelocitiesOfTheDirectSolve) {
   // The triaxial cylinder of the benchmarks, jittered, moving with the homogeneous field: a step that
   // Newton solves from v^n (the general state of the Jacobian tests is not one the step can reach).
   auto s = test_support::general_state(0.0167, scenario::Plates::smooth);
   test_support::moving_with_the_plate(s);
-  check_against_lu(s, "gmres-ilut");
+  check_against_lu(s, "gmres-lu");
 }
 
-// BoomerAMG converges on the compact matrix of a regular cloud only (on a jittered one the membrane
-// rows lose their diagonal and the V-cycle diverges, docs/benchmarks.md): the benchmarks' cylinder,
-// unjittered, moving with the plate.
-TEST(SparcSolvers, GmresAmgStepGivesTheVelocitiesOfLu) {
-  const scenario::StepReport amg = check_against_lu(test_support::regular_state(0.0167), "gmres-amg");
-  // The preconditioner is the inner solve with the compact matrix: a few outer iterations per Newton
-  // step (measured 15 in 3 steps on the benchmark's 1 140 points, 16 on 9 984), not hundreds.
-  EXPECT_GT(amg.inner_iterations, amg.linear_iterations);
-  EXPECT_LE(amg.linear_iterations, 10 * amg.iterations);
+// GAMG converges on the compact matrix of a regular cloud (on a jittered one the membrane rows lose
+// their diagonal and it does not, docs/benchmarks.md): the benchmarks' cylinder, unjittered, moving
+// with the plate.
+TEST(SparcSolvers, GamgStepGivesTheVelocitiesOfTheDirectSolve) {
+  const scenario::StepReport gamg = check_against_lu(test_support::regular_state(0.0167), "gamg");
+  // A V-cycle per iteration and the preconditioner kept for the step: tens of iterations per Newton
+  // step, not hundreds.
+  EXPECT_LE(gamg.linear_iterations, 100 * gamg.iterations);
 }
 
 }  // namespace

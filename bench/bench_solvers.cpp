@@ -1,0 +1,301 @@
+// The study behind the [solver] presets (docs/benchmarks.md): Krylov methods and preconditioners on the
+// schemes' own first Newton systems of one step on the triaxial cylinder (bench/step_case.hpp), regular
+// and jittered, at about 1e3, 1e4 and 1e5 points. SPARC: its exact Jacobian as an operator (J Q, never
+// assembled) with the compact matrix (P Q) as the preconditioner's; FPM: its velocity-pressure matrix
+// (A Q). Setup and solve are given as multiples of one product with the compact matrix (3 unknowns per
+// point, one ring of neighbours: one matrix-vector product of the step's size) measured in the same run.
+// One cloud is built per process and kept for all combinations of a --benchmark_filter.
+#include <benchmark/benchmark.h>
+
+#include <ctime>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "fpm/fpm.hpp"
+#include "material/material.hpp"
+#include "scenario/point_conditions.hpp"
+#include "solve/linear_solver.hpp"
+#include "sparc/sparc.hpp"
+#include "step_case.hpp"
+
+namespace {
+
+using namespace mfsoil;
+
+struct Combination {
+  const char* name;
+  const char* options;  // PETSc options after those of the preset "gamg" and a restart of 300
+  bool exact = false;   // SPARC: the assembled exact Jacobian as the preconditioner's matrix
+};
+
+// SPARC: the operator is the matrix-free exact Jacobian, the preconditioner's matrix the compact one.
+const std::vector<Combination>& sparc_combinations() {
+  static const std::vector<Combination> c{
+      {"gmres+lu(P)", "-ksp_type gmres -pc_type lu -pc_factor_mat_solver_type mumps"},
+      {"gmres+gamg", "-ksp_type gmres -pc_type gamg"},
+      {"gmres+gamg(sym graph, thr 0.02)", "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true -pc_gamg_threshold 0.02"},
+      {"gmres+gamg(unsmoothed)", "-ksp_type gmres -pc_type gamg -pc_gamg_agg_nsmooths 0 -pc_gamg_sym_graph true"},
+      {"gmres+gamg(ilu smoother)",
+       "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true -mg_levels_ksp_type richardson -mg_levels_pc_type ilu"},
+      {"gmres+gamg(sor smoother)",
+       "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true -mg_levels_ksp_type richardson -mg_levels_pc_type sor"},
+      {"fgmres+ksp(gmres+gamg, 1e-3)",
+       "-ksp_type fgmres -pc_type ksp -ksp_ksp_type gmres -ksp_ksp_rtol 1e-3 -ksp_ksp_max_it 60 -ksp_pc_type gamg "
+       "-ksp_pc_gamg_sym_graph true"},
+      {"gmres+hypre(nodal, interp vectors)",
+       "-ksp_type gmres -pc_type hypre -pc_hypre_type boomeramg -pc_hypre_boomeramg_strong_threshold 0.5 "
+       "-pc_hypre_boomeramg_nodal_coarsen 1 -pc_hypre_boomeramg_vec_interp_variant 2"},
+      {"gmres+hypre", "-ksp_type gmres -pc_type hypre -pc_hypre_type boomeramg -pc_hypre_boomeramg_strong_threshold 0.5"},
+      {"gmres+ilu(0)", "-ksp_type gmres -pc_type ilu"},
+      {"gmres+ilu(1)", "-ksp_type gmres -pc_type ilu -pc_factor_levels 1"},
+      {"bcgs+gamg", "-ksp_type bcgs -pc_type gamg -pc_gamg_sym_graph true"},
+      {"gmres+ml", "-ksp_type gmres -pc_type ml -pc_ml_nullspace user"},
+      {"fgmres+fieldsplit(mult; interior gamg, boundary lu)",
+       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_type multiplicative -fieldsplit_i_ksp_type preonly "
+       "-fieldsplit_i_pc_type gamg -fieldsplit_b_ksp_type preonly -fieldsplit_b_pc_type lu "
+       "-fieldsplit_b_pc_factor_mat_solver_type mumps"},
+      {"fgmres+fieldsplit(schur; interior gamg, boundary lu(selfp))",
+       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_type schur -pc_fieldsplit_schur_fact_type full "
+       "-pc_fieldsplit_schur_precondition selfp -fieldsplit_i_ksp_type preonly -fieldsplit_i_pc_type gamg "
+       "-fieldsplit_b_ksp_type preonly -fieldsplit_b_pc_type lu -fieldsplit_b_pc_factor_mat_solver_type mumps"},
+      {"fgmres+fieldsplit(mult; interior ilu, boundary lu)",
+       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_type multiplicative -fieldsplit_i_ksp_type preonly "
+       "-fieldsplit_i_pc_type ilu -fieldsplit_b_ksp_type preonly -fieldsplit_b_pc_type lu "
+       "-fieldsplit_b_pc_factor_mat_solver_type mumps"},
+      {"gmres+ilu(0, shifted)", "-ksp_type gmres -pc_type ilu -pc_factor_shift_type nonzero"},
+      {"gmres+ilu(0, nonzeros on the diagonal)", "-ksp_type gmres -pc_type ilu -pc_factor_nonzeros_along_diagonal 1e-8"},
+      {"gmres+hypre pilut(1e-4)", "-ksp_type gmres -pc_type hypre -pc_hypre_type pilut -pc_hypre_pilut_tol 1e-4 -pc_hypre_pilut_factorrowsize 1000"},
+      {"gmres+hypre euclid(1)", "-ksp_type gmres -pc_type hypre -pc_hypre_type euclid -pc_hypre_euclid_level 1"},
+      {"gmres+ilut petsc(1e-4)", "-ksp_type gmres -pc_type ilu -pc_factor_drop_tolerance 1e-4,0.1,1000"},
+      {"gmres+block ilu(0)", "-ksp_type gmres -mat_type baij -pc_type ilu"},
+      {"gmres+ilu(0, rcm)", "-ksp_type gmres -pc_type ilu -pc_factor_mat_ordering_type rcm"},
+      {"gmres+gamg(J)", "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true", true},
+      {"gmres+ilu(0)(J)", "-ksp_type gmres -pc_type ilu", true},
+      {"gmres+gamg(J, ilu smoother)",
+       "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true -mg_levels_ksp_type richardson -mg_levels_pc_type ilu", true},
+      {"fgmres+fieldsplit(J; mult; interior gamg, boundary lu)",
+       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_type multiplicative -fieldsplit_i_ksp_type preonly "
+       "-fieldsplit_i_pc_type gamg -fieldsplit_b_ksp_type preonly -fieldsplit_b_pc_type lu "
+       "-fieldsplit_b_pc_factor_mat_solver_type mumps", true},
+  };
+  return c;
+}
+
+// FPM: the operator is its assembled matrix, which is also the preconditioner's.
+const std::vector<Combination>& fpm_combinations() {
+  static const std::vector<Combination> c{
+      {"lu", "-ksp_type preonly -pc_type lu -pc_factor_mat_solver_type mumps"},
+      {"gmres+gamg", "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true"},
+      {"gmres+gamg(ilu smoother)",
+       "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true -mg_levels_ksp_type richardson -mg_levels_pc_type ilu"},
+      {"gmres+hypre(nodal, interp vectors)",
+       "-ksp_type gmres -pc_type hypre -pc_hypre_type boomeramg -pc_hypre_boomeramg_strong_threshold 0.5 "
+       "-pc_hypre_boomeramg_nodal_coarsen 1 -pc_hypre_boomeramg_vec_interp_variant 2"},
+      {"gmres+ilu(0)", "-ksp_type gmres -pc_type ilu"},
+      {"gmres+ilu(1)", "-ksp_type gmres -pc_type ilu -pc_factor_levels 1"},
+      {"fgmres+fieldsplit(schur; gamg, jacobi)",
+       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_0_fields 0,1,2 -pc_fieldsplit_1_fields 3 "
+       "-pc_fieldsplit_type schur -pc_fieldsplit_schur_fact_type full -pc_fieldsplit_schur_precondition selfp "
+       "-fieldsplit_0_ksp_type preonly -fieldsplit_0_pc_type gamg -fieldsplit_1_ksp_type preonly -fieldsplit_1_pc_type jacobi"},
+      {"fgmres+fieldsplit(multiplicative; ilu, ilu)",
+       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_0_fields 0,1,2 -pc_fieldsplit_1_fields 3 "
+       "-pc_fieldsplit_type multiplicative -fieldsplit_0_ksp_type preonly -fieldsplit_0_pc_type ilu "
+       "-fieldsplit_1_ksp_type preonly -fieldsplit_1_pc_type ilu"},
+      {"gmres+ilu(0, shifted)", "-ksp_type gmres -pc_type ilu -pc_factor_shift_type nonzero"},
+      {"gmres+ilu(0, nonzeros on the diagonal)", "-ksp_type gmres -pc_type ilu -pc_factor_nonzeros_along_diagonal 1e-8"},
+      {"gmres+hypre pilut(1e-4)", "-ksp_type gmres -pc_type hypre -pc_hypre_type pilut -pc_hypre_pilut_tol 1e-4 -pc_hypre_pilut_factorrowsize 1000"},
+      {"gmres+ilut petsc(1e-4)", "-ksp_type gmres -pc_type ilu -pc_factor_drop_tolerance 1e-4,0.1,1000"},
+      {"gmres+block ilu(0)", "-ksp_type gmres -mat_type baij -pc_type ilu"},
+      {"gmres+ilu(0, rcm)", "-ksp_type gmres -pc_type ilu -pc_factor_mat_ordering_type rcm"},
+      {"gmres+ilu(1, rcm)", "-ksp_type gmres -pc_type ilu -pc_factor_levels 1 -pc_factor_mat_ordering_type rcm"},
+      {"gmres+ilut(1e-2, 40, rcm)", "-ksp_type gmres -pc_type ilu -pc_factor_drop_tolerance 1e-2,0.1,40 -pc_factor_mat_ordering_type rcm"},
+      {"fgmres+fieldsplit(multiplicative; gamg, ilu)",
+       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_0_fields 0,1,2 -pc_fieldsplit_1_fields 3 "
+       "-pc_fieldsplit_type multiplicative -fieldsplit_0_ksp_type preonly -fieldsplit_0_pc_type gamg "
+       "-fieldsplit_1_ksp_type preonly -fieldsplit_1_pc_type ilu"},
+  };
+  return c;
+}
+
+// Times are the process's CPU time: the machine is shared, and the solves run on one thread.
+double cpu_now() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+double seconds(double t0) { return cpu_now() - t0; }
+
+// Mean time of y = m x (Eigen, compressed rows) over at least 0.2 s.
+double product_seconds(const solve::SparseMatrix& matrix) {
+  const Eigen::SparseMatrix<double, Eigen::RowMajor, int> m = matrix;
+  const Eigen::VectorXd x = Eigen::VectorXd::Ones(m.cols());
+  Eigen::VectorXd y(m.rows());
+  int k = 0;
+  const double t0 = cpu_now();
+  do {
+    y.noalias() = m * x;
+    benchmark::DoNotOptimize(y.data());
+    ++k;
+  } while (seconds(t0) < 0.2);
+  return seconds(t0) / k;
+}
+double action_seconds(const solve::LinearOperator& a, Eigen::Index n) {
+  const Eigen::VectorXd x = Eigen::VectorXd::Ones(n);
+  Eigen::VectorXd y;
+  int k = 0;
+  const double t0 = cpu_now();
+  do {
+    a(x, y);
+    benchmark::DoNotOptimize(y.data());
+    ++k;
+  } while (seconds(t0) < 0.2);
+  return seconds(t0) / k;
+}
+
+enum class Scheme { sparc, fpm };
+
+// One step's first linear system of a scheme on one cloud, with what the study measures it by.
+struct Study {
+  cloud::PointCloud cloud;
+  scenario::Discretisation ops;
+  scenario::BoundaryConditions bc;
+  std::unique_ptr<Material> material = make_material("hostun");
+  sparc::StepSystem sparc;
+  solve::SparseMatrix q;    // the rotation into the condition directions
+  solve::SparseMatrix a;    // FPM: A Q, the operator; SPARC: P Q, the preconditioner's matrix
+  solve::SparseMatrix exact;  // SPARC: J Q assembled, on first use
+  solve::LinearOperator op;  // the operator
+  Eigen::VectorXd b;
+  Eigen::MatrixXd modes;
+  std::vector<solve::Field> fields;  // SPARC: the unknowns of the interior points ("i") and the boundary's ("b")
+  double unit = 0.0;       // one product with the compact matrix P, s
+  double op_product = 0.0;  // one product with the operator, s
+
+  Eigen::VectorXd v;  // the velocity of the first Newton iterate (SPARC)
+  const solve::SparseMatrix& exact_jacobian() {
+    if (exact.rows() == 0)
+      exact = sparc::step_system(*material, sparc::SparcSettings{}, cloud, ops, bc, 0.1, v).jacobian * q;
+    return exact;
+  }
+
+  Study(Scheme scheme, double spacing, double jitter) : cloud(bench::sample(spacing, jitter)), bc(bench::conditions()) {
+    ops = bench::discretise(cloud).ops;
+    std::vector<scenario::PointConditions> conditions;
+    v.resize(3 * static_cast<Eigen::Index>(cloud.size()));
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      conditions.push_back(scenario::point_conditions(cloud, i, bc));
+      v.segment<3>(3 * static_cast<Eigen::Index>(i)) = scenario::with_prescribed_velocity(cloud.velocity[i], conditions.back());
+    }
+    const double dt = 0.1;
+    sparc = sparc::step_system(*material, sparc::SparcSettings{}, cloud, ops, bc, dt, v, false);
+    unit = product_seconds(sparc.compact);
+    if (scheme == Scheme::sparc) {
+      q = sparc.rotation;
+      a = sparc.compact * q;
+      op = [this](const Eigen::VectorXd& u, Eigen::VectorXd& y) { sparc.action(q * u, y); };
+      b = -sparc.residual;
+      modes = scenario::rigid_body_modes(cloud, conditions);
+      op_product = action_seconds(op, b.size());
+      fields = {{"i", {}}, {"b", {}}};
+      for (std::size_t i = 0; i < cloud.size(); ++i) {
+        const bool interior = conditions[i].balance == scenario::PointConditions::Balance::momentum && conditions[i].kinematic == 0;
+        for (int c = 0; c < 3; ++c) fields[interior ? 0 : 1].indices.push_back(static_cast<int>(3 * i) + c);
+      }
+    } else {
+      sparc = {};
+      const fpm::FpmSystem f = fpm::step_system(*material, fpm::FpmSettings{}, cloud, ops, bc, dt);
+      q = f.rotation;
+      a = f.matrix * q;
+      b = f.rhs;
+      op = [this](const Eigen::VectorXd& u, Eigen::VectorXd& y) { y = a * u; };
+      const Eigen::MatrixXd rigid = scenario::rigid_body_modes(cloud, conditions, 4);
+      modes = Eigen::MatrixXd::Zero(rigid.rows(), 7);
+      modes.leftCols<6>() = rigid;
+      for (Eigen::Index i = 3; i < modes.rows(); i += 4) modes(i, 6) = 1.0;
+      op_product = product_seconds(a);
+    }
+  }
+};
+
+Study& study(Scheme scheme, long spacing, long jitter) {
+  static std::unique_ptr<Study> kept;
+  static std::tuple<Scheme, long, long> key;
+  if (!kept || key != std::tuple{scheme, spacing, jitter}) {
+    kept.reset();
+    kept = std::make_unique<Study>(scheme, static_cast<double>(spacing) * 1e-4, static_cast<double>(jitter) / 100.0);
+    key = {scheme, spacing, jitter};
+  }
+  return *kept;
+}
+
+// range(0): spacing in 0.1 mm (95, 44, 20: 1 140, 9 984, 104 244 points); range(1): jitter in % of the
+// spacing; range(2): the combination. Relative residual target 1e-8 (Newton's first system asks about
+// that), at most 1000 iterations.
+void run(benchmark::State& state, Scheme scheme) {
+  const auto& combinations = scheme == Scheme::sparc ? sparc_combinations() : fpm_combinations();
+  const Combination& c = combinations.at(static_cast<std::size_t>(state.range(2)));
+  Study& s = study(scheme, state.range(0), state.range(1));
+  solve::SolverSettings settings;
+  settings.preset = "gamg";
+  settings.options = std::string("-ksp_gmres_restart 300 -ksp_max_it 600 ") + c.options;
+  settings.tolerance = 1e-12;
+  double setup = 0, solve_time = 0, true_residual = 0;
+  solve::SolveReport report;
+  for (auto _ : state) {
+    solve::LinearSolver solver(scheme == Scheme::sparc ? solve::System::velocity : solve::System::velocity_pressure,
+                               settings);
+    solver.set_near_null_space(s.modes);
+    solver.set_fields(s.fields);
+    if (scheme == Scheme::sparc) solver.set_operator(s.op, c.exact ? s.exact_jacobian() : s.a);
+    else solver.set_matrix(s.a);
+    solver.set_tolerance(1e-8);
+    solver.set_max_iterations(1000);
+    const double t0 = cpu_now();
+    const solve::SolveReport set = solver.setup();
+    setup = seconds(t0);
+    if (!set.ok) {
+      state.SkipWithError(set.message.c_str());
+      return;
+    }
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(s.b.size());
+    const double t1 = cpu_now();
+    report = solver.solve(s.b, x);
+    solve_time = seconds(t1);
+    Eigen::VectorXd ax;
+    s.op(x, ax);
+    true_residual = (ax - s.b).norm() / s.b.norm();
+  }
+  state.counters["points"] = static_cast<double>(s.cloud.size());
+  state.counters["unit_ms"] = 1e3 * s.unit;
+  state.counters["op_units"] = s.op_product / s.unit;
+  state.counters["setup_units"] = setup / s.unit;
+  state.counters["solve_units"] = solve_time / s.unit;
+  state.counters["its"] = report.iterations;
+  state.counters["units_per_it"] = report.iterations > 0 ? solve_time / s.unit / report.iterations : 0.0;
+  state.counters["residual"] = true_residual;
+  state.counters["converged"] = report.ok ? 1 : 0;
+  state.SetLabel(std::string(c.name) + ": " + report.reason);
+}
+
+void BM_SparcSystem(benchmark::State& state) { run(state, Scheme::sparc); }
+void BM_FpmSystem(benchmark::State& state) { run(state, Scheme::fpm); }
+
+std::vector<long> indices(std::size_t n) {
+  std::vector<long> out;
+  for (std::size_t k = 0; k < n; ++k) out.push_back(static_cast<long>(k));
+  return out;
+}
+
+BENCHMARK(BM_SparcSystem)
+    ->ArgsProduct({{95, 44, 20}, {0, 1, 10, 35}, indices(sparc_combinations().size())})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK(BM_FpmSystem)
+    ->ArgsProduct({{95, 44, 20}, {0, 1, 10, 35}, indices(fpm_combinations().size())})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+}  // namespace

@@ -1,0 +1,225 @@
+#include "solve/petsc.hpp"
+
+#include <fmt/format.h>
+
+#include <cctype>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#endif
+
+#include "solve/petsc_calls.hpp"
+
+namespace mfsoil::solve {
+namespace {
+
+// Under AddressSanitizer the allocations of PETSc's and MPI's start and end are hidden from
+// LeakSanitizer: OpenMPI keeps them until exit by design, and many come from its plug-ins, which
+// MPI_Finalize unloads before the leak check, so that no suppression by library name can match them
+// (scripts/lsan.supp covers the rest).
+#if defined(__SANITIZE_ADDRESS__)
+struct HiddenFromLeakCheck {
+  HiddenFromLeakCheck() { __lsan_disable(); }
+  ~HiddenFromLeakCheck() { __lsan_enable(); }
+};
+#else
+struct HiddenFromLeakCheck {};
+#endif
+
+struct Session {
+  std::vector<std::string> words{"mfsoil"};  // argv for PetscInitialize: the program, then PETSc's options
+  std::vector<char*> argv;                   // PETSc keeps a pointer to it
+  bool started = false, finished = false;
+  std::string error;  // PETSc's message of the last error
+  // Options of the scenarios' texts by (name, origin), and whether a solver used them.
+  std::map<std::pair<std::string, std::string>, bool> given;
+};
+Session& session() {
+  static Session s;
+  return s;
+}
+
+// PETSc calls its error handler once where an error arises (PETSC_ERROR_INITIAL) and again in every
+// caller it returns through; the first message says what went wrong.
+PetscErrorCode record_error(MPI_Comm, int, const char* function, const char*, PetscErrorCode code,
+                            PetscErrorType type, const char* message, void*) {
+  if (type == PETSC_ERROR_INITIAL) {
+    std::string text = message != nullptr ? message : "";
+    if (text.empty()) {
+      const char* generic = nullptr;
+      PetscErrorMessage(code, &generic, nullptr);
+      if (generic != nullptr) text = generic;
+    }
+    session().error = fmt::format("{} (in {})", text, function);
+  }
+  return code;
+}
+
+bool is_option(const char* word) {
+  return word[0] == '-' && std::isalpha(static_cast<unsigned char>(word[1])) != 0 && word[2] != '\0';
+}
+bool is_value(const char* word) {
+  return word[0] != '-' || std::isdigit(static_cast<unsigned char>(word[1])) != 0 || word[1] == '.';
+}
+
+// The names (without the dash) of the options nobody has used in a database.
+std::vector<std::string> left(PetscOptions db) {
+  PetscInt n = 0;
+  char **names = nullptr, **values = nullptr;
+  petsc::check(PetscOptionsLeftGet(db, &n, &names, &values));
+  std::vector<std::string> out(names, names + n);
+  petsc::check(PetscOptionsLeftRestore(db, &n, &names, &values));
+  return out;
+}
+
+}  // namespace
+
+std::vector<char*> take_petsc_options(int argc, char** argv) {
+  std::vector<char*> own;
+  Session& s = session();
+  for (int k = 0; k < argc; ++k) {
+    if (k == 0 || !is_option(argv[k])) {
+      own.push_back(argv[k]);
+      continue;
+    }
+    s.words.emplace_back(argv[k]);
+    if (k + 1 < argc && is_value(argv[k + 1])) s.words.emplace_back(argv[++k]);
+  }
+  return own;
+}
+
+std::vector<std::string> unused_petsc_options() {
+  Session& s = session();
+  std::vector<std::string> out;
+  if (s.finished) return out;
+  if (!s.started) {
+    for (std::size_t k = 1; k < s.words.size(); ++k)
+      if (is_option(s.words[k].c_str())) out.push_back(s.words[k]);
+  } else {
+    for (const std::string& name : left(nullptr)) out.push_back("-" + name);
+  }
+  for (const auto& [key, used] : s.given)
+    if (!used) out.push_back(fmt::format("-{} ({})", key.first, key.second));
+  return out;
+}
+
+void finish_petsc() {
+  Session& s = session();
+  if (!s.started || s.finished) return;
+  s.finished = true;
+  [[maybe_unused]] const HiddenFromLeakCheck hidden;
+  PetscFinalize();
+}
+
+namespace petsc {
+
+void start() {
+  Session& s = session();
+  if (s.started) {
+    if (s.finished) throw std::logic_error("PETSc was used after finish_petsc");
+    return;
+  }
+  s.started = true;
+  // Not started by mpirun: one rank (MPI's singleton start). OpenMPI then starts no runtime daemon and
+  // probes no network transport (0.14 s instead of 0.65 s here); what the environment sets wins.
+  if (std::getenv("OMPI_COMM_WORLD_SIZE") == nullptr && std::getenv("PMIX_RANK") == nullptr) {
+    setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
+    setenv("OMPI_MCA_pml", "ob1", 0);
+  }
+  for (std::string& w : s.words) s.argv.push_back(w.data());
+  s.argv.push_back(nullptr);
+  int argc = static_cast<int>(s.words.size());
+  char** argv = s.argv.data();
+  {
+    [[maybe_unused]] const HiddenFromLeakCheck hidden;
+    if (PetscInitialize(&argc, &argv, nullptr, nullptr) != 0) throw Failure("PETSc could not be started");
+  }
+  // The program's own handling of signals and errors: PETSc's signal handler would turn a crash into
+  // its own abort (hiding the sanitizers' reports), its error handler prints a trace for what the
+  // caller reports in one line.
+  PetscPopSignalHandler();
+  PetscPushErrorHandler(record_error, nullptr);
+  std::atexit(finish_petsc);
+}
+
+bool running() {
+  const Session& s = session();
+  return s.started && !s.finished;
+}
+
+void check(PetscErrorCode code) {
+  if (code == 0) return;
+  std::string message = std::move(session().error);
+  session().error.clear();
+  throw Failure(message.empty() ? fmt::format("PETSc error {}", code) : message);
+}
+
+Options::Options(const std::vector<OptionsText>& texts, bool with_command_line, bool count_usage)
+    : count_usage_(count_usage) {
+  start();
+  check(PetscOptionsCreate(&db_));
+  try {
+    for (const OptionsText& t : texts) {
+      if (!t.origin.empty()) {
+        PetscOptions names = nullptr;
+        check(PetscOptionsCreate(&names));
+        const PetscErrorCode code = PetscOptionsInsertString(names, t.text.c_str());
+        if (code == 0)
+          for (const std::string& name : left(names)) given_.emplace_back(name, t.origin);
+        PetscOptionsDestroy(&names);
+        check(code);
+      }
+      check(PetscOptionsInsertString(db_, t.text.c_str()));
+    }
+    if (with_command_line) {
+      // Everything PETSc read at its start: the command line, PETSC_OPTIONS, petscrc files.
+      char* all = nullptr;
+      check(PetscOptionsGetAll(nullptr, &all));
+      const PetscErrorCode code = PetscOptionsInsertString(db_, all);
+      PetscFree(all);
+      check(code);
+    }
+  } catch (...) {
+    PetscOptionsDestroy(&db_);
+    throw;
+  }
+}
+
+Options::~Options() {
+  if (!running()) return;
+  if (!count_usage_) {
+    PetscOptionsDestroy(&db_);
+    return;
+  }
+  // What this solver used of the program's options counts as used there, for unused_petsc_options.
+  for (const std::string& name : left(nullptr)) {
+    PetscBool used = PETSC_FALSE;
+    PetscOptionsUsed(db_, name.c_str(), &used);
+    if (used) {
+      PetscBool found = PETSC_FALSE;
+      PetscOptionsHasName(nullptr, nullptr, ("-" + name).c_str(), &found);
+    }
+  }
+  for (const auto& [name, origin] : given_) {
+    PetscBool used = PETSC_FALSE;
+    PetscOptionsUsed(db_, name.c_str(), &used);
+    bool& record = session().given[{name, origin}];
+    record = record || used;
+  }
+  PetscOptionsDestroy(&db_);
+}
+
+Options::Scope::Scope(const Options& options) : options_(options) {
+  if (options_.depth_ == 0) check(PetscOptionsPush(options_.db_));
+  ++options_.depth_;
+}
+Options::Scope::~Scope() {
+  if (--options_.depth_ == 0) PetscOptionsPop();
+}
+
+}  // namespace petsc
+}  // namespace mfsoil::solve

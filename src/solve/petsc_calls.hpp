@@ -1,0 +1,68 @@
+// Inside src/solve/ only: PETSc's start, its errors as exceptions, and the options database of one
+// solver. The rest of the program never sees a PETSc type (solve/linear_solver.hpp, solve/petsc.hpp).
+#pragma once
+
+#include <petscksp.h>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace mfsoil::solve::petsc {
+
+// Starts PETSc (and MPI, on one rank, unless the program was started by mpirun) once per process,
+// with the command line's options (take_petsc_options); later calls do nothing.
+void start();
+// Whether PETSc is running (started and not yet finished): objects left after finish_petsc are not
+// destroyed through PETSc.
+bool running();
+
+// A PETSc call that returned an error: PETSc's own message ("Unknown PC type: gamgg ...").
+struct Failure : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+// Throws Failure for an error code.
+void check(PetscErrorCode code);
+
+// One piece of a solver's options: PETSc options text and where it comes from (for the report of
+// unused options: empty for the program's own defaults, e.g. "solver.options" for a scenario's).
+struct OptionsText {
+  std::string text;
+  std::string origin;
+};
+
+// The options database of one solver: its texts in order (a later one wins), then the options PETSc
+// read at its start (the command line's, PETSC_OPTIONS), which win over all, unless left out (to tell
+// a scenario's bad option from the command line's). PETSc reads options only from the database in force, so while a Scope
+// is alive every call that reads options (KSPSetFromOptions, the setup of PC and its inner solvers,
+// KSPSolve's monitors and views) reads this one and no other solver's. Throws Failure for a text
+// PETSc cannot read.
+class Options {
+ public:
+  // count_usage = false: what it reads does not count as used (a trial configuration).
+  explicit Options(const std::vector<OptionsText>& texts, bool with_command_line = true, bool count_usage = true);
+  ~Options();
+  Options(const Options&) = delete;
+  Options& operator=(const Options&) = delete;
+
+  // Scopes of the same database nest (a scope inside one of its own is a no-op); scopes of different
+  // databases nest as a stack.
+  class Scope {
+   public:
+    explicit Scope(const Options& options);
+    ~Scope();
+    Scope(const Scope&) = delete;
+    Scope& operator=(const Scope&) = delete;
+
+   private:
+    const Options& options_;
+  };
+
+ private:
+  PetscOptions db_ = nullptr;
+  bool count_usage_ = true;
+  mutable int depth_ = 0;  // of the scopes alive
+  std::vector<std::pair<std::string, std::string>> given_;  // (name, origin) of every text's options
+};
+
+}  // namespace mfsoil::solve::petsc
