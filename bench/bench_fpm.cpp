@@ -57,6 +57,6 @@ void BM_FpmStep(benchmark::State& state) {
   state.counters["linear_its"] = linear / n;
   state.counters["peak_rss_MiB"] = bench::peak_rss_mib();
 }
-BENCHMARK(BM_FpmStep)->ArgsProduct({{95, 44, 20}, {0, 1, 2, 3, 4}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_FpmStep)->ArgsProduct({{95, 44, 20}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace

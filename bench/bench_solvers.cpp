@@ -27,59 +27,29 @@ using namespace mfsoil;
 
 struct Combination {
   const char* name;
-  const char* options;  // PETSc options after those of the preset "gamg" and a restart of 300
-  bool exact = false;   // SPARC: the assembled exact Jacobian as the preconditioner's matrix
+  const char* preset;   // of solve::solver_presets()
+  const char* options;  // PETSc options after the preset's
+  bool near_null_space = true;  // the rigid-body motions given as the near-null space
 };
 
 // SPARC: the operator is the matrix-free exact Jacobian, the preconditioner's matrix the compact one.
 const std::vector<Combination>& sparc_combinations() {
   static const std::vector<Combination> c{
-      {"gmres+lu(P)", "-ksp_type gmres -pc_type lu -pc_factor_mat_solver_type mumps"},
-      {"gmres+gamg", "-ksp_type gmres -pc_type gamg"},
-      {"gmres+gamg(sym graph, thr 0.02)", "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true -pc_gamg_threshold 0.02"},
-      {"gmres+gamg(unsmoothed)", "-ksp_type gmres -pc_type gamg -pc_gamg_agg_nsmooths 0 -pc_gamg_sym_graph true"},
-      {"gmres+gamg(ilu smoother)",
-       "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true -mg_levels_ksp_type richardson -mg_levels_pc_type ilu"},
-      {"gmres+gamg(sor smoother)",
-       "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true -mg_levels_ksp_type richardson -mg_levels_pc_type sor"},
-      {"fgmres+ksp(gmres+gamg, 1e-3)",
-       "-ksp_type fgmres -pc_type ksp -ksp_ksp_type gmres -ksp_ksp_rtol 1e-3 -ksp_ksp_max_it 60 -ksp_pc_type gamg "
-       "-ksp_pc_gamg_sym_graph true"},
-      {"gmres+hypre(nodal, interp vectors)",
-       "-ksp_type gmres -pc_type hypre -pc_hypre_type boomeramg -pc_hypre_boomeramg_strong_threshold 0.5 "
+      {"gmres-lu: GMRES + LU(P)", "gmres-lu", ""},
+      {"gamg: GMRES + GAMG, unsmoothed aggregation", "gamg", ""},
+      {"GMRES + GAMG, smoothed aggregation", "gamg", "-pc_gamg_agg_nsmooths 1"},
+      {"GMRES + GAMG, SOR smoother", "gamg", "-mg_levels_ksp_type richardson -mg_levels_pc_type sor"},
+      {"GMRES + GAMG without the near-null space", "gamg", "", false},
+      {"BiCGStab + GAMG", "gamg", "-ksp_type bcgs"},
+      {"GMRES + ML", "gamg", "-pc_type ml -pc_ml_nullspace user"},
+      {"GMRES + BoomerAMG (nodal, interpolation vectors)", "gamg",
+       "-pc_type hypre -pc_hypre_type boomeramg -pc_hypre_boomeramg_strong_threshold 0.5 "
        "-pc_hypre_boomeramg_nodal_coarsen 1 -pc_hypre_boomeramg_vec_interp_variant 2"},
-      {"gmres+hypre", "-ksp_type gmres -pc_type hypre -pc_hypre_type boomeramg -pc_hypre_boomeramg_strong_threshold 0.5"},
-      {"gmres+ilu(0)", "-ksp_type gmres -pc_type ilu"},
-      {"gmres+ilu(1)", "-ksp_type gmres -pc_type ilu -pc_factor_levels 1"},
-      {"bcgs+gamg", "-ksp_type bcgs -pc_type gamg -pc_gamg_sym_graph true"},
-      {"gmres+ml", "-ksp_type gmres -pc_type ml -pc_ml_nullspace user"},
-      {"fgmres+fieldsplit(mult; interior gamg, boundary lu)",
+      {"GMRES + ILU(0)", "gamg", "-pc_type ilu"},
+      {"FGMRES + field split (interior GAMG, boundary LU)", "gamg",
        "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_type multiplicative -fieldsplit_i_ksp_type preonly "
        "-fieldsplit_i_pc_type gamg -fieldsplit_b_ksp_type preonly -fieldsplit_b_pc_type lu "
-       "-fieldsplit_b_pc_factor_mat_solver_type mumps"},
-      {"fgmres+fieldsplit(schur; interior gamg, boundary lu(selfp))",
-       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_type schur -pc_fieldsplit_schur_fact_type full "
-       "-pc_fieldsplit_schur_precondition selfp -fieldsplit_i_ksp_type preonly -fieldsplit_i_pc_type gamg "
-       "-fieldsplit_b_ksp_type preonly -fieldsplit_b_pc_type lu -fieldsplit_b_pc_factor_mat_solver_type mumps"},
-      {"fgmres+fieldsplit(mult; interior ilu, boundary lu)",
-       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_type multiplicative -fieldsplit_i_ksp_type preonly "
-       "-fieldsplit_i_pc_type ilu -fieldsplit_b_ksp_type preonly -fieldsplit_b_pc_type lu "
-       "-fieldsplit_b_pc_factor_mat_solver_type mumps"},
-      {"gmres+ilu(0, shifted)", "-ksp_type gmres -pc_type ilu -pc_factor_shift_type nonzero"},
-      {"gmres+ilu(0, nonzeros on the diagonal)", "-ksp_type gmres -pc_type ilu -pc_factor_nonzeros_along_diagonal 1e-8"},
-      {"gmres+hypre pilut(1e-4)", "-ksp_type gmres -pc_type hypre -pc_hypre_type pilut -pc_hypre_pilut_tol 1e-4 -pc_hypre_pilut_factorrowsize 1000"},
-      {"gmres+hypre euclid(1)", "-ksp_type gmres -pc_type hypre -pc_hypre_type euclid -pc_hypre_euclid_level 1"},
-      {"gmres+ilut petsc(1e-4)", "-ksp_type gmres -pc_type ilu -pc_factor_drop_tolerance 1e-4,0.1,1000"},
-      {"gmres+block ilu(0)", "-ksp_type gmres -mat_type baij -pc_type ilu"},
-      {"gmres+ilu(0, rcm)", "-ksp_type gmres -pc_type ilu -pc_factor_mat_ordering_type rcm"},
-      {"gmres+gamg(J)", "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true", true},
-      {"gmres+ilu(0)(J)", "-ksp_type gmres -pc_type ilu", true},
-      {"gmres+gamg(J, ilu smoother)",
-       "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true -mg_levels_ksp_type richardson -mg_levels_pc_type ilu", true},
-      {"fgmres+fieldsplit(J; mult; interior gamg, boundary lu)",
-       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_type multiplicative -fieldsplit_i_ksp_type preonly "
-       "-fieldsplit_i_pc_type gamg -fieldsplit_b_ksp_type preonly -fieldsplit_b_pc_type lu "
-       "-fieldsplit_b_pc_factor_mat_solver_type mumps", true},
+       "-fieldsplit_b_pc_factor_mat_solver_type superlu"},
   };
   return c;
 }
@@ -87,35 +57,21 @@ const std::vector<Combination>& sparc_combinations() {
 // FPM: the operator is its assembled matrix, which is also the preconditioner's.
 const std::vector<Combination>& fpm_combinations() {
   static const std::vector<Combination> c{
-      {"lu", "-ksp_type preonly -pc_type lu -pc_factor_mat_solver_type mumps"},
-      {"gmres+gamg", "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true"},
-      {"gmres+gamg(ilu smoother)",
-       "-ksp_type gmres -pc_type gamg -pc_gamg_sym_graph true -mg_levels_ksp_type richardson -mg_levels_pc_type ilu"},
-      {"gmres+hypre(nodal, interp vectors)",
-       "-ksp_type gmres -pc_type hypre -pc_hypre_type boomeramg -pc_hypre_boomeramg_strong_threshold 0.5 "
+      {"direct: LU", "direct", ""},
+      {"gamg: GMRES + GAMG, unsmoothed aggregation", "gamg", ""},
+      {"GMRES + GAMG, smoothed aggregation", "gamg", "-pc_gamg_agg_nsmooths 1"},
+      {"GMRES + BoomerAMG (nodal, interpolation vectors)", "gamg",
+       "-pc_type hypre -pc_hypre_type boomeramg -pc_hypre_boomeramg_strong_threshold 0.5 "
        "-pc_hypre_boomeramg_nodal_coarsen 1 -pc_hypre_boomeramg_vec_interp_variant 2"},
-      {"gmres+ilu(0)", "-ksp_type gmres -pc_type ilu"},
-      {"gmres+ilu(1)", "-ksp_type gmres -pc_type ilu -pc_factor_levels 1"},
-      {"fgmres+fieldsplit(schur; gamg, jacobi)",
-       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_0_fields 0,1,2 -pc_fieldsplit_1_fields 3 "
-       "-pc_fieldsplit_type schur -pc_fieldsplit_schur_fact_type full -pc_fieldsplit_schur_precondition selfp "
-       "-fieldsplit_0_ksp_type preonly -fieldsplit_0_pc_type gamg -fieldsplit_1_ksp_type preonly -fieldsplit_1_pc_type jacobi"},
-      {"fgmres+fieldsplit(multiplicative; ilu, ilu)",
-       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_0_fields 0,1,2 -pc_fieldsplit_1_fields 3 "
-       "-pc_fieldsplit_type multiplicative -fieldsplit_0_ksp_type preonly -fieldsplit_0_pc_type ilu "
-       "-fieldsplit_1_ksp_type preonly -fieldsplit_1_pc_type ilu"},
-      {"gmres+ilu(0, shifted)", "-ksp_type gmres -pc_type ilu -pc_factor_shift_type nonzero"},
-      {"gmres+ilu(0, nonzeros on the diagonal)", "-ksp_type gmres -pc_type ilu -pc_factor_nonzeros_along_diagonal 1e-8"},
-      {"gmres+hypre pilut(1e-4)", "-ksp_type gmres -pc_type hypre -pc_hypre_type pilut -pc_hypre_pilut_tol 1e-4 -pc_hypre_pilut_factorrowsize 1000"},
-      {"gmres+ilut petsc(1e-4)", "-ksp_type gmres -pc_type ilu -pc_factor_drop_tolerance 1e-4,0.1,1000"},
-      {"gmres+block ilu(0)", "-ksp_type gmres -mat_type baij -pc_type ilu"},
-      {"gmres+ilu(0, rcm)", "-ksp_type gmres -pc_type ilu -pc_factor_mat_ordering_type rcm"},
-      {"gmres+ilu(1, rcm)", "-ksp_type gmres -pc_type ilu -pc_factor_levels 1 -pc_factor_mat_ordering_type rcm"},
-      {"gmres+ilut(1e-2, 40, rcm)", "-ksp_type gmres -pc_type ilu -pc_factor_drop_tolerance 1e-2,0.1,40 -pc_factor_mat_ordering_type rcm"},
-      {"fgmres+fieldsplit(multiplicative; gamg, ilu)",
-       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_0_fields 0,1,2 -pc_fieldsplit_1_fields 3 "
-       "-pc_fieldsplit_type multiplicative -fieldsplit_0_ksp_type preonly -fieldsplit_0_pc_type gamg "
-       "-fieldsplit_1_ksp_type preonly -fieldsplit_1_pc_type ilu"},
+      {"GMRES + ILU(0)", "gamg", "-pc_type ilu"},
+      {"GMRES + ILU(0), shifted pivots", "gamg", "-pc_type ilu -pc_factor_shift_type nonzero"},
+      {"FGMRES + field split (Schur: v GAMG, p Jacobi)", "gamg",
+       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_type schur -pc_fieldsplit_schur_fact_type full "
+       "-pc_fieldsplit_schur_precondition selfp -fieldsplit_v_ksp_type preonly -fieldsplit_v_pc_type gamg "
+       "-fieldsplit_p_ksp_type preonly -fieldsplit_p_pc_type jacobi"},
+      {"FGMRES + field split (multiplicative: v GAMG, p ILU)", "gamg",
+       "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_type multiplicative -fieldsplit_v_ksp_type preonly "
+       "-fieldsplit_v_pc_type gamg -fieldsplit_p_ksp_type preonly -fieldsplit_p_pc_type ilu"},
   };
   return c;
 }
@@ -166,7 +122,6 @@ struct Study {
   sparc::StepSystem sparc;
   solve::SparseMatrix q;    // the rotation into the condition directions
   solve::SparseMatrix a;    // FPM: A Q, the operator; SPARC: P Q, the preconditioner's matrix
-  solve::SparseMatrix exact;  // SPARC: J Q assembled, on first use
   solve::LinearOperator op;  // the operator
   Eigen::VectorXd b;
   Eigen::MatrixXd modes;
@@ -174,17 +129,10 @@ struct Study {
   double unit = 0.0;       // one product with the compact matrix P, s
   double op_product = 0.0;  // one product with the operator, s
 
-  Eigen::VectorXd v;  // the velocity of the first Newton iterate (SPARC)
-  const solve::SparseMatrix& exact_jacobian() {
-    if (exact.rows() == 0)
-      exact = sparc::step_system(*material, sparc::SparcSettings{}, cloud, ops, bc, 0.1, v).jacobian * q;
-    return exact;
-  }
-
   Study(Scheme scheme, double spacing, double jitter) : cloud(bench::sample(spacing, jitter)), bc(bench::conditions()) {
     ops = bench::discretise(cloud).ops;
     std::vector<scenario::PointConditions> conditions;
-    v.resize(3 * static_cast<Eigen::Index>(cloud.size()));
+    Eigen::VectorXd v(3 * static_cast<Eigen::Index>(cloud.size()));
     for (std::size_t i = 0; i < cloud.size(); ++i) {
       conditions.push_back(scenario::point_conditions(cloud, i, bc));
       v.segment<3>(3 * static_cast<Eigen::Index>(i)) = scenario::with_prescribed_velocity(cloud.velocity[i], conditions.back());
@@ -233,23 +181,24 @@ Study& study(Scheme scheme, long spacing, long jitter) {
 
 // range(0): spacing in 0.1 mm (95, 44, 20: 1 140, 9 984, 104 244 points); range(1): jitter in % of the
 // spacing; range(2): the combination. Relative residual target 1e-8 (Newton's first system asks about
-// that), at most 1000 iterations.
+// that), checked with the true residual.
 void run(benchmark::State& state, Scheme scheme) {
   const auto& combinations = scheme == Scheme::sparc ? sparc_combinations() : fpm_combinations();
   const Combination& c = combinations.at(static_cast<std::size_t>(state.range(2)));
   Study& s = study(scheme, state.range(0), state.range(1));
   solve::SolverSettings settings;
-  settings.preset = "gamg";
-  settings.options = std::string("-ksp_gmres_restart 300 -ksp_max_it 600 ") + c.options;
+  settings.preset = c.preset;
+  // At most 600 iterations: where a combination converges it needs far fewer.
+  settings.options = std::string("-ksp_max_it 600 ") + c.options;
   settings.tolerance = 1e-12;
   double setup = 0, solve_time = 0, true_residual = 0;
   solve::SolveReport report;
   for (auto _ : state) {
     solve::LinearSolver solver(scheme == Scheme::sparc ? solve::System::velocity : solve::System::velocity_pressure,
                                settings);
-    solver.set_near_null_space(s.modes);
+    if (c.near_null_space) solver.set_near_null_space(s.modes);
     solver.set_fields(s.fields);
-    if (scheme == Scheme::sparc) solver.set_operator(s.op, c.exact ? s.exact_jacobian() : s.a);
+    if (scheme == Scheme::sparc) solver.set_operator(s.op, s.a);
     else solver.set_matrix(s.a);
     solver.set_tolerance(1e-8);
     solver.set_max_iterations(1000);

@@ -63,6 +63,6 @@ void BM_SparcStep(benchmark::State& state) {
   state.counters["linear_its"] = linear / n;
   state.counters["peak_rss_MiB"] = bench::peak_rss_mib();
 }
-BENCHMARK(BM_SparcStep)->ArgsProduct({{95, 44, 20}, {0, 1, 2, 3, 4}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_SparcStep)->ArgsProduct({{95, 44, 20}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace

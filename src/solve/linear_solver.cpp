@@ -98,7 +98,8 @@ MatNullSpace near_null_space(const Eigen::MatrixXd& modes) {
   const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(modes);
   const Eigen::Index rank = qr.rank();
   if (rank == 0) return nullptr;
-  const Eigen::MatrixXd q = Eigen::MatrixXd(qr.householderQ()).leftCols(rank);
+  // The thin Q only (the full one is n x n).
+  const Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(modes.rows(), rank);
   std::vector<Vec> vecs(static_cast<std::size_t>(rank));
   for (Eigen::Index k = 0; k < rank; ++k) {
     Vec& v = vecs[static_cast<std::size_t>(k)];
@@ -145,6 +146,7 @@ struct Engine {
   // of connection and incomplete factors assume a positive diagonal; the solution and the residual's
   // norm do not change. Empty: S = I (no preconditioner's matrix yet).
   Eigen::VectorXd sign;
+  Vec sign_vec = nullptr;  // S as a PETSc vector, for the shell's rows
   Eigen::MatrixXd modes;
   std::vector<Field> fields;
   std::exception_ptr failure;  // thrown by a callback from inside PETSc, rethrown once PETSc has returned
@@ -177,22 +179,13 @@ struct Engine {
     has_pmat = false;
   }
 
-  Vec sign_vec = nullptr;  // S as a PETSc vector, for the shell's rows
-  Vec signs() {
-    if (sign_vec == nullptr) {
-      check(VecDuplicate(rhs, &sign_vec));
-      copy_in(sign, sign_vec);
-    }
-    return sign_vec;
-  }
   Eigen::VectorXd turned(const Eigen::VectorXd& y) const { return sign.size() > 0 ? Eigen::VectorXd(sign.cwiseProduct(y)) : y; }
 
   static PetscErrorCode multiply(Mat m, Vec x, Vec y) {
     Engine* self = nullptr;
     MatShellGetContext(m, &self);
     const PetscErrorCode code = self->call(self->action, x, y);
-    if (code == 0 && self->sign.size() > 0) check(VecPointwiseMult(y, y, self->signs()));
-    return code;
+    return code != 0 || self->sign_vec == nullptr ? code : VecPointwiseMult(y, y, self->sign_vec);
   }
   static PetscErrorCode apply(PC pc, Vec x, Vec y) {
     Engine* self = nullptr;
@@ -261,10 +254,10 @@ struct Engine {
     options_max_iterations = its != max_iterations ? its : 0;
   }
 
-  // The named sets of unknowns of a field split, if the preconditioner is one: those given, or for
-  // velocity and pressure the velocity ("v") and the pressure ("p") of every point; each with the
-  // near-null space restricted to it. Without sets PETSc splits by the block's unknowns.
-  void define_fields(const Options::Scope&) {
+  // The named sets of unknowns of a field split, if the preconditioner is one (in the options' scope):
+  // those given, or for velocity and pressure the velocity ("v") and the pressure ("p") of every point;
+  // each with the near-null space restricted to it. Without sets PETSc splits by the block's unknowns.
+  void define_fields() {
     PC pc = nullptr;
     check(KSPGetPC(ksp, &pc));
     PetscBool split = PETSC_FALSE;
@@ -303,7 +296,8 @@ struct Engine {
       make_ksp();
       apply_tolerances();
       sign = p->diagonal().unaryExpr([](double d) { return d < 0.0 ? -1.0 : 1.0; });
-      VecDestroy(&sign_vec);
+      if (sign_vec == nullptr) check(VecDuplicate(rhs, &sign_vec));
+      copy_in(sign, sign_vec);
       pmat = to_petsc(sign.asDiagonal() * *p, block);
       MatNullSpace space = near_null_space(modes);
       if (space != nullptr) {
@@ -314,7 +308,7 @@ struct Engine {
     const PetscErrorCode code = KSPSetOperators(ksp, op != nullptr ? op : pmat, pmat);
     if (p != nullptr) MatDestroy(&pmat);  // the KSP keeps its own reference
     check(code);
-    if (p != nullptr) define_fields(scope);
+    if (p != nullptr) define_fields();
     has_pmat = true;
   }
 
@@ -390,7 +384,6 @@ void LinearSolver::set_matrix(const SparseMatrix& a) {
   impl_->prepare(a.rows());
   impl_->set_operators(nullptr, &a);
 }
-
 
 void LinearSolver::set_operator(LinearOperator a, const SparseMatrix& p) {
   impl_->prepare(p.rows());
