@@ -32,6 +32,11 @@ struct Combination {
   bool near_null_space = true;  // the rigid-body motions given as the near-null space
 };
 
+// hypre's BoomerAMG with nodal coarsening and the near-null space as interpolation vectors.
+constexpr const char* kBoomerAmg =
+    "-pc_type hypre -pc_hypre_type boomeramg -pc_hypre_boomeramg_strong_threshold 0.5 "
+    "-pc_hypre_boomeramg_nodal_coarsen 1 -pc_hypre_boomeramg_vec_interp_variant 2";
+
 // SPARC: the operator is the matrix-free exact Jacobian, the preconditioner's matrix the compact one.
 const std::vector<Combination>& sparc_combinations() {
   static const std::vector<Combination> c{
@@ -42,9 +47,7 @@ const std::vector<Combination>& sparc_combinations() {
       {"GMRES + GAMG without the near-null space", "gamg", "", false},
       {"BiCGStab + GAMG", "gamg", "-ksp_type bcgs"},
       {"GMRES + ML", "gamg", "-pc_type ml -pc_ml_nullspace user"},
-      {"GMRES + BoomerAMG (nodal, interpolation vectors)", "gamg",
-       "-pc_type hypre -pc_hypre_type boomeramg -pc_hypre_boomeramg_strong_threshold 0.5 "
-       "-pc_hypre_boomeramg_nodal_coarsen 1 -pc_hypre_boomeramg_vec_interp_variant 2"},
+      {"GMRES + BoomerAMG (nodal, interpolation vectors)", "gamg", kBoomerAmg},
       {"GMRES + ILU(0)", "gamg", "-pc_type ilu"},
       {"FGMRES + field split (interior GAMG, boundary LU)", "gamg",
        "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_type multiplicative -fieldsplit_i_ksp_type preonly "
@@ -60,9 +63,7 @@ const std::vector<Combination>& fpm_combinations() {
       {"direct: LU", "direct", ""},
       {"gamg: GMRES + GAMG, unsmoothed aggregation", "gamg", ""},
       {"GMRES + GAMG, smoothed aggregation", "gamg", "-pc_gamg_agg_nsmooths 1"},
-      {"GMRES + BoomerAMG (nodal, interpolation vectors)", "gamg",
-       "-pc_type hypre -pc_hypre_type boomeramg -pc_hypre_boomeramg_strong_threshold 0.5 "
-       "-pc_hypre_boomeramg_nodal_coarsen 1 -pc_hypre_boomeramg_vec_interp_variant 2"},
+      {"GMRES + BoomerAMG (nodal, interpolation vectors)", "gamg", kBoomerAmg},
       {"GMRES + ILU(0)", "gamg", "-pc_type ilu"},
       {"GMRES + ILU(0), shifted pivots", "gamg", "-pc_type ilu -pc_factor_shift_type nonzero"},
       {"FGMRES + field split (Schur: v GAMG, p Jacobi)", "gamg",

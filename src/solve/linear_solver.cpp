@@ -48,10 +48,12 @@ std::string preset_options(System system, std::string_view preset, std::size_t p
 
 // The texts of a solver's options database: the preset's (or the Newton solves' defaults), then the
 // scenario's.
-std::vector<OptionsText> option_texts(System system, Role role, const SolverSettings& settings, std::size_t points) {
+// fallen_back: "auto" has fallen back from "gamg" to "gmres-lu" (LinearSolver::solve).
+std::vector<OptionsText> option_texts(System system, Role role, const SolverSettings& settings, std::size_t points,
+                                      bool fallen_back) {
   std::vector<OptionsText> texts;
   if (role == Role::newton) texts.push_back({"-newton_ksp_type gmres -newton_ksp_gmres_restart 200", ""});
-  else texts.push_back({preset_options(system, settings.preset, points), ""});
+  else texts.push_back({preset_options(system, fallen_back ? "gmres-lu" : settings.preset, points), ""});
   if (!settings.options.empty()) texts.push_back({settings.options, "solver.options"});
   return texts;
 }
@@ -154,6 +156,7 @@ struct Engine {
   // system's own, with or without the command line's, and what it reads not counted as used.
   bool trial = false, with_command_line = true;
   std::size_t resolution = 0;
+  bool fallen_back = false;  // "auto" beyond the direct solve: from "gamg" to "gmres-lu" for good
 
   Engine(System s, SolverSettings set, Role r)
       : system(s), settings(std::move(set)), role(r), block(unknowns_per_point(s)), tolerance(settings.tolerance) {}
@@ -217,7 +220,7 @@ struct Engine {
     if (ksp != nullptr && n == rows) return;
     release();
     const std::size_t points = resolution > 0 ? resolution : static_cast<std::size_t>(n / block);
-    options = std::make_unique<Options>(option_texts(system, role, settings, points), with_command_line, !trial);
+    options = std::make_unique<Options>(option_texts(system, role, settings, points, fallen_back), with_command_line, !trial);
     const Options::Scope scope(*options);
     rows = n;
     const auto size = static_cast<PetscInt>(n);
@@ -331,6 +334,29 @@ struct Engine {
     return text;
   }
 
+  // "auto" on a large cloud whose iterative solve failed (a distorted cloud, where the multigrid of the
+  // compact matrix does not converge) falls back to the LU of the same preconditioner's matrix, once
+  // and for the rest of the run; the explicit presets do as they are told.
+  bool can_fall_back() const { return role == Role::system && settings.preset == "auto" && !fallen_back; }
+  void fall_back() {
+    Mat op = nullptr, pmat = nullptr;
+    check(KSPGetOperators(ksp, &op, &pmat));
+    check(PetscObjectReference(reinterpret_cast<PetscObject>(op)));
+    check(PetscObjectReference(reinterpret_cast<PetscObject>(pmat)));
+    fallen_back = true;
+    KSPDestroy(&ksp);
+    const std::size_t points = static_cast<std::size_t>(rows / block);
+    options = std::make_unique<Options>(option_texts(system, role, settings, points, fallen_back), with_command_line, !trial);
+    const Options::Scope scope(*options);
+    make_ksp();
+    apply_tolerances();
+    const PetscErrorCode code = KSPSetOperators(ksp, op, pmat);
+    MatDestroy(&op);
+    MatDestroy(&pmat);
+    check(code);
+    define_fields();
+  }
+
   SolveReport setup() {
     SolveReport report;
     if (!has_pmat) throw std::logic_error("LinearSolver::setup before an operator was set");
@@ -421,6 +447,19 @@ void LinearSolver::set_max_iterations(int iterations) {
 SolveReport LinearSolver::setup() { return impl_->setup(); }
 
 SolveReport LinearSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+  const Eigen::VectorXd guess = x;
+  SolveReport report = solve_once(b, x);
+  if (report.ok || direct(static_cast<std::size_t>(impl_->rows / impl_->block)) || !impl_->can_fall_back()) return report;
+  impl_->fall_back();
+  x = guess;
+  SolveReport again = solve_once(b, x);
+  again.fallback = report.message;
+  again.setup_seconds += report.setup_seconds;
+  again.iterations += report.iterations;
+  return again;
+}
+
+SolveReport LinearSolver::solve_once(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
   Impl& s = *impl_;
   SolveReport report = s.setup();
   if (!report.ok) return report;

@@ -30,11 +30,14 @@ struct SolveReport {
   std::string reason;              // PETSc's converged reason, e.g. "CONVERGED_RTOL", "DIVERGED_ITS"
   std::string message;             // why it failed, naming the solver and the reason, for the caller's error
   double setup_seconds = 0.0;      // of the preconditioner (or factorisation), included in the solve's time
+  // "auto" fell back from its iterative solve to "gmres-lu" in this solve: why the first one failed.
+  std::string fallback;
 };
 
 // The scenario's [solver] table (docs/scenarios.md).
 struct SolverSettings {
-  // One of solver_presets(): "auto" a direct solve up to kDirectPoints points and "gamg" beyond;
+  // One of solver_presets(): "auto" a direct solve up to kDirectPoints points and "gamg" beyond (falling
+  // back to "gmres-lu" where it does not converge);
   // "direct" a sparse LU (SuperLU) of the assembled matrix; "gamg" GMRES preconditioned by PETSc's
   // algebraic multigrid on the preconditioner's matrix, with the rigid-body motions as its near-null
   // space; "gmres-lu" GMRES preconditioned by the LU of the preconditioner's matrix, for distorted clouds
@@ -49,10 +52,10 @@ struct SolverSettings {
 };
 const std::vector<std::string>& solver_presets();
 
-// "auto" solves directly up to this many points: the direct solve of the tests' and examples' clouds
-// (100-600 points) is the most robust and there as fast as GAMG; beyond, its fill-in grows as N^2 in 3D
-// and GAMG is 4 times faster at 1e3 points (docs/benchmarks.md).
-constexpr std::size_t kDirectPoints = 1000;
+// "auto" solves directly up to this many points: the direct solve is the most robust, and on the tests'
+// and examples' clouds (100-300 points) the fastest; beyond, its fill-in grows as N^2 in 3D and GAMG is
+// 2.6 times faster at 576 points, 12 times at 1 140 (docs/benchmarks.md).
+constexpr std::size_t kDirectPoints = 500;
 
 // The kind of system, which fixes the block (unknowns per point) and the presets' preconditioners:
 // velocity (SPARC: 3 per point, the rigid-body motions its near-null space), or velocity and pressure
@@ -123,7 +126,8 @@ class LinearSolver {
   // Sets up the preconditioner (or factorisation) of the current operator now, if not yet done.
   SolveReport setup();
   // Solves A x = b; x is the initial guess. Never throws on a system that does not converge, nor on a
-  // failed factorisation: the report says so, with PETSc's reason, and the caller decides.
+  // failed factorisation: the report says so, with PETSc's reason, and the caller decides. "auto" whose
+  // iterative solve fails solves again with "gmres-lu" and keeps it from then on (SolveReport::fallback).
   SolveReport solve(const Eigen::VectorXd& b, Eigen::VectorXd& x);
   // z = M^{-1} y with the preconditioner of the current operator (set up if needed).
   void apply_preconditioner(const Eigen::VectorXd& y, Eigen::VectorXd& z);
@@ -132,6 +136,7 @@ class LinearSolver {
   Eigen::Index size() const;
 
  private:
+  SolveReport solve_once(const Eigen::VectorXd& b, Eigen::VectorXd& x);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -151,6 +151,39 @@ TEST(LinearSolver, GamgWithTheRigidBodyNearNullSpace) {
   EXPECT_LT(3 * with.iterations, 2 * without.iterations);
 }
 
+// On a distorted cloud beyond the direct solve, "gamg" does not converge (the membrane rows' one-sided
+// stencils lose their own coefficient); "auto" then falls back to the LU of the compact matrix, which
+// does, and keeps it.
+TEST(LinearSolver, AutoFallsBackWhereGamgDoesNotConverge) {
+  SparcSystem p = sparc_system(test_support::general_state(0.0125, scenario::Plates::smooth), 0.5);
+  ASSERT_GT(p.s.cloud.size(), solve::kDirectPoints);
+  const solve::SparseMatrix& q = p.sys.rotation;
+  p.jq = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) { p.sys.action(q * u, y); };
+  auto solve_with = [&](const char* preset, solve::LinearSolver& solver) {
+    solver.set_near_null_space(p.modes);
+    solver.set_operator(p.jq, p.sys.compact * q);
+    solver.set_tolerance(1e-8);
+    solver.set_max_iterations(1500);
+    Eigen::VectorXd u;
+    const solve::SolveReport report = solver.solve(p.b, u);
+    Eigen::VectorXd ju;
+    p.jq(u, ju);
+    std::printf("%zu points, %s: %s after %d iterations, residual %.2e; %s\n", p.s.cloud.size(), preset,
+                report.reason.c_str(), report.iterations, (ju - p.b).norm() / p.b.norm(), report.fallback.c_str());
+    if (report.ok) {
+      EXPECT_LE((ju - p.b).norm(), 1.01e-8 * p.b.norm());
+    }
+    return report;
+  };
+  solve::LinearSolver gamg(solve::System::velocity, settings("gamg"));
+  EXPECT_FALSE(solve_with("gamg", gamg).ok);
+  solve::LinearSolver automatic(solve::System::velocity, settings("auto"));
+  const solve::SolveReport report = solve_with("auto", automatic);
+  ASSERT_TRUE(report.ok) << report.message;
+  EXPECT_NE(report.fallback.find("gmres + gamg"), std::string::npos) << report.fallback;
+  EXPECT_EQ(automatic.describe(p.s.cloud.size()), "gmres + lu (superlu)");
+}
+
 // Flexible GMRES accepts a preconditioner that changes from one application to the next (here: a
 // number of Jacobi sweeps that grows); plain GMRES then converges to a wrong residual, or not at all.
 TEST(LinearSolver, FlexibleKrylovAcceptsAPreconditionerThatChanges) {
