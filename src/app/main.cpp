@@ -8,10 +8,12 @@
 #include <cstdlib>
 #include <exception>
 #include <new>
-#include <string>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "app/commands.hpp"
+#include "solve/petsc.hpp"
 
 namespace {
 
@@ -41,14 +43,32 @@ extern "C" void* malloc(std::size_t size) {
 }
 #endif
 
-int main(int argc, char** argv) {
-  std::set_new_handler(out_of_memory);
+namespace {
+
+// PETSc's options that nothing used (a misspelt -ksp_monitor, an option of a solver the run did not
+// take), one line, as any PETSc program reports them (not after bad input: its error is the one line);
+// then PETSc ends.
+void finish_petsc(bool report) {
+  const std::vector<std::string> unused = mfsoil::solve::unused_petsc_options();
+  if (report && !unused.empty()) {
+    std::string names;
+    for (const std::string& u : unused) names += (names.empty() ? "" : ", ") + u;
+    fmt::print(stderr, "mfsoil: warning: PETSc option{} not used: {}\n", unused.size() > 1 ? "s" : "", names);
+  }
+  mfsoil::solve::finish_petsc();
+}
+
+int run(int argc, char** argv) {
   CLI::App app{"mfsoil: meshfree soil mechanics (element tests, WMLS, FPM and SPARC)"};
   app.require_subcommand(1);
   mfsoil::app::add_element_command(app);
   mfsoil::app::add_wmls_demo_command(app);
   mfsoil::app::add_run_command(app);
   mfsoil::app::add_compare_command(app);
+  // PETSc's options (-ksp_monitor, -log_view, ...) are PETSc's, as in any PETSc program; the rest is ours.
+  std::vector<char*> own = mfsoil::solve::take_petsc_options(argc, argv);
+  argc = static_cast<int>(own.size());
+  argv = own.data();
   try {
     // CLI11 would take an unknown command for a missing one ("A subcommand is required").
     if (argc == 1 || argv[1][0] != '-') {
@@ -85,4 +105,13 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::set_new_handler(out_of_memory);
+  const int status = run(argc, argv);
+  finish_petsc(status != 2);
+  return status;
 }

@@ -327,24 +327,18 @@ class Step {
 
 };
 
-// The inner tolerance of the preconditioner: SparcSettings::amg_inner_tolerance for "gmres-amg", none
-// (one application) for the other kinds.
-double inner_tolerance(const SparcSettings& settings) {
-  return settings.linear_solver == "gmres-amg" ? settings.amg_inner_tolerance : 0.0;
-}
-
 }  // namespace
 
 StepSystem step_system(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
                        const scenario::Discretisation& operators, const scenario::BoundaryConditions& bc, double dt,
-                       const Eigen::VectorXd& velocity) {
+                       const Eigen::VectorXd& velocity, bool exact_jacobian) {
   const auto step = std::make_shared<const Step>(material, settings, cloud, operators, bc, dt);
   const auto it = std::make_shared<Iterate>();
   Eigen::VectorXd unknowns = Eigen::VectorXd::Zero(step->unknowns());  // velocities, then reactions 0
   unknowns.head(std::min(unknowns.size(), velocity.size())) = velocity.head(std::min(unknowns.size(), velocity.size()));
-  step->evaluate(unknowns, Derivatives::full, *it);
+  step->evaluate(unknowns, exact_jacobian ? Derivatives::full : Derivatives::gradient, *it);
   StepSystem system;
-  system.jacobian = step->jacobian(*it, false, false);
+  if (exact_jacobian) system.jacobian = step->jacobian(*it, false, false);
   system.compact = step->jacobian(*it, true, false);
   system.rotation = step->rotation();
   system.residual = it->residual.head(3 * static_cast<Eigen::Index>(cloud.size()));
@@ -354,12 +348,8 @@ StepSystem step_system(const Material& material, const SparcSettings& settings, 
 
 Sparc::Sparc(const Material& material, SparcSettings settings)
     : material_(material), settings_(std::move(settings)),
-      solver_(solve::make_linear_solver(settings_.linear_solver, settings_.linear_tolerance, 3000,
-                                          {.unknowns_per_point = 3, .ilu_drop = settings_.ilu_drop,
-                                           .ilu_row_entries = settings_.ilu_row_entries,
-                                           .inner_tolerance = inner_tolerance(settings_)})) {
-  if (!(settings_.amg_inner_tolerance >= 0.0 && settings_.amg_inner_tolerance < 1.0))
-    throw std::invalid_argument("SPARC: amg_inner_tolerance must lie in [0, 1)");
+      solver_(std::make_unique<solve::LinearSolver>(solve::System::velocity, settings_.solver)),
+      centred_(std::make_unique<solve::LinearSolver>(solve::System::velocity, settings_.solver, solve::Role::newton)) {
   if (!(settings_.tolerance > 0.0)) throw std::invalid_argument("SPARC: tolerance must be positive");
   if (settings_.max_iterations < 1) throw std::invalid_argument("SPARC: max_iterations must be at least 1");
   if (settings_.max_halvings < 0) throw std::invalid_argument("SPARC: max_halvings must be >= 0");
@@ -377,21 +367,17 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
 
   Step step(material_, settings_, cloud, operators, bc, dt);
   const double target = settings_.tolerance * step.stress_scale();
-  // A matrix-free solver gets the exact Jacobian as an operator and the compact matrix for its
-  // preconditioner, in the unknowns of the condition directions (Step::rotation); the others the
-  // assembled Jacobian.
-  const bool matrix_free = solver_->matrix_free();
-  const bool iterative = solver_->name() != "lu";
+  // A direct solve (small clouds) gets the assembled exact Jacobian; an iterative one the exact Jacobian
+  // as an operator and the compact matrix as the preconditioner's, in the unknowns of the condition
+  // directions (Step::rotation), with the rigid-body motions as its near-null space.
+  const bool matrix_free = !solver_->direct(cloud.size());
   const Derivatives derivatives = matrix_free ? Derivatives::gradient : Derivatives::full;
   const solve::SparseMatrix q = matrix_free ? step.rotation() : solve::SparseMatrix();
   if (matrix_free) solver_->set_near_null_space(step.rigid_body_modes());
   const Eigen::MatrixXd centring = matrix_free ? step.centring().in_directions(step.conditions(), 3) : Eigen::MatrixXd();
-  // With inner iterations the outer GMRES is flexible and absorbs a preconditioner a Newton iterate
-  // old: BoomerAMG is set up once per step from the first iterate's compact matrix (its setup was two
-  // thirds of the step; the iterations did not change: 15 and 16 at 1 140 and 9 984 points).
-  const bool reuse_preconditioner = inner_tolerance(settings_) > 0.0;
-  solve::SparseMatrix pre;  // the preconditioner's matrix: the compact one (times Q for the matrix-free kinds)
-  Eigen::VectorXd v = step.initial_guess();
+  const Eigen::Index nv = 3 * static_cast<Eigen::Index>(cloud.size());
+  Eigen::VectorXd v = step.initial_guess(), x(nv), projected(nv);
+  Eigen::MatrixXd border_columns, schur_solve;  // M^{-1} B and S^{-1} (m <= 6) of the centred preconditioner
   Iterate it, trial;
   auto start = clock::now();
   step.evaluate(v, derivatives, it);
@@ -408,39 +394,74 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
     start = clock::now();
     Eigen::VectorXd dv = Eigen::VectorXd::Zero(v.size());
     solve::SolveReport solved;
-    // Inexact Newton: the linear residual need only fall to a tenth of the target, since the next
-    // iterate's residual is then that of the linear model up to O(|dv|^2); the last Newton step of a
-    // tight solve otherwise spends most of the iterations (1e-8 asked where 1e-4 sufficed).
-    // The 2-norm bounds the largest row, which the target is stated for.
-    if (iterative) {
-      const double forcing = 0.1 * target / it.residual.norm();
-      solver_->set_tolerance(std::max(settings_.linear_tolerance, std::min(forcing, 0.1)));
-    }
     if (matrix_free) {
-      const bool reuse = reuse_preconditioner && report.iterations > 1;
-      if (!reuse) pre = step.jacobian(it, true, false) * q;
-      t_jacobian += seconds_since(start);
-      start = clock::now();
       // The centring (scenario::Centring) by projection: with B its orthonormal modes in u (the
-      // constraint's rows and the reactions' columns), J Q du + B dlambda = -r, B^T du = 0 is solved as
-      // (I - B B^T) J Q (I - B B^T) du = -(I - B B^T) r, then dlambda = -B^T (r + J Q du).
-      const Eigen::Index nv = 3 * static_cast<Eigen::Index>(cloud.size());
+      // constraint's rows and the reactions' columns) and P = I - B B^T, J Q du + B dlambda = -r,
+      // B^T du = 0 is solved as (P J Q P + B B^T) du = -P r, then dlambda = -B^T (r + J Q du): the
+      // operator's range is P's for the first term and B's for the second, so B^T du = 0. Its
+      // preconditioner solves the compact matrix's centred system [M B; B^T 0] for the first and is
+      // B B^T for the second: z = w - M^{-1} B S^{-1} B^T w, w = M^{-1} P y, S = B^T M^{-1} B. M alone is
+      // near singular in the free rigid motions that the operator no longer has (GMRES with M^{-1} broke
+      // down after 600 iterations at 2.7e-5 on 273 points).
       const auto project = [&](Eigen::VectorXd& y) {
         if (centring.cols() > 0) y.noalias() -= centring * (centring.transpose() * y);
       };
-      Eigen::VectorXd x(nv), projected(nv);
       const solve::LinearOperator jq = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) {
         projected = u;
         project(projected);
         x.noalias() = q * projected;
         step.apply_jacobian(it, x, y);
-        project(y);
+        if (centring.cols() > 0) {
+          project(y);
+          y.noalias() += centring * (centring.transpose() * u);
+        }
       };
+      // Inexact Newton: the linear residual need only fall to a tenth of the target, since the next
+      // iterate's residual is then that of the linear model up to O(|dv|^2); the last Newton step of a
+      // tight solve otherwise spends most of the iterations (1e-8 asked where 1e-4 sufficed).
+      // The 2-norm bounds the largest row, which the target is stated for.
+      // The preconditioner is set up once per step, from the first iterate's compact matrix: the
+      // Krylov method absorbs a preconditioner a Newton iterate old (the iterations did not change),
+      // and the setup is a large part of the step.
+      const double forcing = std::min(0.1 * target / it.residual.norm(), 0.1);
       Eigen::VectorXd rhs = -it.residual.head(nv);
       project(rhs);
       Eigen::VectorXd u = Eigen::VectorXd::Zero(nv);
-      solved = solver_->solve_operator(jq, rhs, u, pre, reuse);
-      report.seconds["preconditioner setup"] += solved.setup_seconds;
+      if (centring.cols() == 0) {
+        solver_->set_tolerance(forcing);
+        if (report.iterations == 1) solver_->set_operator(jq, step.jacobian(it, true, false) * q);
+        else solver_->set_operator(jq);
+        t_jacobian += seconds_since(start);
+        start = clock::now();
+        solved = solver_->solve(rhs, u);
+      } else {
+        if (report.iterations == 1) {
+          solver_->set_matrix(step.jacobian(it, true, false) * q);
+          const solve::SolveReport set = solver_->setup();
+          report.seconds["preconditioner setup"] += set.setup_seconds;
+          if (!set.ok) throw scenario::StepFailure(-1, "SPARC: " + set.message);
+          border_columns.resize(nv, centring.cols());
+          for (Eigen::Index k = 0; k < centring.cols(); ++k) {
+            Eigen::VectorXd column;
+            solver_->apply_preconditioner(centring.col(k), column);
+            border_columns.col(k) = column;
+          }
+          schur_solve = (centring.transpose() * border_columns).inverse();
+        }
+        const solve::LinearOperator precondition = [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) {
+          Eigen::VectorXd py = y;
+          project(py);
+          solver_->apply_preconditioner(py, z);
+          z.noalias() -= border_columns * (schur_solve * (centring.transpose() * z));
+          z.noalias() += centring * (centring.transpose() * y);
+        };
+        centred_->set_tolerance(forcing);
+        centred_->set_max_iterations(3000);
+        centred_->set_operator(jq, precondition, nv);
+        t_jacobian += seconds_since(start);
+        start = clock::now();
+        solved = centred_->solve(rhs, u);
+      }
       project(u);
       dv.head(nv).noalias() = q * u;
       if (centring.cols() > 0) {
@@ -449,16 +470,16 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
         dv.tail(centring.cols()) = -centring.transpose() * (it.residual.head(nv) + ju) / step.kinematic_scale();
       }
     } else {
-      const solve::SparseMatrix jac = step.jacobian(it);
-      if (iterative) pre = step.jacobian(it, true);
+      solver_->set_matrix(step.jacobian(it));
       t_jacobian += seconds_since(start);
       start = clock::now();
-      solved = solver_->solve(jac, -it.residual, dv, iterative ? &pre : nullptr);
+      solved = solver_->solve(-it.residual, dv);
     }
+    report.seconds["preconditioner setup"] += solved.setup_seconds;
     t_solve += seconds_since(start);
     report.linear_iterations += solved.iterations;
-    report.inner_iterations += solved.inner_iterations;
-    if (!solved.ok) throw scenario::StepFailure(-1, "SPARC: " + solved.message);
+    if (!solved.ok)
+      throw scenario::StepFailure(-1, fmt::format("SPARC: Newton iteration {}: {}", report.iterations, solved.message));
     // Backtracking on the residual norm (the Jacobian of the rate-independent law jumps where a point's
     // stretching changes direction, so a full step can overshoot).
     start = clock::now();
