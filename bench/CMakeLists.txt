@@ -1,7 +1,13 @@
 # One Google Benchmark executable per bench_<module>.cpp; docs/benchmarks.md records their figures.
+# bench_material calls the test UMATs (tests/umat), built here too when the tests are not.
+if(NOT TARGET test_umats)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tests/umat ${CMAKE_BINARY_DIR}/tests/umat)
+endif()
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 foreach(src ${bench_sources})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE mfsoil_all benchmark::benchmark benchmark::benchmark_main mfsoil_warnings)
 endforeach()
+target_compile_definitions(bench_material PRIVATE MFSOIL_UMAT_DIR="${MFSOIL_UMAT_DIR}")
+add_dependencies(bench_material test_umats)

@@ -1,3 +1,6 @@
+# The UMATs of the material, element and command-line tests (umat/CMakeLists.txt), found by those tests
+# in MFSOIL_UMAT_DIR.
+add_subdirectory(umat)
 add_subdirectory(tensor)
 add_subdirectory(material)
 add_subdirectory(element)
@@ -9,3 +12,9 @@ add_subdirectory(scenario)
 add_subdirectory(sparc)
 add_subdirectory(fpm)
 add_subdirectory(app)
+foreach(t test_material test_element test_app)
+  if(TARGET ${t})
+    target_compile_definitions(${t} PRIVATE MFSOIL_UMAT_DIR="${MFSOIL_UMAT_DIR}")
+    add_dependencies(${t} test_umats)
+  endif()
+endforeach()

@@ -24,5 +24,6 @@ void add_element_command(CLI::App& app);
 void add_wmls_demo_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
+void add_materials_command(CLI::App& app);
 
 }  // namespace mfsoil::app

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   mfsoil::app::add_wmls_demo_command(app);
   mfsoil::app::add_run_command(app);
   mfsoil::app::add_compare_command(app);
+  mfsoil::app::add_materials_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {

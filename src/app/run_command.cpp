@@ -51,6 +51,25 @@ struct Prepared {
   std::unique_ptr<scenario::Scheme> scheme;
 };
 
+// The law must admit the scenario's initial state (a UMAT is called on it once): bad input, reported with
+// the key it concerns before anything is written.
+void check_initial_state(const io::Config& cfg, const scenario::Scenario& s, const Material& m) {
+  const element::LabTest test = s.element_test();
+  std::vector<double> q(m.state_size());
+  m.initial_state(test.initial.stress, test.initial.void_ratio, q);
+  const auto bad = m.inadmissible(test.initial.stress, test.initial.void_ratio, q);
+  if (!bad) return;
+  const std::string why = fmt::format("the initial state: {}", bad->what());
+  if (bad->key() == "e") cfg.table("initial")->fail("e0", why);
+  if (bad->key() == "stress") {
+    if (s.test == scenario::TestKind::triaxial) cfg.table("loading")->fail("sigma_c", why);
+    if (const auto init = cfg.table("initial"); init && init->contains("sigma0")) init->fail("sigma0", why);
+    cfg.table("initial")->fail("e0", why);
+  }
+  if (const auto m_table = cfg.table("material")) m_table->fail(m_table->contains(bad->key()) ? bad->key() : "name", why);
+  throw std::invalid_argument(why);
+}
+
 // Config text + overrides -> a validated scenario and its scheme; every error names key and line.
 Prepared prepare(const scenario::RunInput& input) {
   io::Config cfg = io::Config::parse(input.config_text, input.config_name);
@@ -58,6 +77,7 @@ Prepared prepare(const scenario::RunInput& input) {
   Prepared p;
   p.scenario = scenario::read_scenario(cfg);
   p.material = p.scenario.make_material();
+  check_initial_state(cfg, p.scenario, *p.material);
   SchemeOptions options;
   options.jaumann = p.scenario.jaumann;
   const io::Config* table = p.scenario.method_table ? &*p.scenario.method_table : nullptr;

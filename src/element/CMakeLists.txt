@@ -1,1 +1,2 @@
-mfsoil_module(element PUBLIC mfsoil_material PRIVATE fmt::fmt)
+# mfsoil_io: the curve table (io::Table) of an element test.
+mfsoil_module(element PUBLIC mfsoil_material mfsoil_io PRIVATE fmt::fmt)

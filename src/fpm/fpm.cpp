@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "scenario/kinematics.hpp"
+#include "scenario/material_fields.hpp"
 #include "solve/gmres.hpp"
 #include "scenario/point_conditions.hpp"
 #include "scenario/step_jacobian.hpp"
@@ -67,7 +68,8 @@ class Step {
  public:
   Step(const Material& material, const FpmSettings& settings, const cloud::PointCloud& cloud,
        const scenario::Discretisation& ops, const scenario::BoundaryConditions& bc, double dt)
-      : material_(material), settings_(settings), cloud_(cloud), ops_(ops), bc_(bc), dt_(dt), n_(cloud.size()) {
+      : material_(material), settings_(settings), cloud_(cloud), ops_(ops), bc_(bc), dt_(dt), n_(cloud.size()),
+        states_(material, cloud) {
     conditions_.reserve(n_);
     for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
     const auto field = cloud.tensor_fields.find(kVelocityGradient);
@@ -95,6 +97,7 @@ class Step {
   }
 
   const std::vector<Linearisation>& linearisation() const { return linearisation_; }
+  const scenario::MaterialStates& material_states() const { return states_; }
 
   // Block diagonal, per point the condition directions as columns of the velocity block and 1 for eps:
   // in the unknowns u = Q^T x every row's diagonal entry is that of its own direction (no zero diagonal
@@ -177,15 +180,14 @@ class Step {
       const Tensor l = scenario::velocity_gradient(ops_.stencils[i], [&](std::size_t k) -> Vector3 {
         return x.segment<3>(4 * static_cast<Eigen::Index>(k));
       });
-      const Tensor d = stretching(l), w = spin(l);
+      const Tensor d = stretching(l);
       const double e = next_void_ratio(cloud_.void_ratio[i], d, dt_);
       if (!(dt_ * d.trace() < 1.0) || !(e > 0.0)) {
         throw scenario::StepFailure(static_cast<wmls::PointIndex>(i),
                                     fmt::format("FPM: the void ratio would fall to {:.3g} at point {} (step too long?)", e, i));
       }
       const Tensor& t = cloud_.stress[i];
-      Tensor rate = material_.stress_rate(t, d, e);
-      if (settings_.jaumann) rate += w * t - t * w;
+      const Tensor rate = material_stress_rate(material_, t, l, e, states_.at(i, dt_), settings_.jaumann);
       const Tensor next = t + dt_ * rate;  // (5.11)
       out.stress[i] = 0.5 * (next + next.transpose());
       if (!out.stress[i].allFinite() || !l.allFinite()) {
@@ -236,7 +238,8 @@ class Step {
   std::vector<scenario::StressByGradient> stress_by_gradient(const State& s) const {
     std::vector<scenario::StressByGradient> m(n_);
     for (std::size_t i = 0; i < n_; ++i) {
-      const Jacobian6 dh_dd = material_.stress_rate_tangent(cloud_.stress[i], stretching(s.gradient[i]), s.void_ratio[i]);
+      const Jacobian6 dh_dd =
+          material_.stress_rate_tangent(cloud_.stress[i], stretching(s.gradient[i]), s.void_ratio[i], states_.at(i, dt_));
       m[i] = dt_ * scenario::stress_rate_by_velocity_gradient(dh_dd, cloud_.stress[i], settings_.jaumann);
     }
     return m;
@@ -268,16 +271,15 @@ class Step {
 
   // C_iso = -tr H(T^n, -I, e^n) / 3, at least 1 kPa: the scale of the moduli floor and of the rows.
   double isotropic_modulus(std::size_t i) const {
-    const Tensor h = material_.stress_rate(cloud_.stress[i], -Tensor::Identity(), cloud_.void_ratio[i]);
+    const Tensor h = material_.stress_rate(cloud_.stress[i], -Tensor::Identity(), cloud_.void_ratio[i], states_.at(i, dt_));
     return std::max(1.0, -h.trace() / 3.0);
   }
 
   // T^n + dt (W T^n - T^n W + H(T^n, D_check, e^{n+1}(D_check))): the fictitious stress of (5.13)-(5.15).
   Tensor checked_stress(std::size_t i, const Tensor& d_check, const Tensor& w) const {
     const Tensor& t = cloud_.stress[i];
-    Tensor rate = material_.stress_rate(t, d_check, next_void_ratio(cloud_.void_ratio[i], d_check, dt_));
-    if (settings_.jaumann) rate += w * t - t * w;
-    return t + dt_ * rate;
+    const double e = next_void_ratio(cloud_.void_ratio[i], d_check, dt_);
+    return t + dt_ * material_stress_rate(material_, t, d_check + w, e, states_.at(i, dt_), settings_.jaumann);
   }
 
   // mu by (5.13), C by (5.15) read consistently with (5.3)-(5.4) (docs/fpm.md), from the checking
@@ -304,7 +306,7 @@ class Step {
     // (5.15) divides (1/3) tr by alpha dt, which is C/3 in the sense of (5.3)-(5.4)
     // (tr T' = C div v); the full trace keeps (5.3) exact for the checking deformation.
     lin.c = std::max(0.0, (checked_stress(i, d_c, w) - t).trace() / (alpha * dt_));
-    lin.tangent = material_.stress_rate_tangent(t, d, cloud_.void_ratio[i]);
+    lin.tangent = material_.stress_rate_tangent(t, d, cloud_.void_ratio[i], states_.at(i, dt_));
     if (settings_.tangent_bound) {
       // The secant moduli of (5.13)/(5.15) underestimate the law's stiffness against shear across the
       // loading direction by up to 4x; the explicit div T^n of (5.7) then amplifies any imbalance of the
@@ -425,6 +427,7 @@ class Step {
   const scenario::BoundaryConditions& bc_;
   double dt_;
   std::size_t n_;
+  scenario::MaterialStates states_;  // the law's state variables of every point at the step's start
   std::vector<PointConditions> conditions_;
   std::vector<Linearisation> linearisation_;
   const std::vector<Tensor>* previous_gradient_ = nullptr;
@@ -704,6 +707,7 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   refactor_ = report.iterations > settings_.refactor_after;
 
   start = clock::now();
+  step.material_states().advance(cloud, state.gradient, dt, settings_.jaumann);
   auto& gradient_field = cloud.add_tensor_field(kVelocityGradient);
   auto& mu_field = cloud.add_scalar_field("shear_modulus");
   auto& c_field = cloud.add_scalar_field("compression_modulus");

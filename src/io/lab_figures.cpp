@@ -35,6 +35,11 @@ plot::Panel void_ratio_panel(const std::vector<LabCurve>& curves, const std::str
 }  // namespace
 
 plot::Figure lab_figure(const std::string& kind, const std::vector<LabCurve>& curves, bool log_stress) {
+  // A drained triaxial test of several phases (a cyclic program) is read on its stress path too.
+  bool cyclic = false;
+  for (const LabCurve& c : curves)
+    if (c.table->has("phase"))
+      for (const double phase : c.table->column("phase")) cyclic = cyclic || phase > 1;
   plot::Figure f;
   f.columns = 1;
   f.panel_width = 720;
@@ -52,6 +57,8 @@ plot::Figure lab_figure(const std::string& kind, const std::vector<LabCurve>& cu
                                  : "Undrained (isochoric) triaxial compression (compression positive)";
     f.panels.push_back(panel(curves, "eps1", "q", "axial strain eps1 = dh/h0", "q = sigma1 - sigma3 [kPa]",
                              "stress difference vs axial strain"));
+    if (kind == "triaxial" && cyclic)
+      f.panels.push_back(panel(curves, "p", "q", "mean stress p [kPa]", "q [kPa]", "stress path"));
     if (kind == "triaxial")
       f.panels.push_back(panel(curves, "eps1", "eps_v", "axial strain eps1 = dh/h0", "eps_v = -dV/V0 (contraction +)",
                                "volumetric strain vs axial strain"));
@@ -65,6 +72,20 @@ plot::Figure lab_figure(const std::string& kind, const std::vector<LabCurve>& cu
     plot::Panel b = panel(curves, "p", "eps_v", "mean stress p [kPa]", "eps_v = -dV/V0", "volumetric strain");
     b.log_x = true;
     f.panels = {a, b};
+  } else if (kind == "simple-shear") {
+    f.title = "Simple shear (compression positive; gamma, tau in the direction of shearing)";
+    f.panels.push_back(panel(curves, "gamma", "tau", "shear strain gamma", "shear stress tau [kPa]",
+                             "shear stress vs shear strain"));
+    f.panels.push_back(panel(curves, "gamma", "sigma1", "shear strain gamma", "normal stress sigma1 [kPa]",
+                             "normal stress (held, or free at constant volume)"));
+    f.panels.push_back(panel(curves, "gamma", "eps_v", "shear strain gamma", "eps_v = -dV/V0 (contraction +)",
+                             "volumetric strain"));
+    f.panels.push_back(void_ratio_panel(curves, "gamma", "shear strain gamma"));
+  } else if (kind == "mixed") {
+    f.title = "General mixed control (compression positive)";
+    f.panels.push_back(panel(curves, "time", "q", "pseudo-time [s]", "q = sigma1 - sigma3 [kPa]", "stress difference"));
+    f.panels.push_back(panel(curves, "p", "q", "mean stress p [kPa]", "q [kPa]", "stress path"));
+    f.panels.push_back(panel(curves, "time", "eps_v", "pseudo-time [s]", "eps_v = -dV/V0", "volumetric strain"));
   } else {
     throw std::invalid_argument("no figure for test kind '" + kind + "'");
   }

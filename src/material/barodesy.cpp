@@ -1,5 +1,7 @@
 #include "material/barodesy.hpp"
 
+#include "material/registry.hpp"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -16,14 +18,14 @@ BarodesyParameters BarodesyParameters::with(BarodesyParameters base, const std::
         known = true;
       }
     }
-    if (!known) throw MaterialError(fmt::format("unknown barodesy parameter '{}' (known: c1..c6, e_c0)", key));
+    if (!known) throw MaterialError(fmt::format("unknown barodesy parameter '{}' (known: c1..c6, e_c0)", key), key);
   }
   return base;
 }
 
 void BarodesyParameters::validate() const {
   auto reject = [](const char* key, double value, const char* why) {
-    throw MaterialError(fmt::format("barodesy parameter {} = {}: {}", key, value, why));
+    throw MaterialError(fmt::format("barodesy parameter {} = {}: {}", key, value, why), key);
   };
   const auto m = as_map();
   for (const auto& [key, value] : m)
@@ -57,7 +59,18 @@ namespace {
 const Tensor kIsotropicCompression = -Tensor::Identity() / std::sqrt(3.0);
 }  // namespace
 
-Tensor Barodesy::stress_rate(const Tensor& T, const Tensor& D, double e) const {
+Parameters Barodesy::parameters() const {
+  Parameters out;
+  for (const auto& [k, v] : p_.as_map()) out[k] = v;
+  return out;
+}
+
+std::optional<MaterialError> Barodesy::inadmissible(const Tensor& T, double e, std::span<const double> q) const {
+  if (auto base = Material::inadmissible(T, e, q)) return base;
+  return tension(name(), T);
+}
+
+Tensor Barodesy::rate(const Tensor& T, const Tensor& D, double e, const PointState& /*q*/) const {
   const double d_norm = norm(D);
   const double sigma = norm(T);
   if (d_norm == 0.0 || sigma == 0.0) return Tensor::Zero();
@@ -71,7 +84,7 @@ Tensor Barodesy::stress_rate(const Tensor& T, const Tensor& D, double e) const {
   return h * (f * R / r_norm + g * T / sigma) * d_norm;  // (3.1)
 }
 
-Jacobian6 Barodesy::tangent(const Tensor& T, const Tensor& D, double e, Tensor* H) const {
+Jacobian6 Barodesy::tangent(const Tensor& T, const Tensor& D, double e, const PointState& /*q*/, Tensor* H) const {
   Jacobian6 J = Jacobian6::Zero();
   const double sigma = norm(T);
   if (sigma == 0.0) {
@@ -107,6 +120,28 @@ Jacobian6 Barodesy::tangent(const Tensor& T, const Tensor& D, double e, Tensor* 
     J.col(k) = to_components(h * (dn * direction + df * R0 + f * dR0));
   }
   return J;
+}
+
+LawInfo barodesy_law() {
+  LawInfo law;
+  law.name = "barodesy";
+  law.summary = "barodesy for sand, 2012 version (Kolymbas 2012), as Sect. 3 of the paper: T° = h (f R0 + g T0) |D|";
+  const char* meaning[] = {"R = tr(D0) I + c1 exp(c2 D0): < 0",       "exponent in R: < 0 (sets K0)",
+                           "h = sigma^c3: in (0, 1)",                   "f's dilatancy term c4 tr D0 and e_c: < 0",
+                           "f's density term c5 (e - e_c): < 0",        "attraction of proportional paths: > 0",
+                           "critical void ratio at zero stress: > 0"};
+  for (std::size_t i = 0; i < BarodesyParameters::kNames.size(); ++i)
+    law.parameters.push_back({BarodesyParameters::kNames[i], ParameterInfo::Kind::number, "-", meaning[i], std::nullopt});
+  law.state_variables = {void_ratio_variable()};
+  Preset hostun{"hostun", "barodesy with the constants of Hostun sand given in Sect. 3", {}};
+  for (const auto& [k, v] : BarodesyParameters::hostun().as_map()) hostun.values[k] = v;
+  law.presets = {hostun};
+  law.make = [](const Parameters& p) {
+    std::map<std::string, double> values;
+    for (const char* key : BarodesyParameters::kNames) values[key] = number(p, key);
+    return std::make_unique<Barodesy>(BarodesyParameters::with(BarodesyParameters::hostun(), values));
+  };
+  return law;
 }
 
 }  // namespace mfsoil

@@ -35,7 +35,7 @@ struct BarodesyParameters {
   static BarodesyParameters hostun() { return {-1.7637, -1.0249, 0.5517, -1174.0, -4175.0, 2218.0, 0.8703}; }
   // base with the named parameters replaced; throws MaterialError on an unknown name.
   static BarodesyParameters with(BarodesyParameters base, const std::map<std::string, double>& overrides);
-  // Throws MaterialError naming the first parameter that makes no physical sense.
+  // Throws MaterialError naming (key()) the first parameter that makes no physical sense.
   void validate() const;
   std::map<std::string, double> as_map() const;
 };
@@ -44,9 +44,10 @@ class Barodesy final : public Material {
  public:
   explicit Barodesy(const BarodesyParameters& p);  // validates p
   std::string name() const override { return "barodesy"; }
-  Tensor stress_rate(const Tensor& T, const Tensor& D, double e) const override;
   std::optional<double> critical_void_ratio(const Tensor& T) const override { return critical_void_ratio(norm(T)); }
-  std::map<std::string, double> parameters() const override { return p_.as_map(); }
+  Parameters parameters() const override;
+  // Finite, e > 0, no tension.
+  std::optional<MaterialError> inadmissible(const Tensor& T, double e, std::span<const double> q) const override;
 
   double critical_void_ratio(double sigma) const;
   // The asymptotic stress direction R0 reached under a proportional stretching direction D0.
@@ -54,7 +55,8 @@ class Barodesy final : public Material {
   const BarodesyParameters& constants() const { return p_; }
 
  protected:
-  Jacobian6 tangent(const Tensor& T, const Tensor& D, double e, Tensor* H) const override;
+  Tensor rate(const Tensor& T, const Tensor& D, double e, const PointState& q) const override;
+  Jacobian6 tangent(const Tensor& T, const Tensor& D, double e, const PointState& q, Tensor* H) const override;
 
  private:
   BarodesyParameters p_;

@@ -23,13 +23,11 @@ class LinearElastic final : public Material {
  public:
   explicit LinearElastic(const LinearElasticParameters& p);  // validates p
   std::string name() const override { return "linear-elastic"; }
-  Tensor stress_rate(const Tensor& T, const Tensor& D, double e) const override;
-  std::map<std::string, double> parameters() const override {
-    return {{"E", p_.youngs_modulus}, {"nu", p_.poisson_ratio}};
-  }
+  Parameters parameters() const override { return {{"E", p_.youngs_modulus}, {"nu", p_.poisson_ratio}}; }
 
  protected:
-  Jacobian6 tangent(const Tensor& T, const Tensor& D, double e, Tensor* H) const override;
+  Tensor rate(const Tensor& T, const Tensor& D, double e, const PointState& q) const override;
+  Jacobian6 tangent(const Tensor& T, const Tensor& D, double e, const PointState& q, Tensor* H) const override;
 
  private:
   LinearElasticParameters p_;

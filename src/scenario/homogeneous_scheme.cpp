@@ -7,14 +7,16 @@
 #include <cmath>
 #include <vector>
 
+#include "scenario/material_fields.hpp"
+
 namespace mfsoil::scenario {
 
 namespace {
 
 // The lateral stretching lambda of the homogeneous triaxial step: g(lambda) = T22 + dt H22 + sigma_c = 0
 // (with H22 the mean of H22 and H33, equal by symmetry), by Newton with the analytic tangent and halving.
-double lateral_stretching(const Material& m, const Tensor& T, double e, double d1, double sigma_c, double dt,
-                          int& iterations, double& residual) {
+double lateral_stretching(const Material& m, const Tensor& T, double e, const PointState& q, double d1, double sigma_c,
+                          double dt, int& iterations, double& residual) {
   const auto D_of = [&](double lambda) {
     Tensor D = Tensor::Zero();
     D.diagonal() << d1, lambda, lambda;
@@ -23,7 +25,7 @@ double lateral_stretching(const Material& m, const Tensor& T, double e, double d
   const auto g_of = [&](double lambda, double* slope) {
     const Tensor D = D_of(lambda);
     Tensor H;
-    const Jacobian6 J = m.stress_rate_tangent(T, D, e, &H);
+    const Jacobian6 J = m.stress_rate_tangent(T, D, e, q, &H);
     if (slope) *slope = dt * 0.5 * (J(1, 1) + J(1, 2) + J(2, 1) + J(2, 2));
     return 0.5 * (T(1, 1) + T(2, 2)) + dt * 0.5 * (H(1, 1) + H(2, 2)) + sigma_c;
   };
@@ -73,10 +75,12 @@ StepReport HomogeneousScheme::step(cloud::PointCloud& c, const Discretisation& o
 
   StepReport report;
   const double d1 = bc.plate_velocity / height;
+  // The points' state variables are alike, as their stresses: the mean state's are point 0's.
+  const MaterialStates states(material_, c);
   double lambda = 0;
   if (triaxial)
-    lambda = lateral_stretching(material_, mean_T, mean_e, d1, bc.confining_pressure, dt, report.iterations,
-                                report.residual);
+    lambda = lateral_stretching(material_, mean_T, mean_e, states.at(0, dt), d1, bc.confining_pressure, dt,
+                                report.iterations, report.residual);
 
   // The imposed affine velocity at every point.
   std::vector<Vector3> v(n);
@@ -85,7 +89,7 @@ StepReport HomogeneousScheme::step(cloud::PointCloud& c, const Discretisation& o
     v[i] = Vector3(d1 * x[0], lambda * x[1], lambda * x[2]);
   }
   // New state into temporaries: the cloud stays unchanged if any point fails.
-  std::vector<Tensor> T(n);
+  std::vector<Tensor> T(n), gradient(n);
   std::vector<double> e(n), rho(n);
   std::vector<double> component(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -95,13 +99,11 @@ StepReport HomogeneousScheme::step(cloud::PointCloud& c, const Discretisation& o
       const Vector3& vj = v[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(j)])];
       for (int b = 0; b < 3; ++b) L.col(b) += s.coefficients(Discretisation::gradient_rows[static_cast<std::size_t>(b)], j) * vj;
     }
-    const Tensor D = stretching(L), W = spin(L);
     const Tensor& Tn = c.stress[i];
-    Tensor rate = material_.stress_rate(Tn, D, c.void_ratio[i]);
-    if (jaumann_) rate += W * Tn - Tn * W;
-    T[i] = Tn + dt * rate;
+    gradient[i] = L;
+    T[i] = Tn + dt * material_stress_rate(material_, Tn, L, c.void_ratio[i], states.at(i, dt), jaumann_);
     T[i] = 0.5 * (T[i] + T[i].transpose());
-    const double trD = D.trace();
+    const double trD = L.trace();
     e[i] = c.void_ratio[i] + dt * (1.0 + c.void_ratio[i]) * trD;
     rho[i] = c.density[i] * (1.0 - dt * trD);
     if (!all_finite(T[i]) || !std::isfinite(e[i]) || !std::isfinite(rho[i]))
@@ -110,6 +112,7 @@ StepReport HomogeneousScheme::step(cloud::PointCloud& c, const Discretisation& o
       throw StepFailure(static_cast<wmls::PointIndex>(i),
                         fmt::format("homogeneous: the void ratio would fall to {:.4g} at point {} (step too long?)", e[i], i));
   }
+  states.advance(c, gradient, dt, jaumann_);
   for (std::size_t i = 0; i < n; ++i) {
     c.velocity[i] = v[i];
     c.stress[i] = T[i];

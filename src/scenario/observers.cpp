@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <variant>
 #include <nlohmann/json.hpp>
 
 #include "cloud/cloud_quality.hpp"
+#include "element/curve_table.hpp"
 #include "element/element_test.hpp"
 #include "io/atomic_file.hpp"
 #include "io/lab_figures.hpp"
@@ -123,13 +125,7 @@ void CurveFiles::ended(const Simulation& s, const RunResult& r) {
   // The element test of the same path, for the figure: the homogeneous reference.
   const element::LabTest ref = s.scenario().element_test();
   const element::ElementResult e = element::run_element_test(s.material(), ref.initial, ref.phases);
-  io::Table et({"step", "phase", "time", "eps1", "eps1_log", "eps_v", "sigma1", "sigma2", "sigma3", "q", "p", "e"});
-  for (std::size_t i = 0; i < e.states.size(); ++i) {
-    const element::ElementState& st = e.states[i];
-    const element::ElementRow o = element::observe(st);
-    et.add_row({double(i), double(st.phase + 1), st.time, o.eps1, o.eps1_log, o.eps_v, o.sigma[0], o.sigma[1], o.sigma[2],
-                o.q, o.p, st.void_ratio});
-  }
+  const io::Table et = element::curve_table(e, s.material(), ref.kind);
   io::write_csv(et, dir_ / "element.csv");
   const std::string label = fmt::format("{} ({} points)", s.method(), s.cloud().size());
   const std::vector<io::LabCurve> figure{{label, &run_curves, false}, {"element test", &et, true}};
@@ -161,8 +157,8 @@ Json scenario_json(const Scenario& s) {
   geometry["seed"] = g.seed;
   o["geometry"] = geometry;
   Json material;
-  material["name"] = s.material_name;
-  for (const auto& [k, v] : s.make_material()->parameters()) material[k] = v;
+  material["name"] = s.material.name;
+  for (const auto& [k, v] : s.material.parameters) std::visit([&, key = k](const auto& x) { material[key] = x; }, v);
   o["material"] = material;
   const bool oedometer = s.test == TestKind::oedometer;
   o["initial"] = {{"e0", s.initial.e0},

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "cloud/generators.hpp"
+#include "scenario/material_config.hpp"
 
 namespace mfsoil::scenario {
 
@@ -24,19 +25,8 @@ int integer(const io::Config& c, std::string_view key, int fallback, int lo, int
 
 void read_material(const io::Config& root, Scenario& s) {
   const auto m = root.table("material");
-  if (!m) return;
-  s.material_name = m->string("name", "hostun");
-  for (const std::string& key : m->keys())
-    if (key != "name") s.material_parameters[key] = m->number(key);
-  try {  // reject a bad parameter set here, where its line is known (as `mfsoil element` does)
-    make_material(s.material_name, s.material_parameters);
-  } catch (const MaterialError& e) {
-    const std::string why = e.what();
-    for (const auto& [key, value] : s.material_parameters)
-      if (why.find("parameter " + key + " ") != std::string::npos || why.find("'" + key + "'") != std::string::npos)
-        m->fail(key, why);
-    m->fail("name", why);
-  }
+  if (m) s.material = scenario::read_material(*m);
+  else s.material.parameters = mfsoil::make_material(s.material.name)->parameters();
 }
 
 void read_geometry(const io::Config& root, Scenario& s) {
@@ -215,7 +205,9 @@ Scenario read_scenario(const io::Config& c) {
   return s;
 }
 
-std::unique_ptr<Material> Scenario::make_material() const { return mfsoil::make_material(material_name, material_parameters); }
+std::unique_ptr<Material> Scenario::make_material() const {
+  return mfsoil::make_material(material.name, material.parameters);
+}
 
 element::LabTest Scenario::element_test() const {
   if (test == TestKind::triaxial) return element::triaxial_test(initial.e0, loading.sigma_c, loading.phases.at(0).value);

@@ -15,6 +15,7 @@
 #include "element/lab_tests.hpp"
 #include "io/config.hpp"
 #include "material/material.hpp"
+#include "scenario/material_config.hpp"
 #include "scenario/scheme.hpp"
 #include "wmls/weight.hpp"
 
@@ -102,8 +103,7 @@ struct Scenario {
   std::string method = "sparc";  // fpm | sparc | homogeneous
   bool jaumann = true;           // Jaumann-Zaremba spin terms in the stress rate (off: T' = H)
   Geometry geometry;
-  std::string material_name = "hostun";
-  std::map<std::string, double> material_parameters;
+  MaterialChoice material;  // [material]: the law and every parameter, defaults filled in
   InitialState initial;
   Loading loading;
   TimeStepping time;

@@ -8,6 +8,7 @@
 #include <csignal>
 #include <cstdio>
 
+#include "scenario/material_fields.hpp"
 #include "scenario/observers.hpp"
 
 namespace mfsoil::scenario {
@@ -105,6 +106,7 @@ Simulation::Simulation(RunInput input, Scenario scenario, std::unique_ptr<Materi
       apparatus_(Apparatus::of(scenario_)),
       operators_(scenario_.wmls) {
   cloud_ = make_initial_cloud(scenario_);
+  add_state_fields(*material_, cloud_);
   if (static_cast<std::size_t>(scenario_.wmls.neighbours) > cloud_.size())
     throw std::invalid_argument(fmt::format("key 'wmls.neighbours' = {}: the cloud has only {} points",
                                             scenario_.wmls.neighbours, cloud_.size()));
@@ -187,6 +189,7 @@ Measurement Simulation::step_once(const Discretisation& ops, double dt, double p
   bc.plates = scenario_.loading.plates;
   bc.confining_pressure = scenario_.test == TestKind::triaxial ? scenario_.loading.sigma_c : 0.0;
   if (scenario_.initial.gravity) bc.gravity = Vector3(-9.81, 0, 0);
+  material_->set_time(analysis_time(state_));
   report = scheme_->step(cloud_, ops, bc, dt);
   check_finite(fmt::format("the {} step", scheme_->name()));
   state_.top += dt * plate_velocity;
@@ -303,7 +306,7 @@ std::optional<Simulation::Failure> Simulation::advance(const Observers& observer
     } catch (const MaterialError& e) {
       if (before) restore(*before);
       if (halve_time_step(e.what(), talk)) continue;
-      return Failure{state_.step + 1, -1, e.what()};
+      return Failure{state_.step + 1, e.point(), e.what()};
     }
     halvings_ = std::max(0, halvings_ - 1);
     observers.stepped(*this, StepInfo{ops, seconds_since(start)});

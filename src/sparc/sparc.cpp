@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "scenario/kinematics.hpp"
+#include "scenario/material_fields.hpp"
 #include "scenario/step_jacobian.hpp"
 #include "scenario/point_conditions.hpp"
 
@@ -51,7 +52,8 @@ class Step {
  public:
   Step(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
        const scenario::Discretisation& ops, const scenario::BoundaryConditions& bc, double dt)
-      : material_(material), settings_(settings), cloud_(cloud), ops_(ops), bc_(bc), dt_(dt), n_(cloud.size()) {
+      : material_(material), settings_(settings), cloud_(cloud), ops_(ops), bc_(bc), dt_(dt), n_(cloud.size()),
+        states_(material, cloud) {
     conditions_.reserve(n_);
     for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
     offsets_.assign(n_ + 1, 0);
@@ -63,7 +65,8 @@ class Step {
     double diagonal = 0.0;
     const Tensor compression = -Tensor::Identity() / std::sqrt(3.0);
     for (std::size_t i = 0; i < n_; ++i) {
-      const double stiffness = material.stress_rate_tangent(cloud.stress[i], compression, cloud.void_ratio[i]).norm();
+      const double stiffness =
+          material.stress_rate_tangent(cloud.stress[i], compression, cloud.void_ratio[i], states_.at(i, dt)).norm();
       const double h = cloud.smoothing_length[i];
       diagonal += cloud.density[i] * h / dt + dt * stiffness / h;
     }
@@ -71,6 +74,7 @@ class Step {
   }
 
   double stress_scale() const { return stress_scale_; }
+  const scenario::MaterialStates& material_states() const { return states_; }
 
   // The velocity field v^n with the prescribed components of v^{n+1} imposed: Newton's start.
   Eigen::VectorXd initial_guess() const {
@@ -92,12 +96,10 @@ class Step {
       const wmls::Stencil& s = ops_.stencils[j];
       const Tensor l = scenario::velocity_gradient(
           s, [&](std::size_t k) -> Vector3 { return v.segment<3>(3 * static_cast<Eigen::Index>(k)); });
-      const Tensor d = stretching(l), w = spin(l);
       const Tensor& t = cloud_.stress[j];
-      Tensor h;
-      const Jacobian6 dh_dd = material_.stress_rate_tangent(t, d, cloud_.void_ratio[j], &h);
-      Tensor rate = h;
-      if (settings_.jaumann) rate += w * t - t * w;
+      Jacobian6 dh_dd;
+      const Tensor rate =
+          material_stress_rate(material_, t, l, cloud_.void_ratio[j], states_.at(j, dt_), settings_.jaumann, &dh_dd);
       it.velocity_gradient[j] = l;
       it.stress[j] = t + dt_ * rate;
       if (!it.stress[j].allFinite() || !l.allFinite()) {
@@ -293,6 +295,7 @@ class Step {
   const scenario::BoundaryConditions& bc_;
   double dt_;
   std::size_t n_;
+  scenario::MaterialStates states_;  // the law's state variables of every point at the step's start
   std::vector<PointConditions> conditions_;
   std::vector<std::size_t> offsets_;
   double stress_scale_ = 1.0;
@@ -470,7 +473,9 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
   }
   report.residual = worst;
 
-  // x is moved by the framework; v, T, e and rho here, with div v^{n+1} = tr L^{n+1} (Sect. 6.1).
+  // x is moved by the framework; the law's state variables, v, T, e and rho here, with div v^{n+1} = tr L^{n+1}
+  // (Sect. 6.1).
+  step.material_states().advance(cloud, it.velocity_gradient, dt, settings_.jaumann);
   auto& stretching_field = cloud.add_tensor_field("stretching");
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const double div_v = it.velocity_gradient[i].trace();

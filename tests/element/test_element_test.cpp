@@ -25,7 +25,7 @@ ElementResult run(const LabTest& t, const IntegrationSettings& s = {}) {
 }
 
 double critical_void_ratio(const ElementState& s) {
-  return hostun().critical_void_ratio(Tensor(s.stress.asDiagonal())).value();
+  return hostun().critical_void_ratio(s.stress).value();
 }
 
 TEST(ElementTest, LongOedometricLoadingTendsToK0) {

@@ -1,1 +1,1 @@
-mfsoil_module_tests(material)
+mfsoil_module_tests(material LIBS mfsoil_element)

@@ -151,10 +151,10 @@ TEST(Barodesy, RejectsParameterSetsWithoutPhysicalSense) {
 
 TEST(MaterialFactory, BuildsByNameAndRejectsUnknowns) {
   EXPECT_EQ(make_material("hostun")->name(), "barodesy");
-  EXPECT_EQ(make_material("hostun", {{"c5", -4000}})->parameters().at("c5"), -4000);
+  EXPECT_EQ(std::get<double>(make_material("hostun", {{"c5", -4000.0}})->parameters().at("c5")), -4000);
   EXPECT_THROW(make_material("barodesy", {{"c1", -1.7}}), MaterialError);  // the others are missing
   EXPECT_THROW(make_material("granite"), MaterialError);
-  EXPECT_EQ(make_material("linear-elastic", {{"E", 2e4}})->parameters().at("E"), 2e4);
+  EXPECT_EQ(std::get<double>(make_material("linear-elastic", {{"E", 2e4}})->parameters().at("E")), 2e4);
   EXPECT_THROW(make_material("linear-elastic", {{"nu", 0.5}}), MaterialError);
 }
 
@@ -186,8 +186,8 @@ TEST(JaumannRate, SuperposedRigidRotationRotatesTheStress) {
   const int steps = 4000;
   const double dt = 0.4 / steps;
   auto f = [&](const Tensor& S, double ee, double t, bool rotated) {
-    if (!rotated) return material_stress_rate(m, S, D, ee);
-    return material_stress_rate(m, S, Q(t) * D * Q(t).transpose() + Omega, ee);
+    if (!rotated) return material_stress_rate(m, S, D, ee, {}, true);
+    return material_stress_rate(m, S, Q(t) * D * Q(t).transpose() + Omega, ee, {}, true);
   };
   for (int n = 0; n < steps; ++n) {
     const double t = n * dt;
@@ -206,7 +206,7 @@ TEST(JaumannRate, SuperposedRigidRotationRotatesTheStress) {
   Tensor Tn = -100.0 * Tensor::Identity() + 10 * random_symmetric(41);
   for (int n = 0; n < steps; ++n) {
     const Tensor L = Q(n * dt) * D * Q(n * dt).transpose() + Omega;
-    Tn += dt * material_stress_rate(m, Tn, L, 0.7, /*jaumann=*/false);
+    Tn += dt * material_stress_rate(m, Tn, L, 0.7, {}, /*jaumann=*/false);
   }
   EXPECT_GT((Tn - expected).norm(), 1e-3 * T.norm());
 }

@@ -114,7 +114,7 @@ Errors compare_with_element_test(const PointStates& run) {
   EXPECT_EQ(at_step.size(), run.eps1.size());
   Errors err;
   for (std::size_t k = 0; k < std::min(at_step.size(), run.eps1.size()); ++k) {
-    const Tensor T_ref = Tensor(at_step[k]->stress.asDiagonal());
+    const Tensor T_ref = at_step[k]->stress;
     Tensor mean = Tensor::Zero();
     for (const Tensor& T : run.stress[k]) mean += T;
     mean /= double(run.stress[k].size());

@@ -232,8 +232,8 @@ TEST(SparcTriaxial, SmoothPlatesStayHomogeneousAndFollowTheDrainedElementTest) {
     ref_epsv.push_back(row.eps_v);
   }
   // The lateral stretching of the first element step gives the initial velocity field.
-  const double lateral = (r.states[1].log_strain[1] - r.states[0].log_strain[1]) /
-                         (r.states[1].log_strain[0] - r.states[0].log_strain[0]);
+  const double lateral = (r.states[1].log_strain(1, 1) - r.states[0].log_strain(1, 1)) /
+                         (r.states[1].log_strain(0, 0) - r.states[0].log_strain(0, 0));
   auto c = triaxial_sample(0.025, e0, sigma_c, v, lateral);
   const int steps = 100;
   const double dt = eps_end * kHeight / (-v) / steps;

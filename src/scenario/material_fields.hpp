@@ -1,0 +1,44 @@
+// The material law's state variables at the points of a cloud. Each variable but the void ratio is a
+// named field of the cloud (a scalar field, or a tensor field for a symmetric tensor or a tensor), so
+// that the VTUs and the checkpoints carry them and a restart continues them; the void ratio is the
+// cloud's own void_ratio, updated by the schemes' mass balance. The law knows nothing of clouds: a
+// scheme gathers the flat state of every point when its step begins (MaterialStates), evaluates the law
+// with it, and writes the state at the end of the step back (MaterialStates::advance).
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "cloud/point_cloud.hpp"
+#include "material/material.hpp"
+#include "scenario/checkpoint.hpp"
+
+namespace mfsoil::scenario {
+
+// Adds the fields of the law's state variables with their initial values (Material::initial_state at
+// each point's stress and void ratio). Throws std::invalid_argument when a variable's name is taken.
+void add_state_fields(const Material& m, cloud::PointCloud& c);
+
+class MaterialStates {
+ public:
+  // Gathers the state of every point from the cloud's fields (std::logic_error when one is missing).
+  MaterialStates(const Material& m, const cloud::PointCloud& c);
+  // What the law sees of point i in a step of length dt.
+  PointState at(std::size_t i, double dt) const;
+  // The state at the end of the step: Material::advance_state of every point from the state gathered,
+  // under D and (with jaumann) W of its velocity gradient, written into the cloud's fields. Every point
+  // is computed before any field is written: a law that fails leaves the cloud as it was.
+  void advance(cloud::PointCloud& c, std::span<const Tensor> velocity_gradient, double dt, bool jaumann) const;
+
+ private:
+  const Material& material_;
+  std::vector<StateVariable> variables_;  // the law's own, without the void ratio
+  std::size_t size_ = 0;                  // per point
+  std::vector<double> values_;            // size_ per point, point after point
+};
+
+// Where a step of the run is in the analysis (a UMAT's TIME, JSTEP(1), KINC): the phase and step about
+// to be taken and the time since the phase began.
+AnalysisTime analysis_time(const RunState& s);
+
+}  // namespace mfsoil::scenario
