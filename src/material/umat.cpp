@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <unsupported/Eigen/MatrixFunctions>
+
 #include <cmath>
 
 #include "material/registry.hpp"
@@ -25,7 +27,7 @@ void to_fortran(const Tensor& a, double* out) {  // column-major 3 x 3
     for (int i = 0; i < 3; ++i) out[i + 3 * j] = a(i, j);
 }
 // (I - X/2)^-1 (I + X/2): the rotation increment of a spin increment (Hughes & Winget 1980, as Abaqus'
-// DROT), and the deformation gradient increment of L dt, both second order.
+// DROT).
 Tensor cayley(const Tensor& x) {
   return (Tensor::Identity() - 0.5 * x).inverse() * (Tensor::Identity() + 0.5 * x);
 }
@@ -120,7 +122,7 @@ void Umat::increment(const Increment& in, IncrementResult& out) const {
   for (int k = 0; k < 9; ++k) F0(k / 3, k % 3) = in.variables[own + 6 + static_cast<std::size_t>(k)];
   const Tensor drot = cayley(in.spin);
   const Tensor stran = drot * from_components(c) * drot.transpose();
-  const Tensor F1 = cayley(in.strain + in.spin) * F0;
+  const Tensor F1 = Tensor((in.strain + in.spin).exp()) * F0;  // exact for L constant over the increment
   to_voigt(stran, f.stran, 2.0);
   to_voigt(in.strain, f.dstran, 2.0);
   to_fortran(drot, f.drot);

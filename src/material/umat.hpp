@@ -3,7 +3,7 @@
 // Each evaluation is one UMAT call from the state at the start of an increment: STRESS is that stress
 // (not rotated: the Jaumann terms W T - T W are added by whoever integrates, as for the built-in laws),
 // DSTRAN the strain increment D dt with engineering shears, DROT the rotation increment of W dt
-// (Hughes-Winget), DFGRD0/1 the deformation gradient before and after the increment, STRAN the strain
+// (Hughes-Winget, as Abaqus), DFGRD0/1 the deformation gradient before and after the increment (exp(L dt) F), STRAN the strain
 // so far rotated by DROT, DTIME the increment's length, TIME, JSTEP(1) and KINC from the analysis time,
 // NOEL the point + 1, NPT = LAYER = KSPT = 1, JSTEP = (phase, 1 static, 1 NLGEOM, 0), NDI = NSHR = 3,
 // Voigt order 11 22 33 12 13 23, tension positive. PNEWDT starts at 1e36 (as Abaqus/Standard sets "a

@@ -55,6 +55,7 @@ class Loaded {
     if (props_.empty()) props_.push_back(0.0);  // a valid address for NPROPS = 0
   }
   ~Loaded() { dlclose(handle_); }
+  void* handle() const { return handle_; }
   Loaded(const Loaded&) = delete;
   Loaded& operator=(const Loaded&) = delete;
 
@@ -124,15 +125,23 @@ bool receive_all(int fd, void* data, std::size_t size) {
   return true;
 }
 
-int worker_socket = -1;  // in the worker: for the exit handler
+int worker_socket = -1;        // in the worker: for the exit handler
+void* worker_library = nullptr;  // and the UMAT's library, whose gfortran units it flushes
 
 // A UMAT that calls exit() (gfortran's STOP does) runs the handlers the worker inherited from mfsoil
 // (MPI_Finalize, destructors of mfsoil's statics). This one, registered last, runs first: it tells
-// mfsoil and leaves at once.
-extern "C" void worker_exiting() {
-  const Status s = exited;
-  (void)!send(worker_socket, &s, sizeof s, MSG_NOSIGNAL);
-  _exit(0);
+// mfsoil the exit status and leaves at once.
+extern "C" void worker_exiting(int status, void*) {
+  // What a Fortran UMAT wrote before it stopped may still sit in a unit's buffer: gfortran's FLUSH of
+  // every unit, if the library brought gfortran's runtime.
+  if (void* flush = worker_library ? dlsym(worker_library, "_gfortran_flush_i4") : nullptr) {
+    void (*flush_all)(int*) = nullptr;
+    std::memcpy(&flush_all, &flush, sizeof flush);
+    flush_all(nullptr);
+  }
+  const std::int32_t reply[2] = {exited, status};
+  (void)!send(worker_socket, reply, sizeof reply, MSG_NOSIGNAL);
+  _exit(status);
 }
 
 [[noreturn]] void serve(const Library& library, int socket, int output, pid_t parent) {
@@ -151,11 +160,10 @@ extern "C" void worker_exiting() {
   prctl(PR_SET_PDEATHSIG, SIGKILL);
   if (getppid() != parent) _exit(0);
   worker_socket = socket;
-  std::atexit(worker_exiting);
-  // Unbuffered, so that what a UMAT prints before it stops or crashes is there to be quoted: C's stdio
-  // here, gfortran's units when its runtime starts with the library.
+  on_exit(worker_exiting, nullptr);
+  // Unbuffered, so that what a C UMAT prints before it crashes is there to be quoted (gfortran's units
+  // are flushed by the exit handler).
   std::setvbuf(stdout, nullptr, _IONBF, 0);
-  setenv("GFORTRAN_UNBUFFERED_PRECONNECTED", "y", 1);
 
   std::unique_ptr<Loaded> loaded;
   try {
@@ -170,6 +178,7 @@ extern "C" void worker_exiting() {
     send_all(socket, parts);
     _exit(0);
   }
+  worker_library = loaded->handle();
   const Status hello = ok;
   if (send(socket, &hello, sizeof hello, MSG_NOSIGNAL) != sizeof hello) _exit(0);
   Frame frame;
@@ -204,8 +213,8 @@ class Worker final : public Runner {
     close(sockets[1]);
     socket_ = sockets[0];
     Status hello = exited;
-    if (!receive_all(socket_, &hello, sizeof hello)) throw RunnerError(death("while loading the library"));
-    if (hello == exited) throw RunnerError(death("while loading the library"));
+    if (!receive_all(socket_, &hello, sizeof hello) || hello == exited)
+      throw RunnerError(death("while loading the library", hello == exited));
     if (hello == load_failed) {
       std::int32_t length = 0;
       std::string what;
@@ -232,7 +241,7 @@ class Worker final : public Runner {
     if (!send_all(socket_, parts) || !receive_all(socket_, &status, sizeof status) || status != ok ||
         !receive_all(socket_, &frame, sizeof frame) ||
         !receive_all(socket_, statev.data(), statev.size() * sizeof(double))) {
-      gone_ = death("in the call");
+      gone_ = death("in the call", status == exited);
       throw RunnerError(gone_);
     }
     // What the UMAT prints in normal operation is not kept for long: the file is emptied now and
@@ -247,17 +256,22 @@ class Worker final : public Runner {
   }
 
  private:
-  // Why the worker ended: its exit status or signal, and the last line it printed.
-  std::string death(const char* when) {
-    std::string how = "the UMAT ended its worker process (a Fortran STOP or a call of exit)";
+  // Why the worker ended: its exit status (sent by the exit handler when the UMAT called exit(), else
+  // from waitpid) or its signal, and the last lines it printed.
+  std::string death(const char* when, bool called_exit) {
+    std::int32_t code = 0;
+    const bool told = called_exit && receive_all(socket_, &code, sizeof code);
+    std::string how = "the UMAT's worker process ended";
     int st = 0;
     if (pid_ > 0 && waitpid(pid_, &st, 0) == pid_) {
       pid_ = -1;
       if (WIFSIGNALED(st))
         how = fmt::format("the UMAT's worker process was killed by signal {} ({})", WTERMSIG(st), strsignal(WTERMSIG(st)));
-      else if (WIFEXITED(st) && WEXITSTATUS(st) != 0)
-        how = fmt::format("the UMAT's worker process ended with exit status {}", WEXITSTATUS(st));
+      else if (WIFEXITED(st))
+        code = told ? code : WEXITSTATUS(st);
     }
+    if (how == "the UMAT's worker process ended")
+      how = fmt::format("the UMAT's worker process ended with exit status {} (a Fortran STOP or a call of exit)", code);
     const std::string last = last_output_line();
     return fmt::format("{} {}{}", how, when, last.empty() ? "" : fmt::format("; its last output: '{}'", last));
   }

@@ -93,7 +93,9 @@ TEST(Umat, TheArgumentListIsFilledAsAbaqusStandardDoes) {
   EXPECT_NEAR(drot(0, 1), 2e-3, 1e-8);  // to first order I + W dt
   EXPECT_LT((f0 - Tensor::Identity()).norm(), 1e-15);
   const Tensor L = in.strain + in.spin;
-  EXPECT_LT((f1 - (Tensor::Identity() - 0.5 * L).inverse() * (Tensor::Identity() + 0.5 * L)).norm(), 1e-15);
+  Tensor expL = Tensor::Identity(), term = Tensor::Identity();  // exp(L dt) by its series
+  for (int k = 1; k < 12; ++k) expL += (term = term * L / k);
+  EXPECT_LT((f1 - expL).norm(), 1e-15);
   const double expected[] = {7, 1, 1, 1, 3, 1, 1, 0, 17, 3, 3, 6, 60, 1, 42};
   for (std::size_t k = 0; k < std::size(expected); ++k) EXPECT_DOUBLE_EQ(s[42 + k], expected[k]) << 42 + k;
   EXPECT_GE(s[57], 1e30);                    // PNEWDT: "a large value"
@@ -195,7 +197,7 @@ TEST(Umat, RejectedCountsAreReportedFromTheCheckOfTheInitialState) {
   const Umat exits = make("exit_c", {}, {1.0, 2.0, 3.0});
   const auto b = exits.inadmissible(T, 0.7, initial(exits, T, 0.7));
   ASSERT_TRUE(b);
-  EXPECT_TRUE(contains(b->what(), "NSTATV = 3, expected 2") && contains(b->what(), "ended")) << b->what();
+  EXPECT_TRUE(contains(b->what(), "NSTATV = 3, expected 2") && contains(b->what(), "ended with exit status 2")) << b->what();
   // Counts the UMATs accept pass the check.
   const Umat fine = make("linear_elastic_f", {1e4, 0.3});
   EXPECT_FALSE(fine.inadmissible(T, 0.7, initial(fine, T, 0.7)));
