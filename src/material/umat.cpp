@@ -162,22 +162,29 @@ void Umat::increment(const Increment& in, IncrementResult& out) const {
   out.suggested_ratio = f.pnewdt;
 }
 
+IncrementResult Umat::call(const Tensor& T, double e, std::span<const double> q, const Tensor& strain,
+                           const Tensor& spin, double dt, int point, const AnalysisTime& t) const {
+  Increment in;
+  in.stress = T;
+  in.void_ratio = e;
+  in.variables = q;
+  in.strain = strain;
+  in.spin = spin;
+  in.dt = dt;
+  in.time = t;
+  in.point = point;
+  IncrementResult r;
+  increment(in, r);
+  return r;
+}
+
 Jacobian6 Umat::tangent(const Tensor& T, const Tensor& D, double e, const PointState& q, Tensor* H) const {
   if (!(q.dt > 0))
     throw std::logic_error(fmt::format("{}: an incremental law is evaluated over an increment; PointState::dt must be > 0",
                                        label()));
-  Increment in;
-  in.stress = T;
-  in.void_ratio = e;
-  in.variables = q.variables;
-  in.strain = D * q.dt;
-  in.dt = q.dt;
-  in.time = time();
-  in.point = q.point;
-  IncrementResult r;
-  increment(in, r);
+  const IncrementResult r = call(T, e, q.variables, D * q.dt, Tensor::Zero(), q.dt, q.point, time());
   if (r.suggested_ratio < 1)
-    throw MaterialError(fmt::format("{}: asks for a shorter increment (PNEWDT = {:g})", at(q.point, in.time),
+    throw MaterialError(fmt::format("{}: asks for a shorter increment (PNEWDT = {:g})", at(q.point, time()),
                                     r.suggested_ratio),
                         "", q.point);
   if (H) *H = (r.stress - T) / q.dt;
@@ -192,31 +199,14 @@ Tensor Umat::rate(const Tensor& T, const Tensor& D, double e, const PointState& 
 
 void Umat::advance_state(const Tensor& T, const Tensor& D, const Tensor& W, double e, const PointState& q,
                          std::span<double> next) const {
-  Increment in;
-  in.stress = T;
-  in.void_ratio = e;
-  in.variables = q.variables;
-  in.strain = D * q.dt;
-  in.spin = W * q.dt;
-  in.dt = q.dt;
-  in.time = time();
-  in.point = q.point;
-  IncrementResult r;
-  increment(in, r);
+  const IncrementResult r = call(T, e, q.variables, D * q.dt, W * q.dt, q.dt, q.point, time());
   std::copy(r.variables.begin(), r.variables.end(), next.begin());
 }
 
 std::optional<MaterialError> Umat::inadmissible(const Tensor& T, double e, std::span<const double> q) const {
   if (auto base = Material::inadmissible(T, e, q)) return base;
-  Increment in;
-  in.stress = T;
-  in.void_ratio = e;
-  in.variables = q;
-  in.dt = 1.0;
-  in.point = 0;
-  IncrementResult r;
   try {
-    increment(in, r);
+    call(T, e, q, Tensor::Zero(), Tensor::Zero(), 1.0, 0, AnalysisTime{});
   } catch (const MaterialError& error) {
     return MaterialError(fmt::format("{} (the check of the initial state, with a zero strain increment)", error.what()),
                          "library", 0);

@@ -62,6 +62,8 @@ class Umat final : public Material {
 
  private:
   std::size_t own_statev() const;  // NSTATV without the void ratio's slot
+  IncrementResult call(const Tensor& T, double e, std::span<const double> q, const Tensor& strain, const Tensor& spin,
+                       double dt, int point, const AnalysisTime& t) const;
   UmatSettings s_;
   std::unique_ptr<umat::Runner> runner_;
 };

@@ -162,6 +162,19 @@ TEST(ElementPaths, CyclicSimpleShearMixedAndEnvelopesFromTheCommandLine) {
   EXPECT_TRUE(contains(slurp(dir / "env.svg"), "Rendulic plane"));
 }
 
+TEST(ElementPaths, TheShippedExampleOfThePathsRuns) {
+  const auto dir = scratch("paths-example");
+  const auto r = mfsoil(std::string("element --config ") + MFSOIL_SOURCE_DIR + "/examples/element-paths.toml --out " +
+                            (dir / "out").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"cyclic-undrained.csv", "cyclic-shear.csv", "mixed.csv", "element-triaxial-undrained.svg",
+                        "element-simple-shear.svg", "element-mixed.svg"})
+    EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
+  const test::Csv mixed = read_csv(dir / "out" / "mixed.csv");
+  EXPECT_NEAR(mixed.rows.back()[mixed.column("sigma12")], 20, 1e-9);
+  EXPECT_NEAR(mixed.rows.back()[mixed.column("sigma2")], 100, 1e-7);
+}
+
 TEST(ElementPaths, BadOptionsOfTheNewPathsAreNamed) {
   const auto dir = scratch("paths-bad");
   for (const auto& [args, expected] : std::vector<std::pair<std::string, std::string>>{

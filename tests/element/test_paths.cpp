@@ -82,6 +82,7 @@ TEST(SimpleShear, HypoelasticShearWithTheJaumannRateGivesTheSineSolution) {
     const ElementRow o = observe(st);
     worst = std::max({worst, std::abs(o.tau - G * std::sin(o.gamma)) / G, std::abs(o.sigma[0] - 100 - G * (1 - std::cos(o.gamma))) / G});
   }
+  std::printf("simple shear of Hooke's law to gamma = 0.5: largest error against the sine solution %.1e G\n", worst);
   EXPECT_NEAR(observe(r.states.back()).gamma, 0.5, 1e-12);
   EXPECT_LT(worst, 1e-8);
 }
@@ -126,6 +127,8 @@ TEST(MixedControl, ReproducesTheDrainedTriaxialTest) {
                       b = run_element_test(hostun(), triaxial.initial, triaxial.phases, s);
   ASSERT_TRUE(a.ok() && b.ok()) << a.failure << b.failure;
   EXPECT_NEAR(a.states.back().log_strain(0, 0), -0.2, 1e-12);
+  std::printf("mixed control against the triaxial test: %.1e relative\n",
+              norm(a.states.back().stress - b.states.back().stress) / norm(b.states.back().stress));
   EXPECT_LT(norm(a.states.back().stress - b.states.back().stress), 1e-7 * norm(b.states.back().stress));
 }
 
@@ -241,6 +244,9 @@ TEST(IncrementalDriver, LinearElasticUmatsReproduceTheBuiltInLawOnEveryPath) {
     for (const LabTest& t : tests) {
       const ElementResult a = run_element_test(umat, t.initial, t.phases), b = run_element_test(builtin, t.initial, t.phases);
       ASSERT_TRUE(a.ok() && b.ok()) << a.failure << b.failure;
+      std::printf("%s, %s: stress %.1e, strain %.1e relative\n", lib.c_str(), t.kind.c_str(),
+                  norm(a.states.back().stress - b.states.back().stress) / norm(b.states.back().stress),
+                  norm(a.states.back().log_strain - b.states.back().log_strain) / norm(b.states.back().log_strain));
       EXPECT_LT(norm(a.states.back().stress - b.states.back().stress), 1e-7 * norm(b.states.back().stress)) << lib << " " << t.kind;
       EXPECT_LT(norm(a.states.back().log_strain - b.states.back().log_strain), 1e-7 * norm(b.states.back().log_strain))
           << lib << " " << t.kind;

@@ -5,21 +5,17 @@
 
 #include "material/barodesy.hpp"
 #include "material/linear_elastic.hpp"
+#include "tensors.hpp"
 
 namespace mfsoil {
 namespace {
 
+using test::diag;
+using test::random_symmetric;
+
 const Barodesy& hostun() {
   static const Barodesy b(BarodesyParameters::hostun());
   return b;
-}
-
-Tensor diag(double a, double b, double c) { return Tensor(Vector3(a, b, c).asDiagonal()); }
-
-Tensor random_symmetric(unsigned seed) {
-  std::srand(seed);
-  const Tensor a = Tensor::Random();
-  return 0.5 * (a + a.transpose());
 }
 
 // A compressive stress with shear, as at a point of an inhomogeneous sample.

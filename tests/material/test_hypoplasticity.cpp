@@ -10,9 +10,13 @@
 #include "element/lab_tests.hpp"
 #include "material/barodesy.hpp"
 #include "material/hypoplasticity.hpp"
+#include "tensors.hpp"
 
 namespace mfsoil {
 namespace {
+
+using test::diag;
+using test::random_symmetric;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -20,14 +24,6 @@ HypoplasticityParameters hostun(bool intergranular_strain = true) {
   HypoplasticityParameters p = HypoplasticityParameters::hostun();
   p.intergranular_strain = intergranular_strain;
   return p;
-}
-
-Tensor diag(double a, double b, double c) { return Tensor(Vector3(a, b, c).asDiagonal()); }
-
-Tensor random_symmetric(unsigned seed) {
-  std::srand(seed);
-  const Tensor a = Tensor::Random();
-  return 0.5 * (a + a.transpose());
 }
 
 std::vector<double> components_of(const Tensor& delta) {
@@ -52,6 +48,8 @@ TEST(Hypoplasticity, CriticalStateIsStationaryUnderIsochoricShearingInCompressio
     const Tensor D = -t_star / norm(t_star);
     EXPECT_NEAR(D.trace(), 0.0, 1e-15);
     const Tensor H = m.stress_rate(T, D, e_c);
+    std::printf("%s: |H| / |L| = %.1e at sigma1/sigma3 = %.5f, e_c = %.5f\n", compression ? "compression" : "extension",
+                norm(H) / scale(m, T, e_c), ratio, e_c);
     EXPECT_LT(norm(H), 1e-12 * scale(m, T, e_c)) << (compression ? "compression" : "extension") << " |H| " << norm(H);
     // Not stationary when looser than critical, nor at another stress ratio: the check can fail.
     EXPECT_GT(norm(m.stress_rate(T, D, e_c + 0.02)), 1e-3 * scale(m, T, e_c));
@@ -141,6 +139,7 @@ TEST(Hypoplasticity, ResponseEnvelopeIsAnEllipseCentredOnN) {
     size = std::max(size, norm(envelope[k].response));
   }
   for (const auto& p : envelope) fit = std::max(fit, norm(p.response - N - std::cos(p.angle) * A0 - std::sin(p.angle) * A1));
+  std::printf("ellipse: centre off N by %.1e, fit residual %.1e of the largest response\n", centre / size, fit / size);
   EXPECT_LT(centre, 1e-12 * size);
   EXPECT_LT(fit, 1e-12 * size);
   // Barodesy's envelope is not centrally symmetric.
@@ -152,6 +151,7 @@ TEST(Hypoplasticity, ResponseEnvelopeIsAnEllipseCentredOnN) {
     spread = std::max(spread, norm(mid - 0.5 * (other[0].response + other[36].response)));
     other_size = std::max(other_size, norm(other[k].response));
   }
+  std::printf("barodesy: midpoints of opposite responses spread by %.2f of the largest\n", spread / other_size);
   EXPECT_GT(spread, 1e-2 * other_size);
   // With the intergranular strain at zero the envelope is m_R L:D: an ellipse centred on the origin.
   const Hypoplasticity igs(hostun(true));

@@ -13,9 +13,12 @@
 #include "material/linear_elastic.hpp"
 #include "material/registry.hpp"
 #include "material/umat.hpp"
+#include "tensors.hpp"
 
 namespace mfsoil {
 namespace {
+
+using test::random_symmetric;
 
 std::string library(const std::string& name) { return std::string(MFSOIL_UMAT_DIR) + "/lib" + name + ".so"; }
 
@@ -29,12 +32,6 @@ Umat make(const std::string& name, std::vector<double> props, std::vector<double
   s.void_ratio_statev = void_slot;
   s.isolation = isolation;
   return Umat(s);
-}
-
-Tensor random_symmetric(unsigned seed) {
-  std::srand(seed);
-  const Tensor a = Tensor::Random();
-  return 0.5 * (a + a.transpose());
 }
 
 std::vector<double> initial(const Material& m, const Tensor& T, double e) {
@@ -150,6 +147,8 @@ TEST(Umat, BarodesyInFortranAgreesWithTheBuiltInLaw) {
     const Jacobian6 J = m.stress_rate_tangent(T, D, e, {q, 1e-8 / norm(D), 0}, &H);
     Tensor H_builtin;
     const Jacobian6 J_builtin = builtin.stress_rate_tangent(T, D, e, &H_builtin);
+    std::printf("e = %.2f: secant vs rate %.1e, DDSDDE vs dH/dD %.1e (relative)\n", e, norm(H - H_builtin) / norm(H_builtin),
+                (J - J_builtin).norm() / J_builtin.norm());
     EXPECT_LT(norm(H - H_builtin), 1e-5 * norm(H_builtin)) << e;
     EXPECT_LT((J - J_builtin).norm(), 1e-7 * J_builtin.norm()) << e;
   }
