@@ -10,6 +10,10 @@ function(test_umat name)
                         Fortran_MODULE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/modules_${name})
   target_compile_definitions(umat_${name} PRIVATE ${U_DEFINITIONS})
   target_compile_options(umat_${name} PRIVATE $<$<COMPILE_LANGUAGE:Fortran>:-O2 -Wall> $<$<COMPILE_LANGUAGE:C>:-O2 -Wall -Wextra>)
+  # Built as a user builds a UMAT, also in the sanitizer build: a sanitizer's own report of the UMATs'
+  # deliberate faults (the null pointer of MISBEHAVE_CRASH) would replace the crash the tests expect.
+  target_compile_options(umat_${name} PRIVATE -fno-sanitize=all)
+  target_link_options(umat_${name} PRIVATE -fno-sanitize=all)
   set(umat_libraries ${umat_libraries} umat_${name} PARENT_SCOPE)
 endfunction()
 test_umat(linear_elastic_f SOURCES linear_elastic.f90)
