@@ -65,6 +65,7 @@ int run(int argc, char** argv) {
   mfsoil::app::add_wmls_demo_command(app);
   mfsoil::app::add_run_command(app);
   mfsoil::app::add_compare_command(app);
+  mfsoil::app::add_materials_command(app);
   // PETSc's options (-ksp_monitor, -log_view, ...) are PETSc's, as in any PETSc program; the rest is ours.
   std::vector<char*> own = mfsoil::solve::take_petsc_options(argc, argv);
   argc = static_cast<int>(own.size());

@@ -17,7 +17,7 @@
 //    the law), so every test starts from a positive stress.
 //  * tension: barodesy is a law for cohesionless sand, defined for compressive stresses only (h and e_c
 //    depend on |T| alone and would treat a tension like the compression of the same norm). A state whose
-//    largest principal stress exceeds kTensionTolerance |T| (tension positive) is not admissible
+//    largest principal stress exceeds mfsoil::kTensionTolerance |T| (tension positive) is not admissible
 //    (Material::inadmissible); a stress-free state (|T| = 0) is.
 //  * |R| = 0 cannot happen for Hostun sand (R is negative definite for every D0); for other constants it
 //    is guarded and reported as a MaterialError.
@@ -39,7 +39,7 @@ struct BarodesyParameters {
   static BarodesyParameters hostun() { return {-1.7637, -1.0249, 0.5517, -1174.0, -4175.0, 2218.0, 0.8703}; }
   // base with the named parameters replaced; throws MaterialError on an unknown name.
   static BarodesyParameters with(BarodesyParameters base, const std::map<std::string, double>& overrides);
-  // Throws MaterialError naming the first parameter that makes no physical sense.
+  // Throws MaterialError naming (key()) the first parameter that makes no physical sense.
   void validate() const;
   std::map<std::string, double> as_map() const;
 };
@@ -48,16 +48,10 @@ class Barodesy final : public Material {
  public:
   explicit Barodesy(const BarodesyParameters& p);  // validates p
   std::string name() const override { return "barodesy"; }
-  Tensor stress_rate(const Tensor& T, const Tensor& D, double e) const override;
   std::optional<double> critical_void_ratio(const Tensor& T) const override { return critical_void_ratio(norm(T)); }
-  std::optional<std::string> inadmissible(const Tensor& T, double e) const override;
-
-  // The tension a state may show, relative to |T|, before it counts as tension. The eigenvalues of T are
-  // computed to about 1e-15 |T| and the schemes' Newton solvers converge to 1e-9 of the stress
-  // scale by default, so noise never reaches it; and 1e-6 |T| is 0.1 Pa at 100 kPa, nothing
-  // a sand could carry, while a state that really enters tension passes it within the step that does.
-  static constexpr double kTensionTolerance = 1e-6;
-  std::map<std::string, double> parameters() const override { return p_.as_map(); }
+  Parameters parameters() const override;
+  // Finite, e > 0, no tension.
+  std::optional<MaterialError> inadmissible(const Tensor& T, double e, std::span<const double> q) const override;
 
   double critical_void_ratio(double sigma) const;
   // The asymptotic stress direction R0 reached under a proportional stretching direction D0.
@@ -65,7 +59,8 @@ class Barodesy final : public Material {
   const BarodesyParameters& constants() const { return p_; }
 
  protected:
-  Jacobian6 tangent(const Tensor& T, const Tensor& D, double e, Tensor* H) const override;
+  Tensor rate(const Tensor& T, const Tensor& D, double e, const PointState& q) const override;
+  Jacobian6 tangent(const Tensor& T, const Tensor& D, double e, const PointState& q, Tensor* H) const override;
 
  private:
   BarodesyParameters p_;

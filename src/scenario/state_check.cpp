@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "scenario/material_fields.hpp"
 #include "scenario/scheme.hpp"
 
 namespace mfsoil::scenario {
@@ -23,6 +24,7 @@ wmls::PointIndex first_non_finite(const Field& values, Finite finite) {
 }  // namespace
 
 std::optional<StateDefect> first_defect(const cloud::PointCloud& c, const Material& material) {
+  const MaterialStates states(material, c);
   for (std::size_t i = 0; i < c.size(); ++i) {
     const char* bad = nullptr;
     if (!c.position[i].allFinite()) bad = "position";
@@ -32,11 +34,11 @@ std::optional<StateDefect> first_defect(const cloud::PointCloud& c, const Materi
     else if (!std::isfinite(c.density[i])) bad = "density";
     const auto point = static_cast<wmls::PointIndex>(i);
     if (bad) return StateDefect{point, false, fmt::format("{} is not finite", bad)};
-    if (const auto why = material.inadmissible(c.stress[i], c.void_ratio[i])) {
+    if (const auto why = material.inadmissible(c.stress[i], c.void_ratio[i], states.at(i, 0.0).variables)) {
       // Principal stresses, compression positive, as the curves give them.
       const Vector3 sigma = -Eigen::SelfAdjointEigenSolver<Tensor>(c.stress[i], Eigen::EigenvaluesOnly).eigenvalues();
       return StateDefect{point, true, fmt::format("principal stresses ({:.6g}, {:.6g}, {:.6g}) kPa and e = {:.6g}: {}",
-                                            sigma[0], sigma[1], sigma[2], c.void_ratio[i], *why)};
+                                            sigma[0], sigma[1], sigma[2], c.void_ratio[i], why->what())};
     }
   }
   const auto finite_scalar = [](double v) { return std::isfinite(v); };

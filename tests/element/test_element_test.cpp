@@ -26,7 +26,7 @@ ElementResult run(const LabTest& t, const IntegrationSettings& s = {}) {
 }
 
 double critical_void_ratio(const ElementState& s) {
-  return hostun().critical_void_ratio(Tensor(s.stress.asDiagonal())).value();
+  return hostun().critical_void_ratio(s.stress).value();
 }
 
 TEST(ElementTest, LongOedometricLoadingTendsToK0) {
@@ -266,12 +266,12 @@ TEST(ElementTest, UnreachableTargetFailsWithAMessage) {
 // Impossible states end the test where they are reached, the states before kept, all of them admissible.
 void expect_stops_before_an_impossible_state(const Material& m, const LabTest& t, const std::string& why) {
   const ElementResult r = run_element_test(m, t.initial, t.phases);
-  ASSERT_FALSE(r.ok()) << "completed: sigma1 = " << -r.states.back().stress[0] << " kPa, e = " << r.states.back().void_ratio;
+  ASSERT_FALSE(r.ok()) << "completed: sigma1 = " << -r.states.back().stress(0, 0) << " kPa, e = " << r.states.back().void_ratio;
   EXPECT_NE(r.failure.find(why), std::string::npos) << r.failure;
   EXPECT_NE(r.failure.find(fmt::format("step {} would reach sigma = (", r.accepted_steps + 1)), std::string::npos)
       << r.failure;
   EXPECT_EQ(r.states.size(), static_cast<std::size_t>(r.accepted_steps) + 1);  // every good state is kept
-  for (const ElementState& s : r.states) EXPECT_FALSE(m.inadmissible(Tensor(s.stress.asDiagonal()), s.void_ratio));
+  for (const ElementState& s : r.states) EXPECT_FALSE(m.inadmissible(s.stress, s.void_ratio, s.state));
 }
 
 TEST(ElementTest, StrainControlledUnloadingStopsWhereTheSandWouldCarryTension) {

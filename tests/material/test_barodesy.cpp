@@ -5,21 +5,17 @@
 
 #include "material/barodesy.hpp"
 #include "material/linear_elastic.hpp"
+#include "tensors.hpp"
 
 namespace mfsoil {
 namespace {
 
+using test::diag;
+using test::random_symmetric;
+
 const Barodesy& hostun() {
   static const Barodesy b(BarodesyParameters::hostun());
   return b;
-}
-
-Tensor diag(double a, double b, double c) { return Tensor(Vector3(a, b, c).asDiagonal()); }
-
-Tensor random_symmetric(unsigned seed) {
-  std::srand(seed);
-  const Tensor a = Tensor::Random();
-  return 0.5 * (a + a.transpose());
 }
 
 // A compressive stress with shear, as at a point of an inhomogeneous sample.
@@ -150,41 +146,41 @@ TEST(Barodesy, RejectsParameterSetsWithoutPhysicalSense) {
 }
 
 // The admissible states: a void ratio in (0, ...) and finite values for every law; compression only
-// for barodesy, up to its tolerance of Barodesy::kTensionTolerance |T| (checked on both sides of it).
+// for barodesy, up to its tolerance of mfsoil::kTensionTolerance |T| (checked on both sides of it).
 TEST(Admissibility, BarodesyAdmitsCompressionOnlyAndEveryLawAPositiveVoidRatio) {
   const LinearElastic elastic({1e4, 0.25});
   for (const Material* m : {static_cast<const Material*>(&hostun()), static_cast<const Material*>(&elastic)}) {
-    EXPECT_FALSE(m->inadmissible(some_stress(3), 0.8)) << m->name();
-    EXPECT_FALSE(m->inadmissible(Tensor::Zero(), 0.8)) << m->name();  // stress-free: a fixed point of the law
-    const auto e_zero = m->inadmissible(some_stress(3), 0.0);
+    EXPECT_FALSE(m->inadmissible(some_stress(3), 0.8, {})) << m->name();
+    EXPECT_FALSE(m->inadmissible(Tensor::Zero(), 0.8, {})) << m->name();  // stress-free: a fixed point of the law
+    const auto e_zero = m->inadmissible(some_stress(3), 0.0, {});
     ASSERT_TRUE(e_zero) << m->name();
-    EXPECT_NE(e_zero->find("void ratio e = 0 is not positive"), std::string::npos) << *e_zero;
-    EXPECT_TRUE(m->inadmissible(some_stress(3), -0.01)) << m->name();
-    EXPECT_TRUE(m->inadmissible(some_stress(3), std::nan(""))) << m->name();
+    EXPECT_NE(std::string(e_zero->what()).find("void ratio e = 0 is not positive"), std::string::npos) << e_zero->what();
+    EXPECT_TRUE(m->inadmissible(some_stress(3), -0.01, {})) << m->name();
+    EXPECT_TRUE(m->inadmissible(some_stress(3), std::nan(""), {})) << m->name();
     Tensor T = some_stress(3);
     T(0, 1) = T(1, 0) = INFINITY;
-    EXPECT_TRUE(m->inadmissible(T, 0.8)) << m->name();
+    EXPECT_TRUE(m->inadmissible(T, 0.8, {})) << m->name();
   }
   // A stress with one tensile principal direction, rotated out of the axes so that only the
   // eigenvalues can tell: principal stresses (-100, -50, t) kPa.
   const Tensor Q = rotation(Vector3(1, 2, 3).normalized(), 0.7);
   const auto stress_with = [&](double t) { return Tensor(Q * diag(-100, -50, t) * Q.transpose()); };
   const double n = norm(diag(-100, -50, 0));
-  EXPECT_FALSE(hostun().inadmissible(stress_with(0.0), 0.8));
-  EXPECT_FALSE(hostun().inadmissible(stress_with(0.5 * Barodesy::kTensionTolerance * n), 0.8));
-  const auto tension = hostun().inadmissible(stress_with(2 * Barodesy::kTensionTolerance * n), 0.8);
+  EXPECT_FALSE(hostun().inadmissible(stress_with(0.0), 0.8, {}));
+  EXPECT_FALSE(hostun().inadmissible(stress_with(0.5 * kTensionTolerance * n), 0.8, {}));
+  const auto tension = hostun().inadmissible(stress_with(2 * kTensionTolerance * n), 0.8, {});
   ASSERT_TRUE(tension);
-  EXPECT_NE(tension->find("tension"), std::string::npos) << *tension;
-  EXPECT_TRUE(hostun().inadmissible(stress_with(30.9), 0.8));
-  EXPECT_FALSE(elastic.inadmissible(stress_with(30.9), 0.8));  // Hooke's law is defined in tension
+  EXPECT_NE(std::string(tension->what()).find("tension"), std::string::npos) << tension->what();
+  EXPECT_TRUE(hostun().inadmissible(stress_with(30.9), 0.8, {}));
+  EXPECT_FALSE(elastic.inadmissible(stress_with(30.9), 0.8, {}));  // Hooke's law is defined in tension
 }
 
 TEST(MaterialFactory, BuildsByNameAndRejectsUnknowns) {
   EXPECT_EQ(make_material("hostun")->name(), "barodesy");
-  EXPECT_EQ(make_material("hostun", {{"c5", -4000}})->parameters().at("c5"), -4000);
+  EXPECT_EQ(std::get<double>(make_material("hostun", {{"c5", -4000.0}})->parameters().at("c5")), -4000);
   EXPECT_THROW(make_material("barodesy", {{"c1", -1.7}}), MaterialError);  // the others are missing
   EXPECT_THROW(make_material("granite"), MaterialError);
-  EXPECT_EQ(make_material("linear-elastic", {{"E", 2e4}})->parameters().at("E"), 2e4);
+  EXPECT_EQ(std::get<double>(make_material("linear-elastic", {{"E", 2e4}})->parameters().at("E")), 2e4);
   EXPECT_THROW(make_material("linear-elastic", {{"nu", 0.5}}), MaterialError);
 }
 
@@ -216,8 +212,8 @@ TEST(JaumannRate, SuperposedRigidRotationRotatesTheStress) {
   const int steps = 4000;
   const double dt = 0.4 / steps;
   auto f = [&](const Tensor& S, double ee, double t, bool rotated) {
-    if (!rotated) return material_stress_rate(m, S, D, ee);
-    return material_stress_rate(m, S, Q(t) * D * Q(t).transpose() + Omega, ee);
+    if (!rotated) return material_stress_rate(m, S, D, ee, {}, true);
+    return material_stress_rate(m, S, Q(t) * D * Q(t).transpose() + Omega, ee, {}, true);
   };
   for (int n = 0; n < steps; ++n) {
     const double t = n * dt;
@@ -236,7 +232,7 @@ TEST(JaumannRate, SuperposedRigidRotationRotatesTheStress) {
   Tensor Tn = -100.0 * Tensor::Identity() + 10 * random_symmetric(41);
   for (int n = 0; n < steps; ++n) {
     const Tensor L = Q(n * dt) * D * Q(n * dt).transpose() + Omega;
-    Tn += dt * material_stress_rate(m, Tn, L, 0.7, /*jaumann=*/false);
+    Tn += dt * material_stress_rate(m, Tn, L, 0.7, {}, /*jaumann=*/false);
   }
   EXPECT_GT((Tn - expected).norm(), 1e-3 * T.norm());
 }

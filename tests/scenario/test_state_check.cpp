@@ -39,7 +39,7 @@ TEST(StateCheck, FindsTheFirstPointOutsideTheLawsStates) {
   ASSERT_TRUE(d);
   EXPECT_EQ(d->point, 17);
   EXPECT_TRUE(d->finite);
-  EXPECT_NE(d->what.find("principal stresses (50, 50, -5) kPa and e = 0.8: tension"), std::string::npos) << d->what;
+  EXPECT_NE(d->what.find("principal stresses (50, 50, -5) kPa and e = 0.8: barodesy: tension"), std::string::npos) << d->what;
   try {
     check_state(c, *hostun, "after the test step");
     ADD_FAILURE() << "no StepFailure";
