@@ -64,6 +64,15 @@ function(mfsoil_module name)
 endfunction()
 add_subdirectory(src)
 
+# mfsoil_build_paths(target): MFSOIL_BIN, MFSOIL_SOURCE_DIR and MFSOIL_UMAT_DIR, found at run time
+# (tests/build_paths.hpp), so that the compile command is the same in every clone.
+function(mfsoil_build_paths target)
+  target_compile_options(${target} PRIVATE -include ${PROJECT_SOURCE_DIR}/tests/build_paths.hpp)
+  target_compile_definitions(${target} PRIVATE "MFSOIL_BIN=mfsoil::build_paths::bin()"
+                                               "MFSOIL_SOURCE_DIR=mfsoil::build_paths::source_dir()"
+                                               "MFSOIL_UMAT_DIR=mfsoil::build_paths::umat_dir()")
+endfunction()
+
 if(MFSOIL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
@@ -84,10 +93,7 @@ if(MFSOIL_BUILD_TESTS)
     endif()
     target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main mfsoil_warnings)
     add_dependencies(${name} mfsoil)
-    # Compiled in rather than passed through the environment: ctest's ENVIRONMENT property list
-    # does not survive gtest_discover_tests intact.
-    target_compile_definitions(${name} PRIVATE MFSOIL_BIN="$<TARGET_FILE:mfsoil>"
-                                               MFSOIL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    mfsoil_build_paths(${name})
     gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60)
   endfunction()
   add_subdirectory(tests)

@@ -21,6 +21,15 @@
 namespace mfsoil::scenario {
 namespace {
 
+// AddressSanitizer keeps freed memory in its quarantine (256 MB by default) instead of reusing it at
+// once, so under it the resident memory grows by up to that much more without anything leaking
+// (measured: 297 and 192 MB for the two readers' loops).
+#ifdef MFSOIL_SANITIZE
+constexpr std::size_t kQuarantine = std::size_t(256) << 20;
+#else
+constexpr std::size_t kQuarantine = 0;
+#endif
+
 // The mutants per reader: MFSOIL_FUZZ_ITERATIONS, for a longer search by hand, or the bounded default.
 int iterations(int fallback) {
   const char* env = std::getenv("MFSOIL_FUZZ_ITERATIONS");
@@ -118,7 +127,7 @@ TEST(Fuzz, ConfigReaderGivesACleanErrorOrAScenario) {
   // The mutations also make valid scenarios, whose reading is checked too.
   EXPECT_GT(accepted, n / 30);
   EXPECT_GT(refused, n / 3);
-  EXPECT_LT(peak_rss() - before, std::size_t(256) << 20);
+  EXPECT_LT(peak_rss() - before, (std::size_t(256) << 20) + kQuarantine);
 }
 
 TEST(Fuzz, CheckpointReaderGivesACleanErrorOrACheckpoint) {
@@ -152,7 +161,7 @@ TEST(Fuzz, CheckpointReaderGivesACleanErrorOrACheckpoint) {
   }
   std::printf("checkpoint mutants: %d accepted, %d refused\n", accepted, refused);
   EXPECT_GT(refused, n * 8 / 10);
-  EXPECT_LT(peak_rss() - before, std::size_t(64) << 20);
+  EXPECT_LT(peak_rss() - before, (std::size_t(64) << 20) + kQuarantine);
 }
 
 }  // namespace
