@@ -127,6 +127,19 @@ int unknowns_per_point(System system) { return system == System::velocity ? 3 : 
 
 namespace {
 
+// "row r" or "column c" for the first row or column of a without entries, or empty.
+std::string first_empty_line(const SparseMatrix& a) {
+  std::vector<int> row_entries(static_cast<std::size_t>(a.rows()), 0), column_entries(static_cast<std::size_t>(a.cols()), 0);
+  for (Eigen::Index k = 0; k < a.outerSize(); ++k)
+    for (SparseMatrix::InnerIterator e(a, k); e; ++e)
+      if (e.value() != 0.0) ++row_entries[static_cast<std::size_t>(e.row())], ++column_entries[static_cast<std::size_t>(e.col())];
+  for (std::size_t i = 0; i < row_entries.size(); ++i)
+    if (row_entries[i] == 0) return fmt::format("row {}", i);
+  for (std::size_t i = 0; i < column_entries.size(); ++i)
+    if (column_entries[i] == 0) return fmt::format("column {}", i);
+  return {};
+}
+
 // The state of one solver: its options, KSP, shell operator and vectors.
 struct Engine {
   System system;
@@ -158,6 +171,10 @@ struct Engine {
   bool trial = false, with_command_line = true;
   std::size_t resolution = 0;
   bool fallen_back = false;  // "auto" beyond the direct solve: from "gamg" to "gmres-lu" for good
+  // A row or column of the preconditioner's matrix without entries ("row 3", "column 5"), or empty. Such
+  // a matrix is singular by its structure; Debian's SuperLU 5 reads out of bounds factoring it (found
+  // by AddressSanitizer), so a factorisation of it is refused before it starts.
+  std::string empty_line;
 
   Engine(System s, SolverSettings set, Role r)
       : system(s), settings(std::move(set)), role(r), block(unknowns_per_point(s)), tolerance(settings.tolerance) {}
@@ -303,6 +320,7 @@ struct Engine {
       if (sign_vec == nullptr) check(VecDuplicate(rhs, &sign_vec));
       copy_in(sign, sign_vec);
       pmat = to_petsc(sign.asDiagonal() * *p, block);
+      empty_line = first_empty_line(*p);
       MatNullSpace space = near_null_space(modes);
       if (space != nullptr) {
         MatSetNearNullSpace(pmat, space);
@@ -314,6 +332,15 @@ struct Engine {
     check(code);
     if (p != nullptr) define_fields();
     has_pmat = true;
+  }
+
+  // Whether the preconditioner is a factorisation (LU, Cholesky, ILU), or one inside a field split.
+  bool factorises() const {
+    PC pc = nullptr;
+    check(KSPGetPC(ksp, &pc));
+    PetscBool factor = PETSC_FALSE;
+    check(PetscObjectTypeCompareAny(reinterpret_cast<PetscObject>(pc), &factor, PCLU, PCCHOLESKY, PCILU, PCFIELDSPLIT, ""));
+    return factor == PETSC_TRUE;
   }
 
   std::string describe() const {
@@ -362,6 +389,11 @@ struct Engine {
     SolveReport report;
     if (!has_pmat) throw std::logic_error("LinearSolver::setup before an operator was set");
     const Options::Scope scope(*options);
+    if (!empty_line.empty() && factorises()) {
+      report.message = fmt::format("{}: the setup failed: FACTOR_STRUCT_ZEROPIVOT: {} of the matrix has no entries",
+                                   describe(), empty_line);
+      return report;
+    }
     const auto start = std::chrono::steady_clock::now();
     const PetscErrorCode code = KSPSetUp(ksp);
     report.setup_seconds = seconds_since(start);

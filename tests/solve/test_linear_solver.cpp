@@ -258,7 +258,8 @@ TEST(LinearSolver, AFailedFactorisationIsReportedWithItsReason) {
   std::printf("%s\n", report.message.c_str());
   EXPECT_FALSE(report.ok);
   EXPECT_NE(report.message.find("preonly + lu (superlu)"), std::string::npos) << report.message;
-  EXPECT_NE(report.message.find("FACTOR_NUMERIC_ZEROPIVOT"), std::string::npos) << report.message;
+  EXPECT_NE(report.message.find("FACTOR_STRUCT_ZEROPIVOT: row 3 of the matrix has no entries"), std::string::npos)
+      << report.message;
   solve::SparseMatrix identity(6, 6);
   identity.setIdentity();
   solver.set_matrix(identity);
