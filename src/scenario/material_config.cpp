@@ -15,9 +15,12 @@ MaterialChoice read_material(const io::Config& t) {
   Parameters given;
   for (const std::string& key : t.keys()) {
     if (key == "name") continue;
+    // Into the law's own list: a conditional with an empty vector would copy it into a temporary that
+    // is gone after the loop (found by AddressSanitizer).
     const ParameterInfo* info = nullptr;
-    for (const ParameterInfo& p : law ? law->parameters : std::vector<ParameterInfo>{})
-      if (p.name == key) info = &p;
+    if (law)
+      for (const ParameterInfo& p : law->parameters)
+        if (p.name == key) info = &p;
     if (!info) {
       given[key] = 0.0;  // resolve_parameters names it
       continue;
