@@ -683,8 +683,7 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   // The centring's border (scenario::Centring) [A B; C 0]: the preconditioner of A alone for the
   // point rows, and the block-triangular inverse [M 0; C -S]^{-1} with S = C M^{-1} B for the border.
   const Eigen::Index nx = 4 * static_cast<Eigen::Index>(n), border = size - nx;
-  Eigen::MatrixXd border_columns, schur_solve;  // M^{-1} B, and S's LU as a dense inverse (m <= 6)
-  Eigen::MatrixXd c_rows;
+  scenario::BorderedPreconditioner bordered;
   if (!direct) {
     q = step.rotation();
     solver_->set_near_null_space(near_null_space(cloud, bc));
@@ -698,21 +697,14 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
       out.noalias() = q * u;
     };
     if (border > 0) {
-      const Eigen::MatrixXd b_cols = Eigen::MatrixXd(a.topRightCorner(nx, border));
-      c_rows = Eigen::MatrixXd(a.bottomLeftCorner(border, nx));
-      border_columns.resize(nx, border);
-      for (Eigen::Index k = 0; k < border; ++k) {
-        Eigen::VectorXd column;
-        precondition(b_cols.col(k), column);
-        border_columns.col(k) = column;
-      }
-      schur_solve = (c_rows * border_columns).inverse();
+      bordered = scenario::BorderedPreconditioner(precondition, Eigen::MatrixXd(a.topRightCorner(nx, border)),
+                                                  Eigen::MatrixXd(a.bottomLeftCorner(border, nx)));
       apply_inverse = [&, precondition](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
-        Eigen::VectorXd head;
+        Eigen::VectorXd head, tail;
         precondition(rhs.head(nx), head);
+        bordered.complete(head, rhs.tail(border), tail);
         out.resize(rhs.size());
-        out.tail(border) = schur_solve * (c_rows * head - rhs.tail(border));
-        out.head(nx) = head - border_columns * out.tail(border);
+        out << head, tail;
       };
     } else {
       apply_inverse = precondition;

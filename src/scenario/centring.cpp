@@ -1,6 +1,7 @@
 #include "scenario/centring.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <Eigen/QR>
 
 #include <algorithm>
@@ -118,6 +119,21 @@ Eigen::MatrixXd Centring::in_directions(std::span<const PointConditions> conditi
           conditions[i].direction[static_cast<std::size_t>(m)].transpose() * modes_.middleRows<3>(3 * static_cast<Eigen::Index>(p));
   }
   return b;
+}
+
+BorderedPreconditioner::BorderedPreconditioner(const Apply& m_inverse, const Eigen::MatrixXd& b, Eigen::MatrixXd c)
+    : m_inverse_b_(b.rows(), b.cols()), c_(std::move(c)) {
+  for (Eigen::Index k = 0; k < b.cols(); ++k) {
+    Eigen::VectorXd column;
+    m_inverse(b.col(k), column);
+    m_inverse_b_.col(k) = column;
+  }
+  s_inverse_ = (c_ * m_inverse_b_).inverse();
+}
+
+void BorderedPreconditioner::complete(Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::VectorXd& lambda) const {
+  lambda = s_inverse_ * (c_ * x - g);
+  x.noalias() -= m_inverse_b_ * lambda;
 }
 
 }  // namespace mfsoil::scenario

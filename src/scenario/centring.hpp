@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -69,6 +70,22 @@ class Centring {
   std::vector<std::size_t> points_;
   std::vector<int> slot_;  // per cloud point: its place in points_, or -1
   Eigen::MatrixXd modes_;  // 3 rows per point of points_, one column per free motion
+};
+
+// The preconditioner of a bordered system [A B; C 0] (the centring's, in either scheme) from one of A
+// alone, M^{-1}: the block-triangular inverse [M 0; C -S]^{-1} with the Schur complement S = C M^{-1} B,
+// m x m (m <= 6) and kept as a dense inverse. M^{-1} B costs m applications of M^{-1}, once per setup.
+class BorderedPreconditioner {
+ public:
+  using Apply = std::function<void(const Eigen::VectorXd&, Eigen::VectorXd&)>;
+  BorderedPreconditioner() = default;
+  BorderedPreconditioner(const Apply& m_inverse, const Eigen::MatrixXd& b, Eigen::MatrixXd c);
+  // Completes (x, lambda) for the right-hand side (r, g) from x = M^{-1} r: lambda = S^{-1} (C x - g),
+  // then x -= M^{-1} B lambda.
+  void complete(Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::VectorXd& lambda) const;
+
+ private:
+  Eigen::MatrixXd m_inverse_b_, s_inverse_, c_;
 };
 
 }  // namespace mfsoil::scenario

@@ -380,7 +380,7 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
   const Eigen::MatrixXd centring = matrix_free ? step.centring().in_directions(step.conditions(), 3) : Eigen::MatrixXd();
   const Eigen::Index nv = 3 * static_cast<Eigen::Index>(cloud.size());
   Eigen::VectorXd v = step.initial_guess(), x(nv), projected(nv);
-  Eigen::MatrixXd border_columns, schur_solve;  // M^{-1} B and S^{-1} (m <= 6) of the centred preconditioner
+  scenario::BorderedPreconditioner bordered;  // of the centred system, from the compact matrix's preconditioner
   Iterate it, trial;
   auto start = clock::now();
   step.evaluate(v, derivatives, it);
@@ -443,19 +443,16 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
           const solve::SolveReport set = solver_->setup();
           report.seconds["preconditioner setup"] += set.setup_seconds;
           if (!set.ok) throw scenario::StepFailure(-1, "SPARC: " + set.message);
-          border_columns.resize(nv, centring.cols());
-          for (Eigen::Index k = 0; k < centring.cols(); ++k) {
-            Eigen::VectorXd column;
-            solver_->apply_preconditioner(centring.col(k), column);
-            border_columns.col(k) = column;
-          }
-          schur_solve = (centring.transpose() * border_columns).inverse();
+          bordered = scenario::BorderedPreconditioner(
+              [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) { solver_->apply_preconditioner(y, z); }, centring,
+              centring.transpose());
         }
         const solve::LinearOperator precondition = [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) {
           Eigen::VectorXd py = y;
           project(py);
           solver_->apply_preconditioner(py, z);
-          z.noalias() -= border_columns * (schur_solve * (centring.transpose() * z));
+          Eigen::VectorXd unused;
+          bordered.complete(z, Eigen::VectorXd::Zero(centring.cols()), unused);
           z.noalias() += centring * (centring.transpose() * y);
         };
         centred_->set_tolerance(forcing);
