@@ -175,10 +175,11 @@ void run(const RunArgs& a) {
   const std::filesystem::path& out = folder->path();
   // The resources the run needs against the machine's (scenario/resources.hpp), once the folder is known
   // to be usable; a refused run leaves no folder it created.
-  scenario::check_resources(p.scenario, scenario::estimate_resources(p.scenario), scenario::machine_resources(out),
-                            a.allow_large);
-  if (!checkpoint) clear_previous_run(out);
   const scenario::Scheme& scheme = *p.scheme;
+  const auto solver_for = [&scheme](std::size_t points) { return linear_solver_of(scheme, points); };
+  scenario::check_resources(p.scenario, scenario::estimate_resources(p.scenario, solver_for),
+                            scenario::machine_resources(out), a.allow_large);
+  if (!checkpoint) clear_previous_run(out);
   scenario::Simulation sim(input, std::move(p.scenario), std::move(p.material), std::move(p.scheme), out);
   if (checkpoint) sim.resume(*checkpoint);
   if (!a.quiet) {

@@ -18,29 +18,36 @@ namespace mfsoil::scenario {
 
 namespace {
 
+// How a step's linear systems are solved, as far as its memory goes: a factorisation of the system,
+// whose fill-in grows faster than the cloud; a Krylov method around the factorisation of the
+// preconditioner's matrix; or an iterative preconditioner (multigrid, ILU) of about the matrix's size.
+enum class SolveKind { none, direct, krylov_lu, iterative };
+
+SolveKind solve_kind(std::string_view solver) {
+  if (solver.empty()) return SolveKind::none;
+  if (solver.find("+ lu") == std::string_view::npos && solver.find("+ cholesky") == std::string_view::npos)
+    return SolveKind::iterative;
+  return solver.starts_with("preonly") ? SolveKind::direct : SolveKind::krylov_lu;
+}
+
 // Peak resident memory of `mfsoil run` during a step, per point, measured at kMeasuredPoints (and
-// compared at the second size of docs/scenarios.md); growth > 1 where the memory grows faster than the
-// cloud (the fill-in of a sparse LU, an ILUT without a cap), as N^growth from the measured size on.
+// at the second size of docs/scenarios.md, "Resources"); growth > 1 where the memory grows faster than
+// the cloud (the fill-in of a sparse LU), as N^growth from the measured size on.
 struct StepMemory {
-  std::string_view method, solver;
+  std::string_view method;
+  SolveKind kind;
   double bytes_per_point, growth;
 };
-constexpr double kMeasuredPoints = 1331;
+constexpr double kMeasuredPoints = 1045;
 constexpr double kBaseBytes = 40e6;  // the program, its libraries and the first buffers
 constexpr StepMemory kStepMemory[] = {
-    {"homogeneous", "", 8e3, 1.0},
-    {"sparc", "lu", 240e3, 1.56},
-    {"sparc", "bicgstab", 240e3, 1.0},
-    {"sparc", "bicgstab-ilut", 170e3, 1.13},
-    {"sparc", "gmres-amg", 60e3, 1.0},
-    {"sparc", "gmres-ilu", 60e3, 1.0},
-    {"sparc", "gmres-ilut", 100e3, 1.13},
-    {"fpm", "lu", 240e3, 1.56},
-    {"fpm", "bicgstab", 240e3, 1.0},
-    {"fpm", "bicgstab-ilut", 240e3, 1.13},
-    {"fpm", "gmres-amg", 240e3, 1.0},
-    {"fpm", "gmres-ilu", 240e3, 1.0},
-    {"fpm", "gmres-ilut", 240e3, 1.13},
+    {"homogeneous", SolveKind::none, 8e3, 1.0},
+    {"sparc", SolveKind::direct, 345e3, 1.34},
+    {"sparc", SolveKind::krylov_lu, 104e3, 1.20},
+    {"sparc", SolveKind::iterative, 63e3, 1.01},
+    {"fpm", SolveKind::direct, 332e3, 1.39},
+    {"fpm", SolveKind::krylov_lu, 418e3, 1.17},
+    {"fpm", SolveKind::iterative, 224e3, 1.19},
 };
 
 // Bytes per point of one VTU (binary, ascii) and of one checkpoint, by method (the schemes' named
@@ -73,12 +80,6 @@ double cloud_points(const Scenario& s) {
   else
     per_layer += std::numbers::pi * nr * (nr + 1);
   return (nx + 1) * per_layer;
-}
-
-std::string linear_solver_of(const Scenario& s) {
-  if (s.method == "homogeneous") return "";
-  // "lu" is the default of both schemes (sparc::SparcSettings, fpm::FpmSettings; a test holds them equal).
-  return s.method_table ? s.method_table->string("linear_solver", "lu") : "lu";
 }
 
 // Steps to the end of the program: the strain of each phase (for stress targets, from the element test of
@@ -118,7 +119,7 @@ std::string gib(double bytes) { return fmt::format("{:.3g} GiB", bytes / double(
 
 }  // namespace
 
-ResourceEstimate estimate_resources(const Scenario& s) {
+ResourceEstimate estimate_resources(const Scenario& s, const SolverForPoints& linear_solver) {
   ResourceEstimate e;
   const Geometry& g = s.geometry;
   e.points = cloud_points(s);
@@ -130,9 +131,15 @@ ResourceEstimate estimate_resources(const Scenario& s) {
   e.axis_points = longest.first / g.spacing;
   e.longest = longest.second;
   e.method = s.method;
-  e.linear_solver = linear_solver_of(s);
+  // A cloud beyond size_t is refused below for its ordering; its solve is described as the largest's.
+  constexpr double kLargest = 1e18;
+  if (e.method != "homogeneous") {
+    if (!linear_solver) throw std::logic_error("estimate_resources: a scheme with linear solves needs their description");
+    e.linear_solver = linear_solver(static_cast<std::size_t>(std::min(e.points, kLargest)));
+  }
+  const SolveKind kind = solve_kind(e.linear_solver);
   for (const StepMemory& m : kStepMemory)
-    if (m.method == e.method && m.solver == e.linear_solver)
+    if (m.method == e.method && m.kind == kind)
       e.memory_bytes =
           kBaseBytes + m.bytes_per_point * e.points * std::pow(std::max(1.0, e.points / kMeasuredPoints), m.growth - 1);
   e.steps = program_steps(s);

@@ -4,7 +4,9 @@
 // docs/scenarios.md ("Resources").
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 
@@ -19,12 +21,18 @@ struct ResourceEstimate {
   double steps = 0;         // to the end of the loading program (its element test for stress targets)
   double memory_bytes = 0;  // peak resident memory of the process during a step
   double output_bytes = 0;  // written into the output folder by the whole run
-  std::string method, linear_solver;  // what the memory estimate is for ("" for the homogeneous scheme)
+  // What the memory estimate is for: the method and the linear solve its cloud gets ("" for the
+  // homogeneous scheme), as the scheme describes it ("preonly + lu (superlu)", "gmres + gamg").
+  std::string method, linear_solver;
 };
 
-// From the geometry, the method and the linear solver of its table, the outputs and the loading
+// The linear solve a scheme takes for a cloud of this many points, as LinearSolver::describe gives it
+// (the [solver] preset resolved for the cloud: "auto" changes with the size); empty without one.
+using SolverForPoints = std::function<std::string(std::size_t points)>;
+
+// From the geometry, the method and the linear solve it gets for its cloud, the outputs and the loading
 // program (whose stress targets are converted into strain by the element test of the same path).
-ResourceEstimate estimate_resources(const Scenario& s);
+ResourceEstimate estimate_resources(const Scenario& s, const SolverForPoints& linear_solver);
 
 struct MachineResources {
   double memory_bytes = 0;  // available to this process: MemAvailable, within any cgroup and rlimit

@@ -53,7 +53,10 @@ std::string preset_options(System system, std::string_view preset, std::size_t p
 std::vector<OptionsText> option_texts(System system, Role role, const SolverSettings& settings, std::size_t points,
                                       bool fallen_back) {
   std::vector<OptionsText> texts;
-  if (role == Role::newton) texts.push_back({"-newton_ksp_type gmres -newton_ksp_gmres_restart 200", ""});
+  // The Newton solves keep as many vectors as the presets' GMRES, for the same reason: SPARC's centred
+  // solve on a jittered cloud of 576 points takes about 275 iterations a Newton iteration with the LU of
+  // the compact matrix, and stalls at 1.5e-7 after 3000 with 200 vectors.
+  if (role == Role::newton) texts.push_back({"-newton_ksp_type gmres -newton_ksp_gmres_restart 300", ""});
   else texts.push_back({preset_options(system, fallen_back ? "gmres-lu" : settings.preset, points), ""});
   if (!settings.options.empty()) texts.push_back({settings.options, "solver.options"});
   return texts;
@@ -469,9 +472,12 @@ bool LinearSolver::direct(std::size_t points) const {
 
 std::string LinearSolver::describe(std::size_t points) const {
   if (impl_->ksp != nullptr && static_cast<std::size_t>(impl_->rows / impl_->block) == points) return impl_->describe();
+  // The options as resolved for `points`, on a system of one point: describing a cloud of millions
+  // (the resource estimate does, before the run) allocates nothing of its size.
   Engine probe(impl_->system, impl_->settings, impl_->role);
   probe.trial = true;
-  probe.prepare(static_cast<Eigen::Index>(points) * probe.block);
+  probe.resolution = points;
+  probe.prepare(probe.block);
   return probe.describe();
 }
 
@@ -531,14 +537,20 @@ SolveReport LinearSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
   }
   const Eigen::VectorXd guess = x;
   SolveReport report = solve_once(b, x);
-  if (report.ok || direct(static_cast<std::size_t>(impl_->rows / impl_->block)) || !impl_->can_fall_back()) return report;
-  impl_->fall_back();
+  if (report.ok || !fall_back()) return report;
   x = guess;
   SolveReport again = solve_once(b, x);
   again.fallback = report.message;
   again.setup_seconds += report.setup_seconds;
   again.iterations += report.iterations;
   return again;
+}
+
+bool LinearSolver::fall_back() {
+  if (impl_->ksp == nullptr || direct(static_cast<std::size_t>(impl_->rows / impl_->block)) || !impl_->can_fall_back())
+    return false;
+  impl_->fall_back();
+  return true;
 }
 
 SolveReport LinearSolver::solve_once(const Eigen::VectorXd& b, Eigen::VectorXd& x) {

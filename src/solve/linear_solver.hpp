@@ -133,6 +133,10 @@ class LinearSolver {
   SolveReport solve(const Eigen::VectorXd& b, Eigen::VectorXd& x);
   // z = M^{-1} y with the preconditioner of the current operator (set up if needed).
   void apply_preconditioner(const Eigen::VectorXd& y, Eigen::VectorXd& z);
+  // "auto"'s fallback for a caller whose own Krylov solve (Role::newton) this solver's preconditioner did
+  // not carry: from then on "gmres-lu", as solve() does by itself. False where there is none to take
+  // (another preset, a direct solve, fallen back already).
+  bool fall_back();
 
   // Rows of the current operator, 0 before the first set_*.
   Eigen::Index size() const;

@@ -438,14 +438,17 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
         start = clock::now();
         solved = solver_->solve(rhs, u);
       } else {
-        if (report.iterations == 1) {
-          solver_->set_matrix(step.jacobian(it, true, false) * q);
+        const auto set_up_preconditioner = [&] {
           const solve::SolveReport set = solver_->setup();
           report.seconds["preconditioner setup"] += set.setup_seconds;
           if (!set.ok) throw scenario::StepFailure(-1, "SPARC: " + set.message);
           bordered = scenario::BorderedPreconditioner(
               [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) { solver_->apply_preconditioner(y, z); }, centring,
               centring.transpose());
+        };
+        if (report.iterations == 1) {
+          solver_->set_matrix(step.jacobian(it, true, false) * q);
+          set_up_preconditioner();
         }
         const solve::LinearOperator precondition = [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) {
           Eigen::VectorXd py = y;
@@ -461,6 +464,17 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
         t_jacobian += seconds_since(start);
         start = clock::now();
         solved = centred_->solve(rhs, u);
+        // "auto" takes the LU of the same compact matrix where its multigrid did not carry the solve
+        // (a distorted cloud), as its own solves do (solve::LinearSolver::solve).
+        if (!solved.ok && solver_->fall_back()) {
+          set_up_preconditioner();
+          const solve::SolveReport first = solved;
+          u.setZero();
+          solved = centred_->solve(rhs, u);
+          solved.iterations += first.iterations;
+          solved.setup_seconds += first.setup_seconds;
+          solved.fallback = first.message;
+        }
       }
       project(u);
       dv.head(nv).noalias() = q * u;

@@ -359,7 +359,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadRun{"dt_beyond_max_steps", "strain_increment = 1e-4", "dt = 1e-9", "",
                "more than time.max_steps = 1000000"},
         BadRun{"cloud_beyond_the_machine", "", "", "--method sparc --set geometry.spacing=0.0001",
-               "of memory (1.003e+09 points, sparc with lu) and this machine has"},
+               "of memory (1.003e+09 points, sparc with gmres + gamg) and this machine has"},
         BadRun{"height_beyond_the_cloud", "", "", "--set geometry.height=1e300",
                "geometry.height over geometry.spacing = 0.025 m gives 4e+301 points along the sample"},
         BadRun{"stop_after_negative", "", "", "--stop-after-steps -3", "--stop-after-steps -3: must be a whole number >= 1"},

@@ -17,6 +17,7 @@
 #include "io/config.hpp"
 #include "scenario/resources.hpp"
 #include "scenario/scenario.hpp"
+#include "solve/linear_solver.hpp"
 
 namespace mfsoil::scenario {
 namespace {
@@ -100,7 +101,8 @@ void read_config(const std::string& text, Mutator& m, int& accepted) {
   if (m.below(4) == 0) cfg.set("geometry.spacing", m.mutate("0.02", true));
   const Scenario s = read_scenario(cfg);
   cfg.check_all_keys_used();
-  check_resources(s, estimate_resources(s), {1e15, 1e15}, true);
+  static const solve::LinearSolver solver(solve::System::velocity, {});
+  check_resources(s, estimate_resources(s, [](std::size_t points) { return solver.describe(points); }), {1e15, 1e15}, true);
   ++accepted;
 }
 

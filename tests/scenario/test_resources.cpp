@@ -10,6 +10,7 @@
 #include "scenario/resources.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/simulation.hpp"
+#include "solve/linear_solver.hpp"
 
 namespace mfsoil::scenario {
 namespace {
@@ -48,6 +49,14 @@ eps1_max = 0.1
 )",
                      geometry);
 }
+
+// The linear solve a SPARC run gets with the [solver] preset `preset`, as its scheme describes it.
+SolverForPoints solver_for(const std::string& preset = "auto") {
+  auto solver = std::make_shared<solve::LinearSolver>(solve::System::velocity, solve::SolverSettings{preset, "", 1e-8});
+  return [solver](std::size_t points) { return solver->describe(points); };
+}
+
+ResourceEstimate estimate_resources(const Scenario& s) { return scenario::estimate_resources(s, solver_for()); }
 
 std::string refusal(const Scenario& s, const MachineResources& have, bool allow_large = false) {
   try {
@@ -112,15 +121,15 @@ TEST(Resources, ATimeStepThatCannotAdvanceTheTestIsRefused) {
 }
 
 TEST(Resources, ACloudTooLargeForTheMachineIsRefusedWithTheNumbersUnlessAllowed) {
-  // The issue's case: 7.6 million points for SPARC with its LU.
+  // 7.6 million points for SPARC: "auto" takes GAMG there, and even so it does not fit in 16 GiB.
   const Scenario s = scenario(triaxial("spacing = 0.00047"));
   const ResourceEstimate need = estimate_resources(s);
   EXPECT_GT(need.points, 7e6);
-  EXPECT_EQ(need.linear_solver, "lu");
+  EXPECT_EQ(need.linear_solver, "gmres + gamg");
   const std::string why = refusal(s, {16.0 * (1ull << 30), 1e15});
   EXPECT_NE(why.find("the run needs about "), std::string::npos) << why;
-  EXPECT_NE(why.find(fmt::format("of memory ({:.4g} points, sparc with lu) and this machine has 16 GiB available; "
-                                 "--allow-large runs it anyway",
+  EXPECT_NE(why.find(fmt::format("of memory ({:.4g} points, sparc with gmres + gamg) and this machine has 16 GiB "
+                                 "available; --allow-large runs it anyway",
                                  need.points)),
             std::string::npos)
       << why;
@@ -129,6 +138,23 @@ TEST(Resources, ACloudTooLargeForTheMachineIsRefusedWithTheNumbersUnlessAllowed)
   EXPECT_NE(refusal(s, {1e15, 1e9}).find("the run writes about "), std::string::npos);
   // A small cloud passes on a small machine.
   EXPECT_EQ(refusal(scenario(triaxial("spacing = 0.025")), {1e9, 1e9}), "accepted");
+}
+
+// The memory follows the solve the cloud gets: "auto" is a direct solve on small clouds and GAMG on
+// large ones, whose memory grows as the cloud does; a direct solve's fill-in grows faster. A 30 000-point
+// run with "auto" fits in this machine's 24 GiB; asked to solve it directly, it does not.
+TEST(Resources, TheMemoryFollowsTheSolveTheCloudGets) {
+  const Scenario small = scenario(triaxial("spacing = 0.025")), large = scenario(triaxial("spacing = 0.003"));
+  const ResourceEstimate at_small = estimate_resources(small), at_large = estimate_resources(large);
+  EXPECT_EQ(at_small.linear_solver, "preonly + lu (superlu)");
+  EXPECT_EQ(at_large.linear_solver, "gmres + gamg");
+  ASSERT_GT(at_large.points, 3e4);
+  const MachineResources machine{24.0 * (1ull << 30), 1e15};
+  EXPECT_EQ(refusal(large, machine), "accepted");
+  const ResourceEstimate direct = scenario::estimate_resources(large, solver_for("direct"));
+  EXPECT_EQ(direct.linear_solver, "preonly + lu (superlu)");
+  EXPECT_GT(direct.memory_bytes, machine.memory_bytes);
+  EXPECT_GT(direct.memory_bytes, 5 * at_large.memory_bytes);
 }
 
 TEST(Resources, ACloudBeyondTheOrderingOfPointsIsRefusedEvenWhenAllowed) {

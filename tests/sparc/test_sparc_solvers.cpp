@@ -40,11 +40,12 @@ double unresolved_rigid_velocity(const test_support::GeneralState& s, double dt)
 // (lateral translation and rotation about the axis between smooth plates) are not: a rigid velocity w
 // changes each momentum row by h rho w / dt only, so any w below target dt / (rho h) passes Newton's test
 // (1.7e-3 of the largest velocity here; the forcing's share of it).
-scenario::StepReport check_against_lu(const test_support::GeneralState& s, const char* kind) {
+scenario::StepReport check_against_lu(const test_support::GeneralState& s, const char* kind, const char* options = "") {
   const auto m = make_material("hostun");
   auto run = [&](const char* preset, scenario::StepReport& report) {
     sparc::SparcSettings settings;
     settings.solver.preset = preset;
+    settings.solver.options = options;
     sparc::Sparc scheme(*m, settings);
     return test_support::stepped(s, scheme, 0.1, report);
   };
@@ -80,6 +81,26 @@ TEST(SparcSolvers, GamgStepGivesTheVelocitiesOfTheDirectSolve) {
   // A V-cycle per iteration and the preconditioner kept for the step: tens of iterations per Newton
   // step, not hundreds.
   EXPECT_LE(gamg.linear_iterations, 100 * gamg.iterations);
+}
+
+// "auto" beyond the direct solve's size on a jittered cloud between smooth plates: GAMG does not carry the
+// centred solve there (the membrane rows, above), and the step takes the LU of the same compact matrix
+// instead, for good, as the solver's own solves do (solve::LinearSolver::solve).
+// The centred solve's iterations are capped at 400 here (the default 3000 costs GAMG's failure a minute):
+// the LU's solve needs about 275 a Newton iteration.
+TEST(SparcSolvers, AutoFallsBackToTheLuWhereGamgDoesNotCarryTheCentredSolve) {
+  auto s = test_support::general_state(0.0125, scenario::Plates::smooth);
+  ASSERT_GT(s.cloud.size(), solve::kDirectPoints);
+  test_support::moving_with_the_plate(s);
+  const char* cap = "-newton_ksp_max_it 400";
+  const auto m = make_material("hostun");
+  sparc::SparcSettings settings;
+  settings.solver.preset = "gamg";
+  settings.solver.options = cap;
+  sparc::Sparc gamg(*m, settings);
+  scenario::StepReport report;
+  EXPECT_THROW(test_support::stepped(s, gamg, 0.1, report), scenario::StepFailure);
+  check_against_lu(s, "auto", cap);
 }
 
 }  // namespace
