@@ -85,8 +85,10 @@ Prepared prepare(const scenario::RunInput& input) {
   options.jaumann = p.scenario.jaumann;
   // [solver]: the linear solves of the schemes that have them; kept (unchecked) for the homogeneous
   // scheme, so that --method can switch, as the other method's table is.
-  const std::optional<io::Config> solver = p.scenario.method == "homogeneous" ? std::nullopt : cfg.table("solver");
-  if (p.scenario.method == "homogeneous") cfg.skip("solver");
+  const SchemeInfo* info = find_scheme(p.scenario.method);
+  const bool solves = info != nullptr && info->linear_system.has_value();
+  const std::optional<io::Config> solver = solves ? cfg.table("solver") : std::nullopt;
+  if (!solves) cfg.skip("solver");
   options.solver_table = solver ? &*solver : nullptr;
   const io::Config* table = p.scenario.method_table ? &*p.scenario.method_table : nullptr;
   try {
@@ -176,15 +178,14 @@ void run(const RunArgs& a) {
   // The resources the run needs against the machine's (scenario/resources.hpp), once the folder is known
   // to be usable; a refused run leaves no folder it created.
   const scenario::Scheme& scheme = *p.scheme;
-  const auto solver_for = [&scheme](std::size_t points) { return linear_solver_of(scheme, points); };
-  scenario::check_resources(p.scenario, scenario::estimate_resources(p.scenario, solver_for),
-                            scenario::machine_resources(out), a.allow_large);
+  scenario::check_resources(p.scenario, scenario::estimate_resources(p.scenario, scheme), scenario::machine_resources(out),
+                            a.allow_large);
   if (!checkpoint) clear_previous_run(out);
   scenario::Simulation sim(input, std::move(p.scenario), std::move(p.material), std::move(p.scheme), out);
   if (checkpoint) sim.resume(*checkpoint);
   if (!a.quiet) {
     // The linear solver follows the cloud ([solver] preset "auto"): the line says which one this run takes.
-    const std::string solver = linear_solver_of(scheme, sim.cloud().size());
+    const std::string solver = scheme.linear_solver(sim.cloud().size());
     fmt::print(stderr, "{} {} with {} on {} points -> {}{}{}\n", checkpoint ? "continuing" : "running",
                scenario::to_string(sim.scenario().test), sim.scenario().method, sim.cloud().size(), out.string(),
                checkpoint ? fmt::format(" from step {}", sim.state().step) : "",
@@ -212,7 +213,7 @@ void add_run_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("run", "a laboratory test (oedometer, triaxial) on a point cloud");
   cmd->add_option("CONFIG", a->config, "scenario config (TOML), see docs/scenarios.md")->check(CLI::ExistingFile);
   cmd->add_option("--method", a->method, "time-step scheme, overriding the config's `method`")
-      ->check(CLI::IsMember({"fpm", "sparc", "homogeneous"}));
+      ->check(CLI::IsMember(scheme_names()));
   CLI::Option* out = cmd->add_option("--out", a->out, "output folder (default out/<config name>)");
   cmd->add_option("--set", a->sets, "override a config value, KEY.PATH=VALUE (e.g. geometry.spacing=0.005), repeatable");
   cmd->add_option("--restart", a->restart, "continue the run in this folder from its last checkpoint")

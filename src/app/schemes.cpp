@@ -52,64 +52,91 @@ solve::SolverSettings read_solver(const io::Config* table, solve::System system)
   return s;
 }
 
+// The [sparc] table (docs/sparc.md); defaults and their reasons: sparc/sparc.hpp.
+std::unique_ptr<scenario::Scheme> make_sparc(const Material& material, const SchemeOptions& options,
+                                             const io::Config* table, solve::SolverSettings solver) {
+  sparc::SparcSettings s;
+  s.jaumann = options.jaumann;
+  if (table) {
+    const io::Config& t = *table;
+    s.tolerance = t.number("tolerance", s.tolerance, [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
+    s.max_iterations = static_cast<int>(t.number("max_iterations", s.max_iterations,
+                                                 [](double x) { return x >= 1 && x == std::floor(x); },
+                                                 "must be a whole number >= 1"));
+    s.max_halvings = static_cast<int>(t.number("max_halvings", s.max_halvings,
+                                               [](double x) { return x >= 0 && x <= 50 && x == std::floor(x); },
+                                               "must be a whole number in [0, 50]"));
+    reject_solver_keys(t);
+  }
+  s.solver = std::move(solver);
+  return std::make_unique<sparc::Sparc>(material, s);
+}
+
+// The [fpm] table (docs/fpm.md); defaults and their reasons: fpm/fpm.hpp.
+std::unique_ptr<scenario::Scheme> make_fpm(const Material& material, const SchemeOptions& options,
+                                           const io::Config* table, solve::SolverSettings solver) {
+  fpm::FpmSettings s;
+  s.jaumann = options.jaumann;
+  if (table) {
+    const io::Config& t = *table;
+    const auto whole = [](double x) { return x >= 0 && x <= 1000 && x == std::floor(x); };
+    s.dt_virt_factor = t.number("dt_virt_factor", s.dt_virt_factor, [](double x) { return x >= 0 && x <= 1e6; },
+                                "must lie in [0, 1e6]");
+    s.moduli_floor = t.number("moduli_floor", s.moduli_floor, [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
+    s.tangent_bound = t.boolean("tangent_bound", s.tangent_bound);
+    s.max_corrections =
+        static_cast<int>(t.number("max_corrections", s.max_corrections, whole, "must be a whole number in [0, 1000]"));
+    s.tolerance = t.number("tolerance", s.tolerance, [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
+    s.max_newton_iterations = static_cast<int>(
+        t.number("max_newton_iterations", s.max_newton_iterations, whole, "must be a whole number in [0, 1000]"));
+    reject_solver_keys(t);
+    s.refactor_after =
+        static_cast<int>(t.number("refactor_after", s.refactor_after, whole, "must be a whole number in [0, 1000]"));
+  }
+  s.solver = std::move(solver);
+  return std::make_unique<fpm::Fpm>(material, s);
+}
+
+std::unique_ptr<scenario::Scheme> make_homogeneous(const Material& material, const SchemeOptions& options,
+                                                   const io::Config* table, solve::SolverSettings) {
+  if (table) table->fail("homogeneous", "the homogeneous scheme has no parameters");
+  return std::make_unique<scenario::HomogeneousScheme>(material, options.jaumann);
+}
+
 }  // namespace
+
+const std::vector<SchemeInfo>& schemes() {
+  static const std::vector<SchemeInfo> table{
+      {"sparc", solve::System::velocity, make_sparc},
+      {"fpm", solve::System::velocity_pressure, make_fpm},
+      {"homogeneous", std::nullopt, make_homogeneous},
+  };
+  return table;
+}
+
+const SchemeInfo* find_scheme(std::string_view name) {
+  for (const SchemeInfo& s : schemes())
+    if (s.name == name) return &s;
+  return nullptr;
+}
+
+std::vector<std::string> scheme_names() {
+  std::vector<std::string> names;
+  for (const SchemeInfo& s : schemes()) names.push_back(s.name);
+  return names;
+}
 
 std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Material& material,
                                               const SchemeOptions& options, const io::Config* method_table) {
-  if (method == "homogeneous") {
-    if (method_table) method_table->fail("homogeneous", "the homogeneous scheme has no parameters");
-    return std::make_unique<scenario::HomogeneousScheme>(material, options.jaumann);
+  const SchemeInfo* info = find_scheme(method);
+  if (!info) {
+    std::string names;
+    for (const SchemeInfo& s : schemes()) names += (names.empty() ? "" : ", ") + s.name;
+    throw std::invalid_argument(fmt::format("unknown method '{}': give one of {}", method, names));
   }
-  if (method == "sparc") {
-    sparc::SparcSettings s;  // defaults and their reasons: sparc/sparc.hpp, docs/sparc.md
-    s.jaumann = options.jaumann;
-    if (method_table) {
-      const io::Config& t = *method_table;
-      s.tolerance = t.number("tolerance", s.tolerance, [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
-      s.max_iterations = static_cast<int>(t.number("max_iterations", s.max_iterations,
-                                                   [](double x) { return x >= 1 && x == std::floor(x); },
-                                                   "must be a whole number >= 1"));
-      s.max_halvings = static_cast<int>(t.number("max_halvings", s.max_halvings,
-                                                 [](double x) { return x >= 0 && x <= 50 && x == std::floor(x); },
-                                                 "must be a whole number in [0, 50]"));
-      reject_solver_keys(t);
-    }
-    s.solver = read_solver(options.solver_table, solve::System::velocity);
-    return std::make_unique<sparc::Sparc>(material, s);
-  }
-  // ---- register further schemes here: read their settings from *method_table (may be nullptr) ----
-  if (method == "fpm") {
-    fpm::FpmSettings s;  // defaults and their reasons: fpm/fpm.hpp, docs/fpm.md
-    s.jaumann = options.jaumann;
-    if (method_table) {
-      const io::Config& t = *method_table;
-      s.dt_virt_factor = t.number("dt_virt_factor", s.dt_virt_factor, [](double x) { return x >= 0 && x <= 1e6; },
-                                  "must lie in [0, 1e6]");
-      s.moduli_floor = t.number("moduli_floor", s.moduli_floor, [](double x) { return x > 0 && x < 1; },
-                                "must lie in (0, 1)");
-      s.tangent_bound = t.boolean("tangent_bound", s.tangent_bound);
-      s.max_corrections = static_cast<int>(t.number("max_corrections", s.max_corrections,
-                                                    [](double x) { return x >= 0 && x <= 1000 && x == std::floor(x); },
-                                                    "must be a whole number in [0, 1000]"));
-      s.tolerance = t.number("tolerance", s.tolerance, [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
-      s.max_newton_iterations = static_cast<int>(t.number("max_newton_iterations", s.max_newton_iterations,
-                                                          [](double x) { return x >= 0 && x <= 1000 && x == std::floor(x); },
-                                                          "must be a whole number in [0, 1000]"));
-      reject_solver_keys(t);
-      s.refactor_after = static_cast<int>(t.number("refactor_after", s.refactor_after,
-                                                   [](double x) { return x >= 0 && x <= 1000 && x == std::floor(x); },
-                                                   "must be a whole number in [0, 1000]"));
-    }
-    s.solver = read_solver(options.solver_table, solve::System::velocity_pressure);
-    return std::make_unique<fpm::Fpm>(material, s);
-  }
-  throw std::invalid_argument(fmt::format("unknown method '{}': give fpm, sparc or homogeneous", method));
-}
-
-std::string linear_solver_of(const scenario::Scheme& scheme, std::size_t points) {
-  if (const auto* s = dynamic_cast<const sparc::Sparc*>(&scheme)) return s->linear_solver(points);
-  if (const auto* f = dynamic_cast<const fpm::Fpm*>(&scheme)) return f->linear_solver(points);
-  return {};
+  solve::SolverSettings solver;
+  if (info->linear_system) solver = read_solver(options.solver_table, *info->linear_system);
+  return info->make(material, options, method_table, std::move(solver));
 }
 
 }  // namespace mfsoil::app

@@ -16,6 +16,7 @@
 #include "scenario/kinematics.hpp"
 #include "scenario/material_fields.hpp"
 #include "scenario/point_conditions.hpp"
+#include "scenario/resources.hpp"
 #include "scenario/step_jacobian.hpp"
 
 namespace mfsoil::fpm {
@@ -641,6 +642,15 @@ Fpm::Fpm(const Material& material, FpmSettings settings)
   if (preset != "auto" && preset != "direct" && (settings_.max_corrections == 0 || settings_.max_newton_iterations == 0)) {
     throw std::invalid_argument(fmt::format("FPM: the solver preset '{}' works through the Newton-Krylov corrections: "
                                             "max_corrections and max_newton_iterations must be > 0", preset));
+  }
+}
+
+// Measured on examples/triaxial.toml at 1 045 and 2 832 points (docs/scenarios.md, "Resources").
+double Fpm::step_memory(double points) const {
+  switch (scenario::solve_kind(linear_solver(scenario::point_count(points)))) {
+    case scenario::SolveKind::direct: return scenario::StepMemory{332e3, 1.39}(points);
+    case scenario::SolveKind::krylov_lu: return scenario::StepMemory{418e3, 1.17}(points);
+    default: return scenario::StepMemory{224e3, 1.19}(points);
   }
 }
 

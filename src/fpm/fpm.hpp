@@ -96,8 +96,8 @@ class Fpm final : public scenario::Scheme {
   Fpm(const Material& material, FpmSettings settings = {});
   std::string_view name() const override { return "fpm"; }
   const FpmSettings& settings() const { return settings_; }
-  // The linear solver it takes for a cloud of this many points, e.g. "fgmres + gamg" (the progress line).
-  std::string linear_solver(std::size_t points) const { return solver_->describe(points); }
+  std::string linear_solver(std::size_t points) const override { return solver_->describe(points); }
+  double step_memory(double points) const override;
 
   // Keeps in the cloud (so that a checkpoint holds them): "velocity_gradient" (L^{n+1}, the next step's
   // checking deformations and boundary linearisation), and for inspection "shear_modulus",

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "material/material.hpp"
+#include "scenario/resources.hpp"
 #include "scenario/scheme.hpp"
 
 namespace mfsoil::scenario {
@@ -16,6 +17,8 @@ class HomogeneousScheme final : public Scheme {
   // the imposed fields have no spin, up to the rounding of the stencils).
   explicit HomogeneousScheme(const Material& material, bool jaumann = true) : material_(material), jaumann_(jaumann) {}
   std::string_view name() const override { return "homogeneous"; }
+  // 8 kB a point: the cloud, its stencils and the outputs' buffers (docs/scenarios.md, "Resources").
+  double step_memory(double points) const override { return StepMemory{8e3, 1.0}(points); }
 
   // Oedometer (a cloud without membrane points): v = (v_p x1 / h, 0, 0), h the current height (the x of
   // the top-plate points). Triaxial (membrane points present, axis on y = z = 0): v = (v_p x1 / h,

@@ -18,40 +18,9 @@ namespace mfsoil::scenario {
 
 namespace {
 
-// How a step's linear systems are solved, as far as its memory goes: a factorisation of the system,
-// whose fill-in grows faster than the cloud; a Krylov method around the factorisation of the
-// preconditioner's matrix; or an iterative preconditioner (multigrid, ILU) of about the matrix's size.
-enum class SolveKind { none, direct, krylov_lu, iterative };
-
-SolveKind solve_kind(std::string_view solver) {
-  if (solver.empty()) return SolveKind::none;
-  if (solver.find("+ lu") == std::string_view::npos && solver.find("+ cholesky") == std::string_view::npos)
-    return SolveKind::iterative;
-  return solver.starts_with("preonly") ? SolveKind::direct : SolveKind::krylov_lu;
-}
-
-// Peak resident memory of `mfsoil run` during a step, per point, measured at kMeasuredPoints (and
-// at the second size of docs/scenarios.md, "Resources"); growth > 1 where the memory grows faster than
-// the cloud (the fill-in of a sparse LU), as N^growth from the measured size on.
-struct StepMemory {
-  std::string_view method;
-  SolveKind kind;
-  double bytes_per_point, growth;
-};
-constexpr double kMeasuredPoints = 1045;
-constexpr double kBaseBytes = 40e6;  // the program, its libraries and the first buffers
-constexpr StepMemory kStepMemory[] = {
-    {"homogeneous", SolveKind::none, 8e3, 1.0},
-    {"sparc", SolveKind::direct, 345e3, 1.34},
-    {"sparc", SolveKind::krylov_lu, 104e3, 1.20},
-    {"sparc", SolveKind::iterative, 63e3, 1.01},
-    {"fpm", SolveKind::direct, 332e3, 1.39},
-    {"fpm", SolveKind::krylov_lu, 418e3, 1.17},
-    {"fpm", SolveKind::iterative, 224e3, 1.19},
-};
-
 // Bytes per point of one VTU (binary, ascii) and of one checkpoint, by method (the schemes' named
-// fields differ), measured on the runs of docs/scenarios.md.
+// fields differ), measured on the runs of docs/scenarios.md; a scheme not measured yet counts as the
+// largest.
 struct OutputBytes {
   std::string_view method;
   double vtu_binary, vtu_ascii, checkpoint;
@@ -119,7 +88,18 @@ std::string gib(double bytes) { return fmt::format("{:.3g} GiB", bytes / double(
 
 }  // namespace
 
-ResourceEstimate estimate_resources(const Scenario& s, const SolverForPoints& linear_solver) {
+double StepMemory::operator()(double points) const {
+  return kBaseBytes + bytes_per_point * points * std::pow(std::max(1.0, points / kMeasuredPoints), growth - 1);
+}
+
+SolveKind solve_kind(std::string_view linear_solver) {
+  if (linear_solver.empty()) return SolveKind::none;
+  if (linear_solver.find("+ lu") == std::string_view::npos && linear_solver.find("+ cholesky") == std::string_view::npos)
+    return SolveKind::iterative;
+  return linear_solver.starts_with("preonly") ? SolveKind::direct : SolveKind::krylov_lu;
+}
+
+ResourceEstimate estimate_resources(const Scenario& s, const Scheme& scheme) {
   ResourceEstimate e;
   const Geometry& g = s.geometry;
   e.points = cloud_points(s);
@@ -130,29 +110,21 @@ ResourceEstimate estimate_resources(const Scenario& s, const SolverForPoints& li
   const auto longest = *std::max_element(std::begin(extents), std::end(extents));
   e.axis_points = longest.first / g.spacing;
   e.longest = longest.second;
-  e.method = s.method;
-  // A cloud beyond size_t is refused below for its ordering; its solve is described as the largest's.
-  constexpr double kLargest = 1e18;
-  if (e.method != "homogeneous") {
-    if (!linear_solver) throw std::logic_error("estimate_resources: a scheme with linear solves needs their description");
-    e.linear_solver = linear_solver(static_cast<std::size_t>(std::min(e.points, kLargest)));
-  }
-  const SolveKind kind = solve_kind(e.linear_solver);
-  for (const StepMemory& m : kStepMemory)
-    if (m.method == e.method && m.kind == kind)
-      e.memory_bytes =
-          kBaseBytes + m.bytes_per_point * e.points * std::pow(std::max(1.0, e.points / kMeasuredPoints), m.growth - 1);
+  e.method = scheme.name();
+  e.linear_solver = scheme.linear_solver(point_count(e.points));
+  e.memory_bytes = scheme.step_memory(e.points);
   e.steps = program_steps(s);
-  for (const OutputBytes& o : kOutputBytes) {
-    if (o.method != e.method) continue;
-    const int fi = s.output.field_interval;
-    const double vtus = (fi > 0 ? std::floor(e.steps / fi) : 0) + 2;
-    const double curves = (e.steps + 1) * kCurveColumns;  // values
-    const double checkpoint = e.points * o.checkpoint + curves * sizeof(double);
-    // Every VTU, the two checkpoints kept and the one being written, curves.csv and its incomplete copy.
-    e.output_bytes = vtus * e.points * (s.output.ascii_fields ? o.vtu_ascii : o.vtu_binary) + 3 * checkpoint +
-                     2 * curves * kCsvBytesPerValue;
-  }
+  const OutputBytes* o = std::max_element(std::begin(kOutputBytes), std::end(kOutputBytes),
+                                          [](const OutputBytes& a, const OutputBytes& b) { return a.checkpoint < b.checkpoint; });
+  for (const OutputBytes& known : kOutputBytes)
+    if (known.method == e.method) o = &known;
+  const int fi = s.output.field_interval;
+  const double vtus = (fi > 0 ? std::floor(e.steps / fi) : 0) + 2;
+  const double curves = (e.steps + 1) * kCurveColumns;  // values
+  const double checkpoint = e.points * o->checkpoint + curves * sizeof(double);
+  // Every VTU, the two checkpoints kept and the one being written, curves.csv and its incomplete copy.
+  e.output_bytes = vtus * e.points * (s.output.ascii_fields ? o->vtu_ascii : o->vtu_binary) + 3 * checkpoint +
+                   2 * curves * kCsvBytesPerValue;
   return e;
 }
 

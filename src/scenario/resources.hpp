@@ -4,13 +4,14 @@
 // docs/scenarios.md ("Resources").
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <filesystem>
-#include <functional>
 #include <string>
 #include <string_view>
 
 #include "scenario/scenario.hpp"
+#include "scenario/scheme.hpp"
 
 namespace mfsoil::scenario {
 
@@ -21,18 +22,33 @@ struct ResourceEstimate {
   double steps = 0;         // to the end of the loading program (its element test for stress targets)
   double memory_bytes = 0;  // peak resident memory of the process during a step
   double output_bytes = 0;  // written into the output folder by the whole run
-  // What the memory estimate is for: the method and the linear solve its cloud gets ("" for the
-  // homogeneous scheme), as the scheme describes it ("preonly + lu (superlu)", "gmres + gamg").
+  // What the memory estimate is for: the scheme and the linear solve its cloud gets ("" for a scheme
+  // without one), as the scheme describes it ("preonly + lu (superlu)", "gmres + gamg").
   std::string method, linear_solver;
 };
 
-// The linear solve a scheme takes for a cloud of this many points, as LinearSolver::describe gives it
-// (the [solver] preset resolved for the cloud: "auto" changes with the size); empty without one.
-using SolverForPoints = std::function<std::string(std::size_t points)>;
+// The measured peak memory of a step: kBaseBytes + bytes_per_point N (N / kMeasuredPoints)^(growth - 1),
+// growth > 1 where it grows faster than the cloud (the fill-in of a sparse LU).
+struct StepMemory {
+  static constexpr double kBaseBytes = 40e6;  // the program, its libraries and the first buffers
+  static constexpr double kMeasuredPoints = 1045;
+  double bytes_per_point = 0, growth = 1;
+  double operator()(double points) const;
+};
 
-// From the geometry, the method and the linear solve it gets for its cloud, the outputs and the loading
+// How a step's linear systems are solved, as far as its memory goes, from LinearSolver::describe: a
+// factorisation of the system ("preonly + lu"), a Krylov method around the factorisation of the
+// preconditioner's matrix ("gmres + lu"), or an iterative preconditioner (multigrid, ILU).
+enum class SolveKind { none, direct, krylov_lu, iterative };
+
+// A cloud size estimated in double as a count: the estimate's clouds may exceed size_t (they are
+// refused for their ordering); beyond 1e18 points every solve is described as the largest's.
+inline std::size_t point_count(double points) { return static_cast<std::size_t>(std::clamp(points, 0.0, 1e18)); }
+SolveKind solve_kind(std::string_view linear_solver);
+
+// From the geometry, the scheme (its linear solve for the cloud, its memory), the outputs and the loading
 // program (whose stress targets are converted into strain by the element test of the same path).
-ResourceEstimate estimate_resources(const Scenario& s, const SolverForPoints& linear_solver);
+ResourceEstimate estimate_resources(const Scenario& s, const Scheme& scheme);
 
 struct MachineResources {
   double memory_bytes = 0;  // available to this process: MemAvailable, within any cgroup and rlimit

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cstddef>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -83,6 +84,16 @@ class Scheme {
   // StepFailure, so that the framework can retry with a smaller dt or stop with the last good state.
   virtual StepReport step(cloud::PointCloud& cloud, const Discretisation& operators, const BoundaryConditions& bc,
                           double dt) = 0;
+  // The linear solve of a step on a cloud of this many points, as the progress line and the resource
+  // estimate name it ("preonly + lu (superlu)", "gmres + gamg"); empty for a scheme without one.
+  virtual std::string linear_solver(std::size_t points) const {
+    (void)points;
+    return {};
+  }
+  // Peak resident memory of the process during a step on a cloud of this many points, as measured
+  // (StepMemory in scenario/resources.hpp, docs/scenarios.md "Resources"): a run too large is refused before it starts.
+  virtual double step_memory(double points) const = 0;
 };
+
 
 }  // namespace mfsoil::scenario

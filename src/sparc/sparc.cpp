@@ -15,6 +15,7 @@
 #include "scenario/material_fields.hpp"
 #include "scenario/step_jacobian.hpp"
 #include "scenario/point_conditions.hpp"
+#include "scenario/resources.hpp"
 
 namespace mfsoil::sparc {
 namespace {
@@ -356,6 +357,15 @@ Sparc::Sparc(const Material& material, SparcSettings settings)
   if (!(settings_.tolerance > 0.0)) throw std::invalid_argument("SPARC: tolerance must be positive");
   if (settings_.max_iterations < 1) throw std::invalid_argument("SPARC: max_iterations must be at least 1");
   if (settings_.max_halvings < 0) throw std::invalid_argument("SPARC: max_halvings must be >= 0");
+}
+
+// Measured on examples/triaxial.toml at 1 045 and 2 832 points (docs/scenarios.md, "Resources").
+double Sparc::step_memory(double points) const {
+  switch (scenario::solve_kind(linear_solver(scenario::point_count(points)))) {
+    case scenario::SolveKind::direct: return scenario::StepMemory{345e3, 1.34}(points);
+    case scenario::SolveKind::krylov_lu: return scenario::StepMemory{104e3, 1.20}(points);
+    default: return scenario::StepMemory{63e3, 1.01}(points);
+  }
 }
 
 scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,

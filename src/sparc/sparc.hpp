@@ -69,8 +69,8 @@ class Sparc final : public scenario::Scheme {
   Sparc(const Material& material, SparcSettings settings = {});
   std::string_view name() const override { return "sparc"; }
   const SparcSettings& settings() const { return settings_; }
-  // The linear solver it takes for a cloud of this many points, e.g. "fgmres + gamg" (the progress line).
-  std::string linear_solver(std::size_t points) const { return solver_->describe(points); }
+  std::string linear_solver(std::size_t points) const override { return solver_->describe(points); }
+  double step_memory(double points) const override;
 
   scenario::StepReport step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
                             const scenario::BoundaryConditions& bc, double dt) override;

@@ -17,7 +17,8 @@
 #include "io/config.hpp"
 #include "scenario/resources.hpp"
 #include "scenario/scenario.hpp"
-#include "solve/linear_solver.hpp"
+#include "material/material.hpp"
+#include "sparc/sparc.hpp"
 
 namespace mfsoil::scenario {
 namespace {
@@ -101,8 +102,10 @@ void read_config(const std::string& text, Mutator& m, int& accepted) {
   if (m.below(4) == 0) cfg.set("geometry.spacing", m.mutate("0.02", true));
   const Scenario s = read_scenario(cfg);
   cfg.check_all_keys_used();
-  static const solve::LinearSolver solver(solve::System::velocity, {});
-  check_resources(s, estimate_resources(s, [](std::size_t points) { return solver.describe(points); }), {1e15, 1e15}, true);
+  // The estimate's scheme: SPARC with the default [solver] (the estimate, not the scheme, is fuzzed here).
+  static const auto material = make_material("hostun");
+  static const sparc::Sparc scheme(*material);
+  check_resources(s, estimate_resources(s, scheme), {1e15, 1e15}, true);
   ++accepted;
 }
 

@@ -10,7 +10,7 @@
 #include "scenario/resources.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/simulation.hpp"
-#include "solve/linear_solver.hpp"
+#include "sparc/sparc.hpp"
 
 namespace mfsoil::scenario {
 namespace {
@@ -50,13 +50,15 @@ eps1_max = 0.1
                      geometry);
 }
 
-// The linear solve a SPARC run gets with the [solver] preset `preset`, as its scheme describes it.
-SolverForPoints solver_for(const std::string& preset = "auto") {
-  auto solver = std::make_shared<solve::LinearSolver>(solve::System::velocity, solve::SolverSettings{preset, "", 1e-8});
-  return [solver](std::size_t points) { return solver->describe(points); };
+// The estimate for the scenario's own scheme (SPARC or the homogeneous one), SPARC with the [solver]
+// preset `preset`.
+ResourceEstimate estimate_resources(const Scenario& s, const std::string& preset = "auto") {
+  const auto material = s.make_material();
+  if (s.method == "homogeneous") return scenario::estimate_resources(s, HomogeneousScheme(*material));
+  sparc::SparcSettings settings;
+  settings.solver.preset = preset;
+  return scenario::estimate_resources(s, sparc::Sparc(*material, settings));
 }
-
-ResourceEstimate estimate_resources(const Scenario& s) { return scenario::estimate_resources(s, solver_for()); }
 
 std::string refusal(const Scenario& s, const MachineResources& have, bool allow_large = false) {
   try {
@@ -151,7 +153,7 @@ TEST(Resources, TheMemoryFollowsTheSolveTheCloudGets) {
   ASSERT_GT(at_large.points, 3e4);
   const MachineResources machine{24.0 * (1ull << 30), 1e15};
   EXPECT_EQ(refusal(large, machine), "accepted");
-  const ResourceEstimate direct = scenario::estimate_resources(large, solver_for("direct"));
+  const ResourceEstimate direct = estimate_resources(large, "direct");
   EXPECT_EQ(direct.linear_solver, "preonly + lu (superlu)");
   EXPECT_GT(direct.memory_bytes, machine.memory_bytes);
   EXPECT_GT(direct.memory_bytes, 5 * at_large.memory_bytes);
