@@ -1,8 +1,13 @@
 // One FPM step on the triaxial cylinder of bench_sparc.cpp (bench/step_case.hpp), split the same way:
-// neighbour search, stencils, FPM's assembly (moduli and the velocity-pressure matrix) and its linear
-// solves (the first solve and the defect corrections, each with its residual), with the number of solves
-// and the linear solver's iterations. Peak memory as in bench_sparc.cpp: one size per process.
+// neighbour search, stencils, FPM's assembly (moduli and the velocity-pressure matrix A), the
+// preconditioner's setup (or A's factorisation), the Krylov iterations or triangular solves, and the
+// residual evaluations, with the number of solves or Newton steps and the linear iterations, and given
+// also in products with A (4 unknowns a point) and with SPARC's compact matrix of the same cloud (3
+// unknowns a point, one ring of neighbours: the unit of bench_sparc.cpp). Peak memory as in
+// bench_sparc.cpp: one size per process.
 #include <benchmark/benchmark.h>
+
+#include <chrono>
 
 #include "fpm/fpm.hpp"
 #include "material/material.hpp"
@@ -12,10 +17,12 @@ namespace {
 
 using namespace mfsoil;
 
-// range(0): spacing in 0.1 mm; range(1): the [solver] preset as in bench_sparc.cpp ("direct": one LU
-// of A per step, reused by the corrections; the iterative ones: their preconditioner of A preconditions
-// the Newton-Krylov corrections).
+// range(0): spacing in 0.1 mm; range(1): the [solver] preset as in bench_sparc.cpp: 0 "auto" ("gamg"
+// beyond 500 points, as at these sizes), 1 "direct" (one SuperLU factorisation of A per step, reused
+// by the defect corrections), 2 "gamg" and 3 "gmres-lu" (the preconditioner of A Q, by GAMG or A's LU,
+// preconditions the Newton-Krylov corrections; no solve of A itself).
 void BM_FpmStep(benchmark::State& state) {
+  constexpr double dt = 0.1;
   const double spacing = static_cast<double>(state.range(0)) * 1e-4;
   fpm::FpmSettings settings;
   settings.solver = bench::preset(state.range(1));
@@ -23,39 +30,40 @@ void BM_FpmStep(benchmark::State& state) {
   const cloud::PointCloud initial = bench::sample(spacing);
   const scenario::BoundaryConditions bc = bench::conditions();
   fpm::Fpm scheme(*material, settings);
-  double t_search = 0, t_stencils = 0, t_assembly = 0, t_solve = 0, t_setup = 0, solves = 0, linear = 0, neighbours = 0;
+  bench::StepFigures figures;
   for (auto _ : state) {
     state.PauseTiming();
     cloud::PointCloud c = initial;
     state.ResumeTiming();
+    const auto wall0 = std::chrono::steady_clock::now();
+    const double cpu0 = bench::cpu_now();
     const bench::Discretised d = bench::discretise(c);
-    t_search += d.search_seconds;
-    t_stencils += d.stencil_seconds;
-    neighbours = d.neighbours;
     scenario::StepReport report;
     try {
-      report = scheme.step(c, d.ops, bc, 0.1);
+      report = scheme.step(c, d.ops, bc, dt);
     } catch (const scenario::StepFailure& e) {
       state.SkipWithError(e.what());
-      break;
+      return;
     }
-    t_assembly += bench::seconds_of(report, "assembly");
-    t_solve += bench::seconds_of(report, "linear solve") + bench::seconds_of(report, "corrections");
-    t_setup += bench::seconds_of(report, "preconditioner setup");
-    solves += report.iterations;
-    linear += report.linear_iterations;
+    const double setup = bench::seconds_of(report, "preconditioner setup") + bench::seconds_of(report, "factorisation");
+    const double residual = bench::seconds_of(report, "residual");
+    const double solves = bench::seconds_of(report, "linear solve") + bench::seconds_of(report, "corrections");
+    figures.add(d, bench::seconds_of(report, "assembly"), setup, solves - setup - residual, residual, report,
+                bench::seconds(wall0), bench::cpu_now() - cpu0);
   }
-  const double n = static_cast<double>(state.iterations());
-  state.counters["points"] = static_cast<double>(initial.size());
-  state.counters["neighbours"] = neighbours;
-  state.counters["search_s"] = t_search / n;
-  state.counters["stencils_s"] = t_stencils / n;
-  state.counters["assembly_s"] = t_assembly / n;
-  state.counters["solve_s"] = t_solve / n;
-  state.counters["amg_setup_s"] = t_setup / n;
-  state.counters["solves"] = solves / n;
-  state.counters["linear_its"] = linear / n;
-  state.counters["peak_rss_MiB"] = bench::peak_rss_mib();
+  const double rss = bench::peak_rss_mib();
+  cloud::PointCloud c = initial;
+  const bench::Discretised d = bench::discretise(c);
+  const sparc::SparcSettings settings_of_unit;
+  double compact_product = 0.0;
+  {
+    const solve::SparseMatrix compact = bench::first_sparc_system(*material, settings_of_unit, c, d.ops, bc, dt).compact;
+    compact_product = bench::product_seconds(compact);
+  }
+  const solve::SparseMatrix a = fpm::step_system(*material, settings, c, d.ops, bc, dt).matrix;
+  figures.report(state, initial.size(), bench::search_seconds(c), rss, bench::product_seconds(a), bench::nonzeros_per_row(a));
+  state.counters["compact_product_ms"] = 1e3 * compact_product;
+  state.counters["compact_products"] = figures.cpu / figures.steps / compact_product;
 }
 BENCHMARK(BM_FpmStep)->ArgsProduct({{95, 44, 20}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->Iterations(1);
 

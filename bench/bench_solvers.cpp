@@ -77,28 +77,11 @@ const std::vector<Combination>& fpm_combinations() {
   return c;
 }
 
-// Times are the process's CPU time: the machine is shared, and the solves run on one thread.
-double cpu_now() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
+// Times are the process's CPU time (bench::cpu_now): the machine is shared, and the solves run on one thread.
+using bench::cpu_now;
+using bench::product_seconds;
 double seconds(double t0) { return cpu_now() - t0; }
 
-// Mean time of y = m x (Eigen, compressed rows) over at least 0.2 s.
-double product_seconds(const solve::SparseMatrix& matrix) {
-  const Eigen::SparseMatrix<double, Eigen::RowMajor, int> m = matrix;
-  const Eigen::VectorXd x = Eigen::VectorXd::Ones(m.cols());
-  Eigen::VectorXd y(m.rows());
-  int k = 0;
-  const double t0 = cpu_now();
-  do {
-    y.noalias() = m * x;
-    benchmark::DoNotOptimize(y.data());
-    ++k;
-  } while (seconds(t0) < 0.2);
-  return seconds(t0) / k;
-}
 double action_seconds(const solve::LinearOperator& a, Eigen::Index n) {
   const Eigen::VectorXd x = Eigen::VectorXd::Ones(n);
   Eigen::VectorXd y;
@@ -120,6 +103,7 @@ struct Study {
   scenario::Discretisation ops;
   scenario::BoundaryConditions bc;
   std::unique_ptr<Material> material = make_material("hostun");
+  sparc::SparcSettings sparc_settings;  // kept: the action refers to it
   sparc::StepSystem sparc;
   solve::SparseMatrix q;    // the rotation into the condition directions
   solve::SparseMatrix a;    // FPM: A Q, the operator; SPARC: P Q, the preconditioner's matrix
@@ -133,13 +117,9 @@ struct Study {
   Study(Scheme scheme, double spacing, double jitter) : cloud(bench::sample(spacing, jitter)), bc(bench::conditions()) {
     ops = bench::discretise(cloud).ops;
     std::vector<scenario::PointConditions> conditions;
-    Eigen::VectorXd v(3 * static_cast<Eigen::Index>(cloud.size()));
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
-      conditions.push_back(scenario::point_conditions(cloud, i, bc));
-      v.segment<3>(3 * static_cast<Eigen::Index>(i)) = scenario::with_prescribed_velocity(cloud.velocity[i], conditions.back());
-    }
+    for (std::size_t i = 0; i < cloud.size(); ++i) conditions.push_back(scenario::point_conditions(cloud, i, bc));
     const double dt = 0.1;
-    sparc = sparc::step_system(*material, sparc::SparcSettings{}, cloud, ops, bc, dt, v, false);
+    sparc = bench::first_sparc_system(*material, sparc_settings, cloud, ops, bc, dt);
     unit = product_seconds(sparc.compact);
     if (scheme == Scheme::sparc) {
       q = sparc.rotation;

@@ -1,5 +1,7 @@
 // The cloud and the timing helpers of the one-step benchmarks of SPARC and FPM (bench_sparc.cpp,
-// bench_fpm.cpp), shared so that both methods run on the same sample and are split the same way.
+// bench_fpm.cpp) and of the solver study (bench_solvers.cpp), shared so that the methods run on the
+// same sample, are split the same way and are given in the same unit: one sparse matrix-vector product
+// of the step's size, measured in the same process.
 #pragma once
 
 #include <benchmark/benchmark.h>
@@ -7,14 +9,19 @@
 
 #include <chrono>
 #include <cstddef>
+#include <ctime>
 #include <string>
 #include <vector>
 
 #include "cloud/generators.hpp"
 #include "cloud/neighbour_search.hpp"
+#include "material/material.hpp"
+#include "scenario/apparatus.hpp"
+#include "scenario/point_conditions.hpp"
+#include "scenario/scenario.hpp"
 #include "scenario/scheme.hpp"
 #include "solve/linear_solver.hpp"
-#include "wmls/stencil.hpp"
+#include "sparc/sparc.hpp"
 
 namespace mfsoil::bench {
 
@@ -62,31 +69,35 @@ inline double seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// The framework's discretisation of one step, timed in its two parts: the neighbour search (kd-tree
-// build and radius query of every point, radius h) and the gradient stencils on the lists found.
+// The discretisation of one step as `mfsoil run` makes it before every step (scenario::OperatorBuilder
+// with the default [wmls] settings: smoothing lengths from the 30th neighbour, gradient stencils grown
+// to the condition bound, the boundary correction, and the second-derivative stencils of SPARC's compact
+// matrix), timed whole; search_seconds() gives the neighbour search's share of it, timed apart.
 struct Discretised {
   scenario::Discretisation ops;
-  double search_seconds = 0, stencil_seconds = 0;
+  double seconds = 0;
   double neighbours = 0;  // per point
 };
-inline Discretised discretise(const cloud::PointCloud& c) {
+inline Discretised discretise(cloud::PointCloud& c) {
   Discretised d;
-  auto t0 = std::chrono::steady_clock::now();
-  cloud::NeighbourSearch search(c.position);
-  cloud::NeighbourLists lists;
-  search.radius_all(c.smoothing_length, lists);
-  d.search_seconds = seconds(t0);
-  t0 = std::chrono::steady_clock::now();
-  wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
-                               {wmls::DifferentialOperator::first(0), wmls::DifferentialOperator::first(1),
-                                wmls::DifferentialOperator::first(2)});
-  d.ops.stencils.resize(c.size());
-  for (std::size_t i = 0; i < c.size(); ++i)
-    builder.build(c.position, c.position[i], static_cast<wmls::PointIndex>(i), lists.of(i), c.smoothing_length[i],
-                  d.ops.stencils[i]);
-  d.stencil_seconds = seconds(t0);
-  d.neighbours = static_cast<double>(lists.indices.size()) / static_cast<double>(c.size());
+  const auto t0 = std::chrono::steady_clock::now();
+  d.ops = scenario::OperatorBuilder(scenario::WmlsSettings{}).build(c);
+  d.seconds = seconds(t0);
+  d.neighbours = static_cast<double>(d.ops.neighbours.indices.size()) / static_cast<double>(c.size());
   return d;
+}
+// The neighbour search of discretise(c) alone: the kd-tree, the k-nearest query for the smoothing
+// lengths and the radius query of every point (OperatorBuilder::build's own queries inside the stencils'
+// growth are not separable from it, and count as the stencils').
+inline double search_seconds(const cloud::PointCloud& c) {
+  const scenario::WmlsSettings settings;
+  const auto t0 = std::chrono::steady_clock::now();
+  const cloud::NeighbourSearch search(c.position);
+  const std::vector<double> h = cloud::adapt_smoothing_length(search, c.position, 0.0, settings.neighbours, settings.margin);
+  cloud::NeighbourLists lists;
+  search.radius_all(h, lists);
+  benchmark::DoNotOptimize(lists.indices.data());
+  return seconds(t0);
 }
 
 inline double peak_rss_mib() {
@@ -95,5 +106,96 @@ inline double peak_rss_mib() {
   return static_cast<double>(usage.ru_maxrss) / 1024.0;
 }
 
+// The process's CPU time, s: the machine is shared, and the schemes run on one thread, so CPU time is
+// what the load disturbs least.
+inline double cpu_now() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// Mean CPU time of y = m x (Eigen, compressed rows) over at least 0.2 s: the unit that step and solve
+// times are given in, since it scales with the machine and its load as the schemes' own sparse work does.
+inline double product_seconds(const solve::SparseMatrix& matrix) {
+  const Eigen::SparseMatrix<double, Eigen::RowMajor, int> m = matrix;
+  const Eigen::VectorXd x = Eigen::VectorXd::Ones(m.cols());
+  Eigen::VectorXd y(m.rows());
+  int k = 0;
+  const double t0 = cpu_now();
+  do {
+    y.noalias() = m * x;
+    benchmark::DoNotOptimize(y.data());
+    ++k;
+  } while (cpu_now() - t0 < 0.2);
+  return (cpu_now() - t0) / k;
+}
+
+// SPARC's system of the sample's first Newton iterate (the prescribed velocities imposed on the
+// sample's field), without the exact Jacobian: its compact matrix (3 unknowns a point, one ring of
+// neighbours) gives the unit product. Its action refers to the arguments, which must outlive it.
+inline sparc::StepSystem first_sparc_system(const Material& material, const sparc::SparcSettings& settings,
+                                            const cloud::PointCloud& c, const scenario::Discretisation& ops,
+                                            const scenario::BoundaryConditions& bc, double dt) {
+  Eigen::VectorXd v(3 * static_cast<Eigen::Index>(c.size()));
+  for (std::size_t i = 0; i < c.size(); ++i)
+    v.segment<3>(3 * static_cast<Eigen::Index>(i)) =
+        scenario::with_prescribed_velocity(c.velocity[i], scenario::point_conditions(c, i, bc));
+  return sparc::step_system(material, settings, c, ops, bc, dt, v, false);
+}
+
+// One step of a scheme as the benchmarks report it, per step. The parts are the wall clock's inside
+// the step (scenario::StepReport::seconds); `solve` is the Krylov iterations or triangular solves
+// alone, without the preconditioner's setup and the residuals, which are given apart.
+struct StepFigures {
+  double discretisation = 0, assembly = 0, setup = 0, solve = 0, residual = 0;
+  double newton = 0, linear = 0;  // Newton iterations (or FPM's solves) and linear iterations
+  double wall = 0, cpu = 0;       // the whole step with its discretisation
+  double neighbours = 0;          // per point
+  int steps = 0;
+
+  void add(const Discretised& d, double assembly_s, double setup_s, double solve_s, double residual_s,
+           const scenario::StepReport& r, double wall_s, double cpu_s) {
+    discretisation += d.seconds;
+    neighbours = d.neighbours;
+    assembly += assembly_s;
+    setup += setup_s;
+    solve += solve_s;
+    residual += residual_s;
+    newton += r.iterations;
+    linear += r.linear_iterations;
+    wall += wall_s;
+    cpu += cpu_s;
+    ++steps;
+  }
+
+  // The counters of one benchmark: seconds and iterations per step, the search's share of the
+  // discretisation (search_s, timed apart), the unit product (product_s, CPU time) and the step's CPU
+  // time in it ("products"), the peak memory, read before the unit's matrix was built.
+  void report(benchmark::State& state, std::size_t points, double search_s, double rss_mib, double product_s,
+              double nonzeros_per_row) const {
+    const double n = steps;
+    state.counters["points"] = static_cast<double>(points);
+    state.counters["neighbours"] = neighbours;
+    state.counters["search_s"] = search_s;
+    state.counters["stencils_s"] = discretisation / n - search_s;
+    state.counters["assembly_s"] = assembly / n;
+    state.counters["setup_s"] = setup / n;
+    state.counters["solve_s"] = solve / n;
+    state.counters["residual_s"] = residual / n;
+    state.counters["newton_its"] = newton / n;
+    state.counters["linear_its"] = linear / n;
+    state.counters["its_per_newton"] = newton > 0 ? linear / newton : 0.0;
+    state.counters["wall_s"] = wall / n;
+    state.counters["cpu_s"] = cpu / n;
+    state.counters["product_ms"] = 1e3 * product_s;
+    state.counters["product_nnz_per_row"] = nonzeros_per_row;
+    state.counters["products"] = cpu / n / product_s;
+    state.counters["peak_rss_MiB"] = rss_mib;
+  }
+};
+
+inline double nonzeros_per_row(const solve::SparseMatrix& m) {
+  return static_cast<double>(m.nonZeros()) / static_cast<double>(m.rows());
+}
 
 }  // namespace mfsoil::bench

@@ -468,7 +468,9 @@ class Corrections {
   // krylov: the Krylov solver of the Newton steps (its tolerance is the forcing term).
   Corrections(const Step& step, Solve solve, double target, Eigen::VectorXd x, solve::LinearSolver& krylov)
       : step_(step), solve_(std::move(solve)), target_(target), x_(std::move(x)), krylov_(krylov) {
+    const auto start = std::chrono::steady_clock::now();
     worst_ = step_.residual(x_, state_, r_, &worst_point_);
+    residual_seconds_ += seconds_since(start);
   }
 
   bool converged() const { return worst_ <= target_; }
@@ -478,6 +480,8 @@ class Corrections {
   wmls::PointIndex worst_point() const { return worst_point_; }
   int newton_steps() const { return newton_steps_; }
   int krylov_iterations() const { return krylov_iterations_; }
+  // Wall time of the residual evaluations (the line searches' included), part of the step's solves.
+  double residual_seconds() const { return residual_seconds_; }
   // Why the last phase stopped short of the target, for the step's error.
   const std::string& failure() const { return failure_; }
 
@@ -574,11 +578,14 @@ class Corrections {
   bool try_candidate(const Eigen::VectorXd& candidate, double bound) {
     wmls::PointIndex point = -1;
     double worst = 0.0;
+    const auto start = std::chrono::steady_clock::now();
     try {
       worst = step_.residual(candidate, trial_state_, trial_r_, &point);
     } catch (const scenario::StepFailure&) {
+      residual_seconds_ += seconds_since(start);
       return false;
     }
+    residual_seconds_ += seconds_since(start);
     if (!(trial_r_.norm() < bound)) return false;
     x_ = candidate;
     std::swap(state_, trial_state_);
@@ -594,6 +601,7 @@ class Corrections {
   Eigen::VectorXd x_, r_, trial_r_;
   solve::LinearSolver& krylov_;
   int newton_steps_ = 0, krylov_iterations_ = 0;
+  double residual_seconds_ = 0.0;
   Step::State state_, trial_state_;
   double worst_ = 0.0;
   wmls::PointIndex worst_point_ = -1;
@@ -750,6 +758,7 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   if (!direct) report.iterations = corrections.newton_steps();
   report.linear_iterations = corrections.krylov_iterations();
   report.seconds["corrections"] = seconds_since(start);
+  report.seconds["residual"] = corrections.residual_seconds();  // within "linear solve" and "corrections"
   const Step::State& state = corrections.state();
   x = corrections.x();
   report.residual = corrections.worst();

@@ -440,12 +440,17 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
       } else {
         if (report.iterations == 1) {
           solver_->set_matrix(step.jacobian(it, true, false) * q);
+          // The setup (and M^{-1} B of the border) counts as the linear solve's, as in the branch above.
+          t_jacobian += seconds_since(start);
+          start = clock::now();
           const solve::SolveReport set = solver_->setup();
           report.seconds["preconditioner setup"] += set.setup_seconds;
           if (!set.ok) throw scenario::StepFailure(-1, "SPARC: " + set.message);
           bordered = scenario::BorderedPreconditioner(
               [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) { solver_->apply_preconditioner(y, z); }, centring,
               centring.transpose());
+          t_solve += seconds_since(start);
+          start = clock::now();
         }
         const solve::LinearOperator precondition = [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) {
           Eigen::VectorXd py = y;
