@@ -7,8 +7,6 @@
 // One cloud is built per process and kept for all combinations of a --benchmark_filter.
 #include <benchmark/benchmark.h>
 
-#include <ctime>
-#include <cstdio>
 #include <memory>
 #include <string>
 #include <tuple>
