@@ -458,7 +458,12 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
         };
         if (report.iterations == 1) {
           solver_->set_matrix(step.jacobian(it, true, false) * q);
+          // The setup (and M^{-1} B of the border) counts as the linear solve's, as in the branch above.
+          t_jacobian += seconds_since(start);
+          start = clock::now();
           set_up_preconditioner();
+          t_solve += seconds_since(start);
+          start = clock::now();
         }
         const solve::LinearOperator precondition = [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) {
           Eigen::VectorXd py = y;
