@@ -1,0 +1,53 @@
+// Between rough plates the membrane barrels smoothly, without the layer-by-layer zig-zag that the
+// boundary points' one-sided gradient stencils let through (docs/wmls.md, Sect. 6a), with SPARC and FPM.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "../sample_profile.hpp"
+
+namespace mfsoil {
+namespace {
+
+// The shipped example's sample (273 points in 7 layers, dense sand, e0 = 0.67) between rough plates,
+// to eps1 = 0.045 at the example's increment, 2e-4 (225 steps). The zig-zag: the RMS of the 5 inner
+// layers' mean membrane radius about their least-squares quadratic in x1, over the bulge (the largest
+// inner layer's radius minus R0); a smooth barrel leaves the fit's own error, a zig-zag of the layers
+// its amplitude. The inner layers: all but the two on the plates, whose rim the plates hold at R0. The
+// bulge is the largest layer's, not the inner layers' mean, which the zig-zag's inward layers lower.
+// Measured, SPARC and FPM alike to three digits: 0.168 (radii 1.033, 1.021, 1.037, 1.021, 1.033 R0);
+// with wmls.boundary_correction = 0, 0.316 (1.034, 1.009, 1.036, 1.009, 1.034), which fails. The bar
+// is a quarter of the bulge, between the two. The zig-zag grows with the number of steps to the same strain
+// (docs/wmls.md, Sect. 6a: 0.213 at 1e-4 per step, 0.042 at 1e-3), so a coarser increment would pass
+// without the correction too (0.077 at 1e-3): the run has the example's increment.
+void expect_a_smooth_barrel(const std::string& method) {
+#ifdef MFSOIL_SANITIZE
+  // No cheaper run could fail (above), and this one would take 10 to 20 minutes there.
+  GTEST_SKIP() << "225 steps of 273 points: too long under the sanitizers, and no shorter run can fail";
+#endif
+  cloud::PointCloud initial;
+  std::vector<test_support::Layer> layers;
+  const scenario::RunResult r = test_support::run_example_in_process(
+      method, "triaxial.toml", {{"loading.plates", "rough"}, {"loading.eps1_max", "0.045"}},
+      [&](const scenario::Simulation& s) {
+        if (s.state().step == 0) initial = s.cloud();
+        layers = test_support::layers(initial, s.cloud());
+      });
+  ASSERT_EQ(r.status, scenario::RunStatus::complete) << r.message;
+  ASSERT_EQ(layers.size(), 7u);
+  const double zig_zag = test_support::zig_zag(layers, 0.05);
+  std::printf("%s, rough plates, 273 points, eps1 = 0.045: layer radii / R0", method.c_str());
+  for (const auto& l : layers) std::printf(" %.4f", l.radius / 0.05);
+  std::printf(", zig-zag %.3f of the bulge; void ratio on the axis", zig_zag);
+  for (const auto& l : layers) std::printf(" %.4f", l.axis_void_ratio);
+  std::printf("\n");
+  EXPECT_LT(zig_zag, 0.25);
+}
+
+TEST(RoughPlatesBarrel, WithSparcTheMembraneLayersFollowASmoothProfile) { expect_a_smooth_barrel("sparc"); }
+TEST(RoughPlatesBarrel, WithFpmTheMembraneLayersFollowASmoothProfile) { expect_a_smooth_barrel("fpm"); }
+
+}  // namespace
+}  // namespace mfsoil
