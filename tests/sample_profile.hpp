@@ -82,7 +82,8 @@ inline Eigen::Vector2d lateral_centroid(const cloud::PointCloud& c, const std::v
 }
 
 // How far that centroid moved across the axis from the cloud `initial` to `now` (the same points).
-inline double lateral_shift(const cloud::PointCloud& initial, const cloud::PointCloud& now, const std::vector<double>& w) {
+inline double lateral_shift(const cloud::PointCloud& initial, const cloud::PointCloud& now,
+                            const std::vector<double>& w) {
   return (lateral_centroid(now, w) - lateral_centroid(initial, w)).norm();
 }
 

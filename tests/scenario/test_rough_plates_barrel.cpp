@@ -18,10 +18,12 @@ namespace {
 // its amplitude. The inner layers: all but the two on the plates, whose rim the plates hold at R0. The
 // bulge is the largest layer's, not the inner layers' mean, which the zig-zag's inward layers lower.
 // Measured, SPARC and FPM alike to three digits: 0.168 (radii 1.033, 1.021, 1.037, 1.021, 1.033 R0);
-// with wmls.boundary_correction = 0, 0.316 (1.034, 1.009, 1.036, 1.009, 1.034), which fails. The bar
-// is a quarter of the bulge, between the two. The zig-zag grows with the number of steps to the same strain
-// (docs/wmls.md, Sect. 6a: 0.213 at 1e-4 per step, 0.042 at 1e-3), so a coarser increment would pass
-// without the correction too (0.077 at 1e-3): the run has the example's increment.
+// with wmls.boundary_correction = 0, 0.316 (1.034, 1.009, 1.036, 1.009, 1.034), which fails. The bar,
+// a quarter of the bulge, lies between the two. The zig-zag grows with the number of steps to the same
+// strain (docs/wmls.md, Sect. 6a: 0.213 at 1e-4 per step, 0.042 at 1e-3), so a coarser increment would
+// pass without the correction too (0.077 at 1e-3): the run has the example's increment. The void ratio
+// on the axis is printed, not held: its mid-height layer's jump is halved by the correction, not gone
+// (0.691 against 0.677 beside it; 0.683 against 0.656 at beta = 0), and a dilating middle is no error.
 void expect_a_smooth_barrel(const std::string& method) {
 #ifdef MFSOIL_SANITIZE
   // No cheaper run could fail (above), and this one would take 10 to 20 minutes there.
