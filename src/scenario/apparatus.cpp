@@ -17,6 +17,8 @@ Apparatus Apparatus::of(const Scenario& s) {
   a.width_y = s.geometry.width_y;
   a.width_z = s.geometry.width_z;
   a.radius0 = s.geometry.diameter / 2;
+  if (s.test == TestKind::triaxial) a.sigma_c = s.loading.sigma_c;
+  if (s.initial.gravity) a.gravity = 9.81;
   return a;
 }
 

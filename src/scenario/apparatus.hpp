@@ -20,6 +20,8 @@ struct Apparatus {
   double width_y = 0.1;    // cuboid: the walls stay at y = 0, width_y and z = 0, width_z
   double width_z = 0.1;
   double radius0 = 0.05;   // cylinder: initial radius
+  double sigma_c = 0;      // triaxial: the cell pressure on the membrane, kPa (compression positive)
+  double gravity = 0;      // g along -e1 in the momentum balance, m/s^2 (0 without gravity)
 
   static Apparatus of(const Scenario& s);
 };

@@ -48,6 +48,20 @@ PlateSums top_plate(const cloud::PointCloud& c, const cloud::SurfaceMesh& mesh) 
   return s;
 }
 
+// M = int n1 x1 dA over the membrane's triangles: on a flat triangle x1 is linear, so its integral is the
+// area vector's first component (b - a) x (c - a) / 2 times the centroid's x1, exactly.
+double membrane_first_moment(const cloud::PointCloud& c, const cloud::SurfaceMesh& mesh) {
+  double m = 0;
+  for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
+    if (mesh.face[k] != cloud::surface::membrane) continue;
+    const Vector3& a = c.position[mesh.triangles[k][0]];
+    const Vector3& b = c.position[mesh.triangles[k][1]];
+    const Vector3& d = c.position[mesh.triangles[k][2]];
+    m += 0.5 * (b - a).cross(d - a)[0] * (a[0] + b[0] + d[0]) / 3.0;
+  }
+  return m;
+}
+
 }  // namespace
 
 ReferenceSample ReferenceSample::of(const cloud::PointCloud& initial, const Apparatus& a) {
@@ -65,7 +79,7 @@ Measurement measure(const cloud::PointCloud& c, const Apparatus& a, const Refere
   namespace sf = cloud::surface;
   const std::vector<double>& vs = solid_volumes(c);
   Measurement m;
-  double s2 = 0, s3 = 0, weighted_s1 = 0;
+  double s2 = 0, s3 = 0, weighted_s1 = 0, weight_moment = 0;
   long n2 = 0, n3 = 0;
   Tensor mean_T = Tensor::Zero();
   for (std::size_t i = 0; i < c.size(); ++i)
@@ -76,6 +90,7 @@ Measurement measure(const cloud::PointCloud& c, const Apparatus& a, const Refere
     const double v = vs[i] * (1.0 + c.void_ratio[i]);  // the point's current volume
     m.volume += v;
     weighted_s1 -= v * T(0, 0);
+    weight_moment += c.density[i] * v * c.position[i][0];
     mean_T += T;
     m.e += c.void_ratio[i];
     if (a.test == TestKind::oedometer) {
@@ -87,7 +102,8 @@ Measurement measure(const cloud::PointCloud& c, const Apparatus& a, const Refere
         s3 -= T(2, 2);
         ++n3;
       }
-    } else if (s & sf::membrane) {
+    } else if (c.tag[i] == cloud::BoundaryTag::membrane) {  // not the rims: their stress is the plates'
+
       const Vector3& x = c.position[i];
       const double r = std::hypot(x[1], x[2]);
       if (r > 0) {
@@ -105,6 +121,8 @@ Measurement measure(const cloud::PointCloud& c, const Apparatus& a, const Refere
   m.plate_force = ref.plate_area_scale * top_plate(c, ref.surface).force;
   m.sigma1 = m.volume > 0 ? m.plate_force * m.height / m.volume : 0.0;
   m.sigma1_mean = m.volume > 0 ? weighted_s1 / m.volume : 0.0;
+  const double membrane = a.test == TestKind::triaxial ? a.sigma_c * membrane_first_moment(c, ref.surface) : 0.0;
+  m.sigma1_virial = m.volume > 0 ? (weighted_s1 - membrane - a.gravity * weight_moment) / m.volume : 0.0;
   m.sigma2 = n2 ? s2 / double(n2) : 0.0;
   m.sigma3 = n3 ? s3 / double(n3) : 0.0;
   m.q = m.sigma1 - m.sigma3;

@@ -52,6 +52,9 @@ struct Measurement {
   double eps_v_geometry = 0;  // the same of the surface's volume, relative to its initial volume
   double plate_force = 0;     // F on the top plate, kN (kPa m^2), compression positive
   double sigma1 = 0;          // F / A with A = V / h: the lab's axial stress, kPa
+  // The same plate force from the field's volume integral (the virial of the axial stress), spread over
+  // the same area V / h, kPa: a converging estimate of sigma1 where the plate's points are not (below).
+  double sigma1_virial = 0;
   double sigma1_mean = 0;     // volume-weighted mean of -T11 over the points, kPa
   double sigma2 = 0, sigma3 = 0;  // kPa
   double q = 0, p = 0;            // sigma1 - sigma3, (sigma1 + sigma2 + sigma3) / 3
@@ -63,7 +66,17 @@ struct Measurement {
 // points (the traction integrated over the plate, linear between points); sigma1 = F h / V (the area
 // correction of triaxial practice, A = V / h). sigma2, sigma3: oedometer, the mean normal stress -n.T.n
 // on the y walls and on the z walls (the wall reactions); triaxial, the mean radial stress -n.T.n on the
-// membrane (both). Throws std::logic_error if the cloud has no solid_volume field.
+// membrane's own points (both), where the membrane condition holds: not on the rims, which belong to the
+// plates (between rough plates their stress is the interior's extended to the plate, and on a coarse
+// cloud the rims are a third of the membrane's points).
+//
+// sigma1_virial: in equilibrium, div T + rho b = 0 with x1 times it integrated over the sample (the
+// virial), int T11 dV = oint t1 x1 dA + int rho b1 x1 dV. The bottom plate (x1 = 0) drops out, the top
+// plate (x1 = h) gives -h F, the membrane under the cell pressure (t = -sigma_c n) gives -sigma_c M with
+// M = int n1 x1 dA over it, and gravity b1 = -g; so
+//   F_virial = (sum V_i (-T11_i) - sigma_c M - g sum rho_i V_i x1_i) / h,  sigma1_virial = F_virial h / V,
+// M exact over the membrane's flat triangles (area n1 times the centroid's x1). The oedometer's walls
+// are frictionless (t1 = 0): only gravity is left. Throws std::logic_error if the cloud has no solid_volume field.
 Measurement measure(const cloud::PointCloud& cloud, const Apparatus& apparatus, const ReferenceSample& reference,
                     const Material& material);
 

@@ -224,7 +224,7 @@ void Summary::write(const Simulation& s, const std::string& status, const std::s
   const Measurement& m = s.measurement();
   o["final"] = {{"time", s.state().time}, {"eps1", m.eps1},           {"eps1_log", m.eps1_log},
                 {"eps_v", m.eps_v},       {"eps_v_geometry", m.eps_v_geometry}, {"sigma1", m.sigma1},
-                {"sigma1_mean", m.sigma1_mean}, {"sigma2", m.sigma2}, {"sigma3", m.sigma3},
+                {"sigma1_virial", m.sigma1_virial}, {"sigma1_mean", m.sigma1_mean}, {"sigma2", m.sigma2}, {"sigma3", m.sigma3},
                 {"q", m.q},               {"p", m.p},                 {"e", m.e}};
   o["warnings"] = warnings(s);
   o["convention"] = "compression positive: eps1 = dh/h0, eps_v = -dV/V0, sigma = -T in kPa";

@@ -90,7 +90,7 @@ Simulation::Simulation(RunInput input, Scenario scenario, std::unique_ptr<Materi
   last_ = measure(cloud_, apparatus_, reference_, *material_);
   state_.top = apparatus_.height0;
   columns_ = {"step",   "phase",       "time",   "dt",     "eps1", "eps1_log", "eps_v", "eps_v_geometry",
-              "sigma1", "sigma1_mean", "sigma2", "sigma3", "q",    "p",        "e"};
+              "sigma1", "sigma1_virial", "sigma1_mean", "sigma2", "sigma3", "q", "p", "e"};
   if (last_.e_c) columns_.push_back("e_c");
   begin_phase();
 }
@@ -126,8 +126,8 @@ void Simulation::record_row(double dt) {
   const Measurement& m = last_;
   const int phase = std::min(state_.phase, static_cast<int>(scenario_.loading.phases.size()) - 1);
   std::vector<double> row{double(state_.step), double(phase + 1), state_.time, dt,       m.eps1,   m.eps1_log, m.eps_v,
-                          m.eps_v_geometry,    m.sigma1,          m.sigma1_mean, m.sigma2, m.sigma3, m.q,        m.p,
-                          m.e};
+                          m.eps_v_geometry,    m.sigma1,          m.sigma1_virial, m.sigma1_mean, m.sigma2, m.sigma3,
+                          m.q,                 m.p,               m.e};
   if (columns_.size() > row.size()) row.push_back(m.e_c.value_or(0.0));
   for (std::size_t k = 0; k < row.size(); ++k)
     if (!std::isfinite(row[k]))
@@ -156,8 +156,8 @@ Measurement Simulation::step_once(const Discretisation& ops, double dt, double p
   BoundaryConditions bc;
   bc.plate_velocity = plate_velocity;
   bc.plates = scenario_.loading.plates;
-  bc.confining_pressure = scenario_.test == TestKind::triaxial ? scenario_.loading.sigma_c : 0.0;
-  if (scenario_.initial.gravity) bc.gravity = Vector3(-9.81, 0, 0);
+  bc.confining_pressure = apparatus_.sigma_c;
+  bc.gravity = Vector3(-apparatus_.gravity, 0, 0);
   material_->set_time(analysis_time(state_));
   report = scheme_->step(cloud_, ops, bc, dt);
   check_state(cloud_, *material_, fmt::format("after the {} step", scheme_->name()));

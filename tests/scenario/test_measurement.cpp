@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <string>
 
 #include "io/config.hpp"
 #include "scenario/measurement.hpp"
@@ -71,6 +72,7 @@ TEST(Measurement, AllMeasuresAgreeOnAHomogeneousDeformation) {
   EXPECT_NEAR(m.eps_v_geometry, eps_v, 1e-14);  // an affine map scales the polyhedron's volume by J exactly
   EXPECT_NEAR(m.sigma1, s1, 1e-11 * s1);
   EXPECT_NEAR(m.sigma1_mean, s1, 1e-11 * s1);
+  EXPECT_NEAR(m.sigma1_virial, s1, 1e-11 * s1);  // the membrane stays a prism: its n1 is 0
   EXPECT_NEAR(m.sigma3, s3, 1e-11 * s3);
   EXPECT_NEAR(m.q, s1 - s3, 1e-11 * s1);
   // The plate force is the stress over the current plate, pi R^2 (1 + lateral)^2.
@@ -93,6 +95,7 @@ program = [100]
   EXPECT_NEAR(m.eps_v, 0.03, 1e-14);
   EXPECT_NEAR(m.eps_v_geometry, 0.03, 1e-14);
   EXPECT_NEAR(m.sigma1, 200, 1e-11 * 200);
+  EXPECT_NEAR(m.sigma1_virial, 200, 1e-11 * 200);
   EXPECT_NEAR(m.sigma2, 80, 1e-11 * 80);
 }
 
@@ -116,6 +119,69 @@ TEST(Measurement, ABarrelBetweenFixedRimsHasItsAnalyticVolumeStrain) {
   // sigma1 spreads over the mean cross-section V / h; the field's mean is s1 itself.
   EXPECT_NEAR(m.sigma1, s1 / (1 - m.eps_v), 1e-11 * s1);
   EXPECT_NEAR(m.sigma1_mean, s1, 1e-11 * s1);
+}
+
+// The cell pressure all round (T = -sigma_c I) is in equilibrium with the membrane's condition on any
+// shape, so the virial must give the plate's force whatever the barrel. On the triangulated surface
+// M = int n1 x1 dA over the membrane is exactly V_T - h A_top (the divergence theorem of x1 e1 on the
+// closed polyhedron, the bottom plate at x1 = 0), so F_virial = sigma_c A_top + sigma_c (V - V_T) / h to
+// rounding: the force on the triangulated plate plus sigma_c (V - V_T) / h, which is that on the rest of
+// the exact circle (V by mass balance is the exact cylinder's, V_T the inscribed polyhedron's). A membrane term of the wrong sign or size, or none, misses by sigma_c M / V, 4 % of sigma1.
+TEST(Measurement, TheVirialOfTheCellPressureOnABarrelIsThePlateForce) {
+  Sample s = sample(kTriaxial);
+  const double a = 0.03, h = s.apparatus.height0, sc = s.apparatus.sigma_c;
+  ASSERT_EQ(sc, 100);
+  deform(s, 0.0, [&](double x1) { return a * std::sin(std::numbers::pi * x1 / h); }, sc, sc);
+  const Measurement m = measure(s.cloud, s.apparatus, s.reference, *s.material);
+  const double top_area = m.plate_force / (s.reference.plate_area_scale * sc);  // the plate's triangles
+  const double virial_force = m.sigma1_virial * m.volume / m.height;
+  EXPECT_NEAR(virial_force, sc * top_area + sc * (m.volume - m.surface_volume) / h, 1e-12 * virial_force);
+  // And so, V_T being the inscribed polyhedron's, the force on the plate's exact area: sigma1.
+  EXPECT_NEAR(m.sigma1_virial, m.sigma1, 2e-3 * sc);
+  EXPECT_GT(std::abs(m.sigma1_mean - m.sigma1_virial), 0.03 * sc);  // the membrane term matters here
+}
+
+// With gravity the plate carries s1 and the stress grows downwards by rho g (h - x1), in equilibrium
+// (the oedometer's frictionless walls take no t1): the self-weight term of the virial takes the weight
+// out of the field's mean again. Exact to rounding on the cuboid lattice, whose point volumes are exact
+// Voronoi cells (so sum V_i x1_i = V h / 2); the mean carries half the weight, rho g h / 2.
+TEST(Measurement, TheVirialTakesTheSelfWeightOut) {
+  Sample s = sample(R"(test = "oedometer"
+[geometry]
+spacing = 0.025
+[initial]
+e0 = 0.8
+gravity = true
+[loading]
+program = [100]
+)");
+  ASSERT_GT(s.apparatus.gravity, 0);
+  const double s1 = 400, s3 = 160, h = s.apparatus.height0, g = s.apparatus.gravity, rho = s.cloud.density[0];
+  for (std::size_t i = 0; i < s.cloud.size(); ++i)
+    s.cloud.stress[i] = Vector3(-(s1 + rho * g * (h - s.cloud.position[i][0])), -s3, -s3).asDiagonal();
+  const Measurement m = measure(s.cloud, s.apparatus, s.reference, *s.material);
+  EXPECT_NEAR(m.sigma1_virial, s1, 1e-12 * s1);
+  EXPECT_NEAR(m.sigma1_mean, s1 + rho * g * h / 2, 1e-12 * s1);
+  EXPECT_NEAR(m.sigma1, s1, 1e-12 * s1);
+}
+
+// sigma3 is the membrane's own radial stress: the rim points (plate and membrane at once) carry the
+// plates' stress, which between rough plates is the interior's extended to the plate and not held to the
+// cell pressure; on this cloud they are two of the membrane's seven layers.
+TEST(Measurement, TheLateralStressIsTheMembranesNotTheRims) {
+  Sample s = sample(kTriaxial);
+  const double s1 = 450, s3 = 100;
+  deform(s, 0.0, [](double) { return 0.0; }, s1, s3);
+  int rims = 0;
+  for (std::size_t i = 0; i < s.cloud.size(); ++i)
+    if ((s.cloud.surfaces[i] & cloud::surface::membrane) && s.cloud.tag[i] != cloud::BoundaryTag::membrane) {
+      s.cloud.stress[i] = Vector3(-s1, -1.3 * s3, -1.3 * s3).asDiagonal();
+      ++rims;
+    }
+  ASSERT_GT(rims, 0);
+  const Measurement m = measure(s.cloud, s.apparatus, s.reference, *s.material);
+  EXPECT_NEAR(m.sigma3, s3, 1e-11 * s3);
+  EXPECT_NEAR(m.sigma2, s3, 1e-11 * s3);
 }
 
 }  // namespace
