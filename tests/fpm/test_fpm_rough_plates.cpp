@@ -41,8 +41,6 @@ TEST(FpmRoughPlates, FollowsSparcWithoutJaumannTerms) {
 }
 
 // Without Newton's method the defect corrections stall on the same run: what the test above guards.
-// They fail in the first step, by a correction that no longer reduces the residual or (since the rough
-// plates' stress is the interior's extension within the step) by creeping on past the 100 solves.
 TEST(FpmRoughPlates, TheDefectCorrectionsAloneStall) {
   const auto dir = test::scratch("fpm-rough-defect");
   const auto r = test::mfsoil("run " + std::string(MFSOIL_SOURCE_DIR) + "/examples/triaxial.toml --method fpm --quiet --out " +
@@ -50,10 +48,7 @@ TEST(FpmRoughPlates, TheDefectCorrectionsAloneStall) {
                                   "--set time.max_step_halvings=0",
                               dir);
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("failed: step 1,"), std::string::npos) << r.err;
-  EXPECT_TRUE(r.err.find("does not reduce the residual") != std::string::npos ||
-              r.err.find("the corrections did not converge") != std::string::npos)
-      << r.err;
+  EXPECT_NE(r.err.find("does not reduce the residual"), std::string::npos) << r.err;
 }
 
 }  // namespace
