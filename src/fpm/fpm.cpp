@@ -12,7 +12,6 @@
 #include <utility>
 #include <vector>
 
-#include "scenario/apparatus.hpp"
 #include "scenario/centring.hpp"
 #include "scenario/kinematics.hpp"
 #include "scenario/material_fields.hpp"
@@ -73,9 +72,6 @@ class Step {
     conditions_.reserve(n_);
     for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
     centring_ = scenario::Centring(cloud, conditions_);
-    // Rough plates: as in SPARC, the plate points' T^{n+1} in the step's equations is the interior's
-    // extended to them (scenario::rough_plate_extension), the stress they keep after the step.
-    if (bc.plates == scenario::Plates::rough) extension_ = scenario::rough_plate_extension(cloud, ops);
     const auto field = cloud.tensor_fields.find(kVelocityGradient);
     if (field != cloud.tensor_fields.end()) previous_gradient_ = &field->second;
     // Start-up: a checking deformation from the prescribed plate kinematics, D = diag(v_p / H, 0, 0)
@@ -206,7 +202,6 @@ class Step {
       out.gradient[i] = l;
       out.void_ratio[i] = e;
     }
-    scenario::extend_to_plates<Tensor>(extension_, out.stress);
     r = Eigen::VectorXd::Zero(x.size());
     double worst = 0.0;
     for (std::size_t i = 0; i < n_; ++i) {
@@ -269,7 +264,7 @@ class Step {
 
   // y = J x for the rows of residual(), J from stress_by_gradient (scenario/step_jacobian.hpp, SPARC's).
   void apply_jacobian(std::span<const scenario::StressByGradient> m, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-    scenario::apply_step_jacobian(cloud_, ops_, conditions_, m, kinematic_scale_, dt_, 4, x, y, extension_);
+    scenario::apply_step_jacobian(cloud_, ops_, conditions_, m, kinematic_scale_, dt_, 4, x, y);
     centring_.add_to_residual(x, conditions_, kinematic_scale_, 4, y);
   }
 
@@ -454,7 +449,6 @@ class Step {
   std::size_t n_;
   scenario::MaterialStates states_;  // the law's state variables of every point at the step's start
   std::vector<PointConditions> conditions_;
-  std::vector<wmls::Stencil> extension_;  // rough plates: scenario::rough_plate_extension; else empty
   scenario::Centring centring_;
   std::vector<Linearisation> linearisation_;
   const std::vector<Tensor>* previous_gradient_ = nullptr;

@@ -133,45 +133,50 @@ void lagrangian_update(cloud::PointCloud& c, const Apparatus& a, double dt, doub
   }
 }
 
-std::vector<wmls::Stencil> rough_plate_extension(const cloud::PointCloud& c, const Discretisation& operators) {
+void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation& operators) {
   namespace sf = cloud::surface;
   const auto on_plate = [&](std::size_t i) { return (c.surfaces[i] & (sf::top | sf::bottom)) != 0; };
   // Degree 1 at most: the plate point lies outside its neighbours off the plate, and a quadratic
   // extrapolated there made both methods fail within six steps (docs/wmls.md, Sect. 7).
   wmls::StencilBuilder fit = operators.fit.builder({wmls::DifferentialOperator::value()}, 1);
   const std::span<const Eigen::Vector3d> x(c.position);
-  std::vector<wmls::Stencil> extension(c.size());
   std::vector<wmls::PointIndex> off_plate;
+  std::vector<Tensor> stress = c.stress;
+  std::vector<double> e = c.void_ratio;
   for (std::size_t i = 0; i < c.size(); ++i) {
     if (!on_plate(i)) continue;
     off_plate.clear();
     double reach = 0;
-    for (const wmls::PointIndex j : operators.stencils[i].neighbours)  // the neighbour lists, as built
+    for (const wmls::PointIndex j : operators.neighbours.of(i))
       if (!on_plate(static_cast<std::size_t>(j))) {
         off_plate.push_back(j);
         reach = std::max(reach, (x[static_cast<std::size_t>(j)] - x[i]).norm());
       }
+    wmls::Stencil s;
     try {
       // 1.5 x the farthest: every neighbour keeps a weight well above the Gaussian's cut-off.
-      fit.build(x, x[i], static_cast<wmls::PointIndex>(i), off_plate, 1.5 * reach, extension[i]);
+      fit.build(x, x[i], static_cast<wmls::PointIndex>(i), off_plate, 1.5 * reach, s);
     } catch (const wmls::StencilError& error) {
       throw StepFailure(static_cast<wmls::PointIndex>(i),
                         fmt::format("rough plate point without a fit to its neighbours off the plate: {}", error.what()));
     }
+    Tensor t = Tensor::Zero();
+    double ei = 0;
+    for (int k = 0; k < s.size(); ++k) {
+      const auto j = static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(k)]);
+      t += s.coefficients(0, k) * c.stress[j];
+      ei += s.coefficients(0, k) * c.void_ratio[j];
+    }
+    stress[i] = t;
+    e[i] = ei;
   }
-  return extension;
-}
-
-void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation& operators) {
-  const std::vector<wmls::Stencil> extension = rough_plate_extension(c, operators);
-  const std::vector<double> e_before = c.void_ratio;
-  extend_to_plates<Tensor>(extension, c.stress);
-  extend_to_plates<double>(extension, c.void_ratio);
   for (std::size_t i = 0; i < c.size(); ++i) {
-    if (extension[i].size() == 0) continue;
-    const double grain_density = c.density[i] * (1.0 + e_before[i]);
-    c.density[i] = grain_density / (1.0 + c.void_ratio[i]);
+    if (!on_plate(i)) continue;
+    const double grain_density = c.density[i] * (1.0 + c.void_ratio[i]);
+    c.density[i] = grain_density / (1.0 + e[i]);
   }
+  c.stress = std::move(stress);
+  c.void_ratio = std::move(e);
 }
 
 }  // namespace mfsoil::scenario

@@ -3,9 +3,7 @@
 // takes are in scenario/measurement.hpp).
 #pragma once
 
-#include <span>
 #include <string>
-#include <vector>
 
 #include "cloud/point_cloud.hpp"
 #include "material/material.hpp"
@@ -76,25 +74,6 @@ void lagrangian_update(cloud::PointCloud& cloud, const Apparatus& apparatus, dou
 // equilibrium with it; docs/sparc.md has the study. Throws StepFailure naming a point without enough
 // neighbours off the plates for the fit.
 void extend_interior_to_rough_plates(cloud::PointCloud& cloud, const Discretisation& operators);
-
-// The fits of extend_interior_to_rough_plates on the cloud's configuration: for every rough plate point
-// the degree-1 WMLS value stencil of its neighbours off the plates, evaluated at the point; an empty
-// stencil for every other point. Throws StepFailure as extend_interior_to_rough_plates.
-std::vector<wmls::Stencil> rough_plate_extension(const cloud::PointCloud& cloud, const Discretisation& operators);
-
-// values[p] = sum_k c_pk values[k] at every point p with a non-empty stencil of `extension`
-// (rough_plate_extension), in place: the stencils reach only points off the plates, which it leaves.
-template <class Value>
-void extend_to_plates(std::span<const wmls::Stencil> extension, std::vector<Value>& values) {
-  for (std::size_t p = 0; p < extension.size(); ++p) {
-    const wmls::Stencil& s = extension[p];
-    if (s.size() == 0) continue;
-    Value sum = s.coefficients(0, 0) * values[static_cast<std::size_t>(s.neighbours[0])];
-    for (int k = 1; k < s.size(); ++k)
-      sum += s.coefficients(0, k) * values[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(k)])];
-    values[p] = sum;
-  }
-}
 
 // n^{n+1} = normalise(n + dt (-L^T n + (n . L n) n)): one explicit step of the rate of the unit normal
 // of a material surface under the velocity gradient L.

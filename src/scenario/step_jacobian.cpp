@@ -1,6 +1,5 @@
 #include "scenario/step_jacobian.hpp"
 
-#include "scenario/apparatus.hpp"
 #include "scenario/kinematics.hpp"
 
 namespace mfsoil::scenario {
@@ -18,8 +17,7 @@ Eigen::Matrix<double, 9, 1> components(const Tensor& t) {
 
 void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& ops,
                          std::span<const PointConditions> conditions, std::span<const StressByGradient> stress_by_gradient,
-                         double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& y,
-                         std::span<const wmls::Stencil> extension) {
+                         double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
   using Balance = PointConditions::Balance;
   const auto& rows = Discretisation::gradient_rows;
   const std::size_t n = cloud.size();
@@ -32,7 +30,6 @@ void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& o
     for (int a = 0; a < 3; ++a)
       for (int c = 0; c < 3; ++c) stress_change[j](a, c) = dt9[3 * a + c];
   }
-  extend_to_plates<Tensor>(extension, stress_change);
   y = Eigen::VectorXd::Zero(x.size());
   for (std::size_t i = 0; i < n; ++i) {
     const PointConditions& pc = conditions[i];

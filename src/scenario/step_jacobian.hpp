@@ -24,11 +24,8 @@ using StressByGradient = Eigen::Matrix<double, 9, 9>;
 
 // y = J x. stride: unknowns per point in x and y (3: v; 4: v and FPM's eps, which no row depends on and
 // whose rows y gets 0 in). conditions[i] and stress_by_gradient[i] for every point of the cloud.
-// extension: where a scheme's plate stress is the interior's extended to rough plates within the step
-// (rough_plate_extension), the plates' dT is that extension of the interior's dT; empty: none.
 void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& ops,
                          std::span<const PointConditions> conditions, std::span<const StressByGradient> stress_by_gradient,
-                         double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& y,
-                         std::span<const wmls::Stencil> extension = {});
+                         double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& y);
 
 }  // namespace mfsoil::scenario

@@ -10,7 +10,6 @@
 #include <utility>
 #include <vector>
 
-#include "scenario/apparatus.hpp"
 #include "scenario/centring.hpp"
 #include "scenario/kinematics.hpp"
 #include "scenario/material_fields.hpp"
@@ -59,9 +58,6 @@ class Step {
     conditions_.reserve(n_);
     for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
     centring_ = scenario::Centring(cloud, conditions_);
-    // Rough plates: the fits that extend the interior's stress to the plate points, on the step's
-    // configuration (scenario::rough_plate_extension).
-    if (bc.plates == scenario::Plates::rough) extension_ = scenario::rough_plate_extension(cloud, ops);
     offsets_.assign(n_ + 1, 0);
     for (std::size_t i = 0; i < n_; ++i) offsets_[i + 1] = offsets_[i] + ops.stencils[i].neighbours.size();
     stress_scale_ = scenario::stress_scale(cloud, bc);
@@ -131,9 +127,6 @@ class Step {
         }
       }
     }
-    // Rough plates: the plate points' T^{n+1} is the interior's extended to them (as the framework sets
-    // it after the step), not their own one-sided update: docs/refinement.md.
-    scenario::extend_to_plates<Tensor>(extension_, it.stress);
     residual(v, it);
   }
 
@@ -178,21 +171,14 @@ class Step {
           for (int jj = 0; !compact && jj < si.size(); ++jj) {
             const auto j = static_cast<std::size_t>(si.neighbours[static_cast<std::size_t>(jj)]);
             const Vector3 sij = scenario::gradient_weights(si, jj);
-            // -h_i sum_c s_i(c, j) dT_m(a, c)/dv_k(b) w for the points m whose stress T_j is: j itself
-            // (w = 1), or on a rough plate the interior points of its extension (w their coefficients).
-            const auto add = [&](std::size_t m, double w) {
-              const wmls::Stencil& sm = ops_.stencils[m];
-              for (int kk = 0; kk < sm.size(); ++kk) {
-                const Matrix93& g = it.stress_by_velocity[offsets_[m] + static_cast<std::size_t>(kk)];
-                Tensor& bk = at(static_cast<std::size_t>(sm.neighbours[static_cast<std::size_t>(kk)]));
-                for (int a = 0; a < 3; ++a)
-                  bk.row(a) -= w * hi * (sij[0] * g.row(3 * a) + sij[1] * g.row(3 * a + 1) + sij[2] * g.row(3 * a + 2));
-              }
-            };
-            const wmls::Stencil* e = extension_.empty() || extension_[j].size() == 0 ? nullptr : &extension_[j];
-            if (!e) add(j, 1.0);
-            for (int mm = 0; e && mm < e->size(); ++mm)
-              add(static_cast<std::size_t>(e->neighbours[static_cast<std::size_t>(mm)]), e->coefficients(0, mm));
+            const wmls::Stencil& sj = ops_.stencils[j];
+            for (int kk = 0; kk < sj.size(); ++kk) {
+              const Matrix93& g = it.stress_by_velocity[offsets_[j] + static_cast<std::size_t>(kk)];
+              Tensor& bk = at(static_cast<std::size_t>(sj.neighbours[static_cast<std::size_t>(kk)]));
+              // -h_i sum_c s_i(c, j) dT_j(a, c)/dv_k(b)
+              for (int a = 0; a < 3; ++a)
+                bk.row(a) -= hi * (sij[0] * g.row(3 * a) + sij[1] * g.row(3 * a + 1) + sij[2] * g.row(3 * a + 2));
+            }
           }
         } else {
           const Vector3& n = pc.normal;
@@ -242,8 +228,7 @@ class Step {
   // apply the divergence stencils to dT (6.1), or the normal and n' to it at the boundary. O(N x
   // neighbours) time and O(N) memory, where the assembled rows reach the neighbours' neighbours.
   void apply_jacobian(const Iterate& it, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-    scenario::apply_step_jacobian(cloud_, ops_, conditions_, it.stress_by_gradient, kinematic_scale_, dt_, 3, x, y,
-                                  extension_);
+    scenario::apply_step_jacobian(cloud_, ops_, conditions_, it.stress_by_gradient, kinematic_scale_, dt_, 3, x, y);
   }
 
   // Q, block diagonal with the condition directions of each point as columns: in the unknowns u = Q^T v
@@ -327,7 +312,6 @@ class Step {
   std::size_t n_;
   scenario::MaterialStates states_;  // the law's state variables of every point at the step's start
   std::vector<PointConditions> conditions_;
-  std::vector<wmls::Stencil> extension_;  // rough plates: scenario::rough_plate_extension; else empty
   scenario::Centring centring_;
   std::vector<std::size_t> offsets_;
   double stress_scale_ = 1.0;
