@@ -103,7 +103,6 @@ Measurement measure(const cloud::PointCloud& c, const Apparatus& a, const Refere
         ++n3;
       }
     } else if (c.tag[i] == cloud::BoundaryTag::membrane) {  // not the rims: their stress is the plates'
-
       const Vector3& x = c.position[i];
       const double r = std::hypot(x[1], x[2]);
       if (r > 0) {

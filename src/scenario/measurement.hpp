@@ -67,8 +67,8 @@ struct Measurement {
 // correction of triaxial practice, A = V / h). sigma2, sigma3: oedometer, the mean normal stress -n.T.n
 // on the y walls and on the z walls (the wall reactions); triaxial, the mean radial stress -n.T.n on the
 // membrane's own points (both), where the membrane condition holds: not on the rims, which belong to the
-// plates (between rough plates their stress is the interior's extended to the plate, and on a coarse
-// cloud the rims are a third of the membrane's points).
+// plates (between rough plates their stress is the interior's extended to the plate, and on the
+// 100-point cylinder the rims are 40 % of the membrane's points).
 //
 // sigma1_virial: in equilibrium, div T + rho b = 0 with x1 times it integrated over the sample (the
 // virial), int T11 dV = oint t1 x1 dA + int rho b1 x1 dV. The bottom plate (x1 = 0) drops out, the top
