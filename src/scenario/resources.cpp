@@ -30,7 +30,8 @@ constexpr OutputBytes kOutputBytes[] = {
     {"sparc", 470, 900, 330},
     {"fpm", 500, 950, 350},
 };
-constexpr double kCurveColumns = 14, kCsvBytesPerValue = 25;
+// The columns of curves.csv (Simulation: 16, and e_c for a critical-state law).
+constexpr double kCurveColumns = 17, kCsvBytesPerValue = 25;
 
 // The generators' lattice steps along an extent: max(1, round(length / spacing)) (cloud/generators.hpp).
 double lattice_steps(double length, double spacing) { return std::max(1.0, std::round(length / spacing)); }
