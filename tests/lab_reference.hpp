@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -18,18 +19,21 @@
 #include "element/element_test.hpp"
 #include "element/lab_tests.hpp"
 #include "material/material.hpp"
+#include "sanitizer_scale.hpp"
 
 namespace mfsoil::test {
 
 // The element test, sampled every 1e-6 of axial strain (linear interpolation between samples errs by
-// less than 1e-5 relative even on the stiff unloading branch), as (phase, eps1, value) rows.
+// less than 1e-5 relative even on the stiff unloading branch), as (phase, eps1, value) rows. Under the
+// sanitizers every 1e-5: the samples, which bound the integrator's steps, were most of a short run's
+// time there, and the errors measured against them below change in none of their printed digits.
 struct Reference {
   std::vector<int> phase;
   std::vector<double> eps1, sigma1, q, eps_v;
   explicit Reference(const element::LabTest& test) {
     element::IntegrationSettings s;
     s.tolerance = 1e-10;
-    s.output_interval = 1e-6;
+    s.output_interval = plain_or_sanitize(1e-6, 1e-5);
     const auto m = make_material("hostun");
     const auto r = element::run_element_test(*m, test.initial, test.phases, s);
     EXPECT_TRUE(r.ok()) << r.failure;
@@ -44,15 +48,26 @@ struct Reference {
   }
   // The quantity at axial strain e within phase p (0-based), interpolated along that phase's branch.
   double at(const std::vector<double>& y, int p, double e) const {
-    std::vector<std::pair<double, double>> branch;
-    for (std::size_t k = 0; k < eps1.size(); ++k)
-      if (phase[k] == p || (k + 1 < eps1.size() && phase[k + 1] == p)) branch.emplace_back(eps1[k], y[k]);
-    std::sort(branch.begin(), branch.end());
+    const auto& branch = branch_of(y, p);
     const auto it = std::lower_bound(branch.begin(), branch.end(), std::make_pair(e, -1e300));
     const std::size_t k = std::clamp<std::size_t>(static_cast<std::size_t>(it - branch.begin()), 1, branch.size() - 1);
     const double w = (e - branch[k - 1].first) / (branch[k].first - branch[k - 1].first);
     return (1 - w) * branch[k - 1].second + w * branch[k].second;
   }
+
+ private:
+  // The branch of y in phase p as (eps1, y), sorted by eps1, built once: every step of a run asks for it
+  // (building it at each step took a sixth of a short oedometer test's time).
+  const std::vector<std::pair<double, double>>& branch_of(const std::vector<double>& y, int p) const {
+    auto& branch = branches[{&y, p}];
+    if (branch.empty()) {
+      for (std::size_t k = 0; k < eps1.size(); ++k)
+        if (phase[k] == p || (k + 1 < eps1.size() && phase[k + 1] == p)) branch.emplace_back(eps1[k], y[k]);
+      std::sort(branch.begin(), branch.end());
+    }
+    return branch;
+  }
+  mutable std::map<std::pair<const std::vector<double>*, int>, std::vector<std::pair<double, double>>> branches;
 };
 
 // `mfsoil run examples/<example> --method <method> <sets>` into a fresh folder; its curves.csv.
@@ -101,7 +116,10 @@ inline TriaxialErrors triaxial_errors(const Csv& c, const Reference& ref) {
 // `method` on a 27-point cloud with a slow plate at two strain increments, coarse and coarse / 2: the
 // explicit stress update errs at first order, most after a reversal, where the unloading branch is stiff
 // (a small strain offset is a large stress error). The bar: the worst sigma1 error over every step below
-// 0.5 % at the finer increment, and halving with the step (ratio within 15 % of 2).
+// 0.5 % at the finer increment, and halving with the step (ratio within 15 % of 2). Under the sanitizers
+// both methods run 1.6e-4 and 8e-5 per step (a sixth to an eleventh of the steps), where the first-order
+// error is 8 times that at 1e-5: the bar 4 %, measured 3.73 % (SPARC) and 3.43 % (FPM) at 8e-5, ratios
+// 1.84.
 inline void expect_oedometer_at_first_order(const std::string& method, double coarse_increment) {
   const Reference ref(element::oedometer_test(0.8, 10.0, 1.0,
                                               {element::StressTarget{400}, element::StressTarget{100},
@@ -115,7 +133,7 @@ inline void expect_oedometer_at_first_order(const std::string& method, double co
   const double coarse = run(coarse_increment, "1"), fine = run(coarse_increment / 2, "2");
   std::printf("%s oedometer: worst sigma1 error %.4f (%g per step), %.4f (%g), ratio %.3f\n", method.c_str(), coarse,
               coarse_increment, fine, coarse_increment / 2, coarse / fine);
-  EXPECT_LT(fine, 0.005);
+  EXPECT_LT(fine, plain_or_sanitize(0.005, 0.04));
   EXPECT_GT(coarse / fine, 1.7);
   EXPECT_LT(coarse / fine, 2.3);
 }
@@ -123,10 +141,16 @@ inline void expect_oedometer_at_first_order(const std::string& method, double co
 // The lubricated triaxial test (the shipped example on 100 points, slow plate) stays homogeneous, so a
 // method must follow the drained element test: q within 2 % at every step and eps_v within 2 % of its
 // largest magnitude (eps_v passes through zero for the dense sample, where a relative error means
-// nothing), up to eps1_max.
+// nothing), up to eps1_max. Under the sanitizers the runs take 100 steps each, 2.5 to 4 times the plain
+// increments (kDense, kLoose), and the q error, of first order in the increment and largest in the
+// first steps, grows with them: its bar 5 % there (measured up to 3.78 %); eps_v's stays.
 struct TriaxialCase {
   double e0, eps1_max, strain_increment;
 };
+// Dense to the peak (eps1 = 0.04) at 1e-4 per step and loose to eps1 = 0.1 at 2e-4; under the sanitizers
+// dense at 4e-4 and loose to eps1 = 0.05 at 5e-4, 100 steps each.
+inline constexpr TriaxialCase kDense{0.67, 0.04, plain_or_sanitize(1e-4, 4e-4)};
+inline constexpr TriaxialCase kLoose{0.9, plain_or_sanitize(0.1, 0.05), plain_or_sanitize(2e-4, 5e-4)};
 inline void expect_drained_triaxial(const std::string& method, const TriaxialCase& tc) {
   const Reference ref(element::triaxial_test(tc.e0, 100.0, tc.eps1_max + 0.001));
   const Csv c = run_example(method, "triaxial.toml", method + "-tri-" + std::to_string(tc.e0),
@@ -139,7 +163,7 @@ inline void expect_drained_triaxial(const std::string& method, const TriaxialCas
               tc.e0, tc.eps1_max, worst.q, worst.eps_v);
   ASSERT_FALSE(c.rows.empty());
   ASSERT_NEAR(c.rows.back()[c.column("eps1")], tc.eps1_max, 1e-9);
-  EXPECT_LT(worst.q, 0.02);
+  EXPECT_LT(worst.q, plain_or_sanitize(0.02, 0.05));
   EXPECT_LT(worst.eps_v, 0.02);
 }
 

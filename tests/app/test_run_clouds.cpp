@@ -9,6 +9,7 @@
 #include <string>
 
 #include "../lab_reference.hpp"
+#include "../sanitizer_scale.hpp"
 
 namespace mfsoil {
 namespace {
@@ -19,8 +20,10 @@ using test::read_csv;
 using test::scratch;
 
 // A short lubricated triaxial test with the homogeneous method, coarse on purpose (seconds). Line 4 is
-// the cloud's.
-const std::string kTriaxial = R"(test = "triaxial"
+// the cloud's. Under the sanitizers to eps1 = 0.01 (a third of the steps): the q error, largest in the
+// first steps, stays what it is.
+constexpr double kEps1Max = test::plain_or_sanitize(0.03, 0.01);
+const std::string kTriaxial = fmt::format(R"(test = "triaxial"
 method = "homogeneous"
 [geometry]
 spacing = 0.025
@@ -28,13 +31,14 @@ spacing = 0.025
 e0 = 0.67
 [loading]
 sigma_c = 100
-eps1_max = 0.03
+eps1_max = {}
 [time]
 strain_increment = 1e-4
 [output]
 field_interval = 0
 checkpoint_interval = 0
-)";
+)",
+                                          kEps1Max);
 
 fs::path write(const fs::path& path, const std::string& text) {
   std::ofstream(path) << text;
@@ -50,7 +54,7 @@ std::string with(std::string text, const std::string& from, const std::string& t
 // the methods' runs on the lattice (tests/lab_reference.hpp: q within 2 % at every step, eps_v within 2 %
 // of its largest magnitude); sigma3 is the cell pressure to the lateral Newton's tolerance.
 void expect_follows_the_element_test(const fs::path& out, const char* what) {
-  static const test::Reference ref(element::triaxial_test(0.67, 100.0, 0.03));
+  static const test::Reference ref(element::triaxial_test(0.67, 100.0, kEps1Max));
   const test::Csv run = read_csv(out / "curves.csv");
   const test::TriaxialErrors e = test::triaxial_errors(run, ref);
   double sigma3 = 0;

@@ -4,7 +4,10 @@
 // e^n (SPARC), a first-order difference in the time step, measured at 0.1 % of q. The run stops at
 // eps1 = 0.025, past the step where FPM's defect corrections alone stall (step 79, eps1 = 0.0198), so
 // that the Newton-Krylov corrections are needed; the comparison to eps1 = 0.05, with and without the
-// Jaumann terms, is in docs/fpm.md (scripts/compare-rough-plates).
+// Jaumann terms, is in docs/fpm.md (scripts/compare-rough-plates). Under the sanitizers the same on the
+// coarsest cloud (100 points) at 5e-4 per step to eps1 = 0.045, past the step where the defect
+// corrections alone stall there (step 80, eps1 = 0.040).
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -13,30 +16,34 @@
 #include <string>
 
 #include "../lab_reference.hpp"
+#include "../sanitizer_scale.hpp"
 
 namespace {
 
 using namespace mfsoil;
 
-const std::string kRough =
-    "--set loading.plates=rough --set jaumann=false --set loading.eps1_max=0.025 --set loading.plate_velocity=1e-4 "
-    "--set time.strain_increment=2.5e-4 --set output.field_interval=0";
+constexpr double kEps1Max = test::plain_or_sanitize(0.025, 0.045);
+const std::string kRough = fmt::format(
+    "--set loading.plates=rough --set jaumann=false --set loading.eps1_max={} --set loading.plate_velocity=1e-4 "
+    "--set time.strain_increment={} --set output.field_interval=0{}",
+    kEps1Max, test::plain_or_sanitize(2.5e-4, 5e-4), test::plain_or_sanitize("", " --set geometry.spacing=0.025"));
 
 TEST(FpmRoughPlates, FollowsSparcWithoutJaumannTerms) {
   const test::Csv fpm = test::run_example("fpm", "triaxial.toml", "fpm-rough", kRough);
   const test::Csv sparc = test::run_example("sparc", "triaxial.toml", "sparc-rough", kRough);
   ASSERT_EQ(fpm.rows.size(), sparc.rows.size());
   ASSERT_FALSE(fpm.rows.empty());
-  ASSERT_NEAR(fpm.rows.back()[fpm.column("eps1")], 0.025, 1e-9);
+  ASSERT_NEAR(fpm.rows.back()[fpm.column("eps1")], kEps1Max, 1e-9);
   double worst = 0.0;
   for (std::size_t k = 0; k < fpm.rows.size(); ++k) {
     ASSERT_NEAR(fpm.rows[k][fpm.column("eps1")], sparc.rows[k][sparc.column("eps1")], 1e-12);
     const double qs = sparc.rows[k][sparc.column("q")];
     if (qs > 10.0) worst = std::max(worst, std::abs(fpm.rows[k][fpm.column("q")] / qs - 1.0));
   }
-  std::printf("rough plates, 273 points, no Jaumann terms, to eps1 = 0.025: FPM's q within %.4f of SPARC's\n", worst);
-  // Measured 7e-4 (largest at the end); the bar is 2 %, and the methods' first-order difference
-  // in the time step leaves far less.
+  std::printf("rough plates, %s points, no Jaumann terms, to eps1 = %g: FPM's q within %.4f of SPARC's\n",
+              test::plain_or_sanitize("273", "100"), kEps1Max, worst);
+  // Measured 7e-4 (largest at the end; under the sanitizers 2.2e-3, twice the step); the bar is 2 %, and
+  // the methods' first-order difference in the time step leaves far less.
   EXPECT_LT(worst, 0.005);
 }
 

@@ -15,19 +15,20 @@ using test::TriaxialCase;
 
 // The bar of test::expect_oedometer_at_first_order. Measured: 0.92 % at 2e-5 per step, 0.46 % at 1e-5
 // (ratio 1.98; 0.23 % at 5e-6), like SPARC's 0.50 % and 0.25 % at 1e-5 and 5e-6; the test runs 2e-5 and
-// 1e-5 to stay fast.
+// 1e-5 to stay fast. Under the sanitizers: 6.32 % at 1.6e-4, 3.43 % at 8e-5 (ratio 1.84).
 TEST(FpmRun, OedometerLoadingAndUnloadingFollowsTheElementTestAtFirstOrder) {
-  test::expect_oedometer_at_first_order("fpm", 2e-5);
+  test::expect_oedometer_at_first_order("fpm", test::plain_or_sanitize(2e-5, 1.6e-4));
 }
 
-// Dense to the peak (eps1 = 0.04) and loose to eps1 = 0.1 (test::expect_drained_triaxial). Measured:
-// q 0.63 % and 1.52 %, eps_v 0.19 % and 0.10 % (SPARC: 0.61 %, 1.44 %).
+// The dense and the loose sample of test::expect_drained_triaxial. Measured: q 0.63 % and 1.52 %, eps_v
+// 0.19 % and 0.10 % (SPARC: 0.61 %, 1.44 %); under the sanitizers q 2.46 % and 3.78 %, eps_v 0.72 % and
+// 0.36 % (SPARC: 2.39 %, 3.59 %).
 class FpmTriaxialRun : public ::testing::TestWithParam<TriaxialCase> {};
 
 TEST_P(FpmTriaxialRun, FollowsTheDrainedElementTest) { test::expect_drained_triaxial("fpm", GetParam()); }
 
 INSTANTIATE_TEST_SUITE_P(DenseAndLoose, FpmTriaxialRun,
-                         ::testing::Values(TriaxialCase{0.67, 0.04, 1e-4}, TriaxialCase{0.9, 0.1, 2e-4}),
+                         ::testing::Values(test::kDense, test::kLoose),
                          [](const auto& param_info) { return param_info.param.e0 < 0.8 ? "Dense" : "Loose"; });
 
 // Corrections that cannot converge (one allowed, an unreachable tolerance) stop the run cleanly: exit 1,

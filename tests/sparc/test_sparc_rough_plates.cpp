@@ -3,6 +3,7 @@
 // interior's (no oscillation between plate points, which have no equation of their own), and the end
 // restraint must stiffen the response by a plausible amount, not by the several times that the plate
 // points' own one-sided stretching gave.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include <string>
 
 #include "../lab_reference.hpp"
+#include "../sanitizer_scale.hpp"
 #include "element/lab_tests.hpp"
 #include "io/config.hpp"
 #include "scenario/scenario.hpp"
@@ -23,7 +25,10 @@ namespace {
 using namespace mfsoil;
 using namespace mfsoil::scenario;
 
-const char* const kConfig = R"(
+// Under the sanitizers at 5e-4 per step (60 steps): measured r_mid / r_end 1.0153, -T11 on the top
+// plate 522 to 581 kPa, q 1.163 x the lubricated sample's; eps_v -0.0066 at the end, 6.7e-4 at most from
+// the mean void ratio's.
+const std::string kConfig = fmt::format(R"(
 test = "triaxial"
 [geometry]
 height = 0.1
@@ -39,12 +44,13 @@ eps1_max = 0.03
 plate_velocity = 1e-4
 plates = "rough"
 [time]
-strain_increment = 2.5e-4
+strain_increment = {}
 [output]
 field_interval = 0
 checkpoint_interval = 0
 progress = false
-)";
+)",
+                                        test::plain_or_sanitize(2.5e-4, 5e-4));
 
 // The run of kConfig, once for the tests below.
 struct RoughRun {

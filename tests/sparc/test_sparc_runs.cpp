@@ -13,19 +13,20 @@ using namespace mfsoil;
 using test::TriaxialCase;
 
 // The bar of test::expect_oedometer_at_first_order. Measured: 0.50 % at 1e-5 per step, 0.25 % at 5e-6
-// (ratio 1.99).
+// (ratio 1.99); under the sanitizers 6.86 % at 1.6e-4, 3.73 % at 8e-5 (ratio 1.84).
 TEST(SparcRun, OedometerLoadingAndUnloadingFollowsTheElementTestAtFirstOrder) {
-  test::expect_oedometer_at_first_order("sparc", 1e-5);
+  test::expect_oedometer_at_first_order("sparc", test::plain_or_sanitize(1e-5, 1.6e-4));
 }
 
-// Dense to the peak (eps1 = 0.04) and loose to eps1 = 0.1 (test::expect_drained_triaxial). Measured:
-// q 0.61 % and 1.44 %, eps_v 0.2 % and 0.13 %, largest at the first step.
+// The dense and the loose sample of test::expect_drained_triaxial. Measured: q 0.61 % and 1.44 %, eps_v
+// 0.2 % and 0.13 %, largest at the first step; under the sanitizers q 2.39 % and 3.59 %, eps_v 0.74 % and
+// 0.45 %.
 class SparcTriaxialRun : public ::testing::TestWithParam<TriaxialCase> {};
 
 TEST_P(SparcTriaxialRun, FollowsTheDrainedElementTest) { test::expect_drained_triaxial("sparc", GetParam()); }
 
 INSTANTIATE_TEST_SUITE_P(DenseAndLoose, SparcTriaxialRun,
-                         ::testing::Values(TriaxialCase{0.67, 0.04, 1e-4}, TriaxialCase{0.9, 0.1, 2e-4}),
+                         ::testing::Values(test::kDense, test::kLoose),
                          [](const auto& param_info) { return param_info.param.e0 < 0.8 ? "Dense" : "Loose"; });
 
 // A Newton solve that cannot converge (one iteration allowed) stops the run cleanly: exit 1, a message

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "../sanitizer_scale.hpp"
 #include "cloud/generators.hpp"
 #include "cloud/neighbour_search.hpp"
 #include "element/element_test.hpp"
@@ -235,7 +236,8 @@ TEST(SparcTriaxial, SmoothPlatesStayHomogeneousAndFollowTheDrainedElementTest) {
   const double lateral = (r.states[1].log_strain(1, 1) - r.states[0].log_strain(1, 1)) /
                          (r.states[1].log_strain(0, 0) - r.states[0].log_strain(0, 0));
   auto c = triaxial_sample(0.025, e0, sigma_c, v, lateral);
-  const int steps = 100;
+  // Under the sanitizers twice the step: q 1.21 % off, eps_v 6.1e-5, spread 4.3e-10 (measured).
+  const int steps = test::plain_or_sanitize(100, 50);
   const double dt = eps_end * kHeight / (-v) / steps;
   const auto curve = run_triaxial(c, *m, sigma_c, v, dt, steps, scenario::Plates::smooth);
   double worst_q = 0, worst_epsv = 0;
