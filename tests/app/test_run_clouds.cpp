@@ -20,8 +20,10 @@ using test::read_csv;
 using test::scratch;
 
 // A short lubricated triaxial test with the homogeneous method, coarse on purpose (seconds). Line 4 is
-// the cloud's. Under the sanitizers to eps1 = 0.01 (a third of the steps): the q error, largest in the
-// first steps, stays what it is.
+// the cloud's. Under the sanitizers to eps1 = 0.01 (a third of the steps): its rows are the first of the
+// plain run's, measured against the same reference (the element test to eps1 = 0.03, whose largest
+// |eps_v| scales eps_v's error), so its errors are at most the plain run's (blue noise: q 0.61 %, eps_v
+// 0.33 % of its largest).
 constexpr double kEps1Max = test::plain_or_sanitize(0.03, 0.01);
 const std::string kTriaxial = fmt::format(R"(test = "triaxial"
 method = "homogeneous"
@@ -54,7 +56,7 @@ std::string with(std::string text, const std::string& from, const std::string& t
 // the methods' runs on the lattice (tests/lab_reference.hpp: q within 2 % at every step, eps_v within 2 %
 // of its largest magnitude); sigma3 is the cell pressure to the lateral Newton's tolerance.
 void expect_follows_the_element_test(const fs::path& out, const char* what) {
-  static const test::Reference ref(element::triaxial_test(0.67, 100.0, kEps1Max));
+  static const test::Reference ref(element::triaxial_test(0.67, 100.0, 0.03));
   const test::Csv run = read_csv(out / "curves.csv");
   const test::TriaxialErrors e = test::triaxial_errors(run, ref);
   double sigma3 = 0;
