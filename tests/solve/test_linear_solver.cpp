@@ -13,7 +13,6 @@
 #include <vector>
 
 #include "../general_state.hpp"
-#include "../sanitizer_scale.hpp"
 #include "fpm/fpm.hpp"
 #include "material/material.hpp"
 #include "scenario/point_conditions.hpp"
@@ -154,9 +153,7 @@ TEST(LinearSolver, GamgWithTheRigidBodyNearNullSpace) {
 
 // On a distorted cloud beyond the direct solve, "gamg" does not converge (the membrane rows' one-sided
 // stencils lose their own coefficient); "auto" then falls back to the LU of the compact matrix, which
-// does, and keeps it. GAMG stalls far from the tolerance (relative residual 0.029 after 1500 iterations,
-// measured): under the sanitizers, where its iterations were nearly all of the test's two minutes, 500
-// iterations tell the same.
+// does, and keeps it.
 TEST(LinearSolver, AutoFallsBackWhereGamgDoesNotConverge) {
   SparcSystem p = sparc_system(test_support::general_state(0.0125, scenario::Plates::smooth), 0.5);
   ASSERT_GT(p.s.cloud.size(), solve::kDirectPoints);
@@ -166,7 +163,7 @@ TEST(LinearSolver, AutoFallsBackWhereGamgDoesNotConverge) {
     solver.set_near_null_space(p.modes);
     solver.set_operator(p.jq, p.sys.compact * q);
     solver.set_tolerance(1e-8);
-    solver.set_max_iterations(test::plain_or_sanitize(1500, 500));
+    solver.set_max_iterations(1500);
     Eigen::VectorXd u;
     const solve::SolveReport report = solver.solve(p.b, u);
     Eigen::VectorXd ju;
