@@ -9,6 +9,7 @@
 #include <string>
 
 #include "../lab_reference.hpp"
+#include "../sanitizer_scale.hpp"
 
 namespace mfsoil {
 namespace {
@@ -19,8 +20,12 @@ using test::read_csv;
 using test::scratch;
 
 // A short lubricated triaxial test with the homogeneous method, coarse on purpose (seconds). Line 4 is
-// the cloud's.
-const std::string kTriaxial = R"(test = "triaxial"
+// the cloud's. Under the sanitizers to eps1 = 0.01 (a third of the steps): its rows are the first of the
+// plain run's, measured against the same reference (the element test to eps1 = 0.03, whose largest
+// |eps_v| scales eps_v's error), so its errors are at most the plain run's (blue noise: q 0.61 %, eps_v
+// 0.33 % of its largest).
+constexpr double kEps1Max = test::plain_or_sanitize(0.03, 0.01);
+const std::string kTriaxial = fmt::format(R"(test = "triaxial"
 method = "homogeneous"
 [geometry]
 spacing = 0.025
@@ -28,13 +33,14 @@ spacing = 0.025
 e0 = 0.67
 [loading]
 sigma_c = 100
-eps1_max = 0.03
+eps1_max = {}
 [time]
 strain_increment = 1e-4
 [output]
 field_interval = 0
 checkpoint_interval = 0
-)";
+)",
+                                          kEps1Max);
 
 fs::path write(const fs::path& path, const std::string& text) {
   std::ofstream(path) << text;
