@@ -91,9 +91,9 @@ class Scheme {
     return {};
   }
   // Peak resident memory of the process during a step on a cloud of this many points, as measured
-  // (StepMemory in scenario/resources.hpp, docs/scenarios.md "Resources"): a run too large is refused before it starts.
+  // (StepMemory in scenario/resources.hpp, docs/scenarios.md "Resources"): a run too large is refused
+  // before it starts.
   virtual double step_memory(double points) const = 0;
 };
-
 
 }  // namespace mfsoil::scenario
