@@ -1,6 +1,7 @@
 #include "app/schemes.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
@@ -129,11 +130,8 @@ std::vector<std::string> scheme_names() {
 std::unique_ptr<scenario::Scheme> make_scheme(std::string_view method, const Material& material,
                                               const SchemeOptions& options, const io::Config* method_table) {
   const SchemeInfo* info = find_scheme(method);
-  if (!info) {
-    std::string names;
-    for (const SchemeInfo& s : schemes()) names += (names.empty() ? "" : ", ") + s.name;
-    throw std::invalid_argument(fmt::format("unknown method '{}': give one of {}", method, names));
-  }
+  if (!info)
+    throw std::invalid_argument(fmt::format("unknown method '{}': give one of {}", method, fmt::join(scheme_names(), ", ")));
   solve::SolverSettings solver;
   if (info->linear_system) solver = read_solver(options.solver_table, *info->linear_system);
   return info->make(material, options, method_table, std::move(solver));

@@ -655,11 +655,8 @@ Fpm::Fpm(const Material& material, FpmSettings settings)
 
 // Measured on examples/triaxial.toml at 1 045 and 2 832 points (docs/scenarios.md, "Resources").
 double Fpm::step_memory(double points) const {
-  switch (scenario::solve_kind(linear_solver(scenario::point_count(points)))) {
-    case scenario::SolveKind::direct: return scenario::StepMemory{332e3, 1.39}(points);
-    case scenario::SolveKind::krylov_lu: return scenario::StepMemory{418e3, 1.17}(points);
-    default: return scenario::StepMemory{224e3, 1.19}(points);
-  }
+  constexpr scenario::StepMemoryBySolve kMemory{{332e3, 1.39}, {418e3, 1.17}, {224e3, 1.19}};
+  return kMemory(points, linear_solver(scenario::point_count(points)));
 }
 
 scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,

@@ -100,6 +100,14 @@ SolveKind solve_kind(std::string_view linear_solver) {
   return linear_solver.starts_with("preonly") ? SolveKind::direct : SolveKind::krylov_lu;
 }
 
+double StepMemoryBySolve::operator()(double points, std::string_view linear_solver) const {
+  switch (solve_kind(linear_solver)) {
+    case SolveKind::direct: return direct(points);
+    case SolveKind::krylov_lu: return krylov_lu(points);
+    default: return iterative(points);
+  }
+}
+
 ResourceEstimate estimate_resources(const Scenario& s, const Scheme& scheme) {
   ResourceEstimate e;
   const Geometry& g = s.geometry;

@@ -46,6 +46,13 @@ enum class SolveKind { none, direct, krylov_lu, iterative };
 inline std::size_t point_count(double points) { return static_cast<std::size_t>(std::clamp(points, 0.0, 1e18)); }
 SolveKind solve_kind(std::string_view linear_solver);
 
+// A scheme's measured step memory for each kind of solve its cloud can get (the kind from the scheme's
+// description of the solve; a scheme without linear solves counts as iterative).
+struct StepMemoryBySolve {
+  StepMemory direct, krylov_lu, iterative;
+  double operator()(double points, std::string_view linear_solver) const;
+};
+
 // From the geometry, the scheme (its linear solve for the cloud, its memory), the outputs and the loading
 // program (whose stress targets are converted into strain by the element test of the same path).
 ResourceEstimate estimate_resources(const Scenario& s, const Scheme& scheme);

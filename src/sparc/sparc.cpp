@@ -361,11 +361,8 @@ Sparc::Sparc(const Material& material, SparcSettings settings)
 
 // Measured on examples/triaxial.toml at 1 045 and 2 832 points (docs/scenarios.md, "Resources").
 double Sparc::step_memory(double points) const {
-  switch (scenario::solve_kind(linear_solver(scenario::point_count(points)))) {
-    case scenario::SolveKind::direct: return scenario::StepMemory{345e3, 1.34}(points);
-    case scenario::SolveKind::krylov_lu: return scenario::StepMemory{104e3, 1.20}(points);
-    default: return scenario::StepMemory{63e3, 1.01}(points);
-  }
+  constexpr scenario::StepMemoryBySolve kMemory{{345e3, 1.34}, {104e3, 1.20}, {63e3, 1.01}};
+  return kMemory(points, linear_solver(scenario::point_count(points)));
 }
 
 scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
