@@ -17,6 +17,7 @@
 #include "scenario/material_fields.hpp"
 #include "scenario/point_conditions.hpp"
 #include "scenario/resources.hpp"
+#include "scenario/nonlinear_step.hpp"
 #include "scenario/step_jacobian.hpp"
 
 namespace mfsoil::fpm {
@@ -102,27 +103,12 @@ class Step {
   // The unknowns: v and eps of every point (4 per point), then the centring reactions (scenario::Centring,
   // as SPARC's).
   Eigen::Index unknowns() const { return 4 * static_cast<Eigen::Index>(n_) + centring_.size(); }
+  const std::vector<PointConditions>& conditions() const { return conditions_; }
+  int border() const { return centring_.size(); }
   const scenario::MaterialStates& material_states() const { return states_; }
 
-  // Block diagonal, per point the condition directions as columns of the velocity block and 1 for eps:
-  // in the unknowns u = Q^T x every row's diagonal entry is that of its own direction (no zero diagonal
-  // for AMG's relaxation), the prescribed rows are kinematic_scale u_m.
-  solve::SparseMatrix rotation() const {
-    std::vector<Eigen::Triplet<double, int>> entries;
-    entries.reserve(10 * n_);
-    for (std::size_t i = 0; i < n_; ++i) {
-      const auto base = static_cast<int>(4 * i);
-      for (int m = 0; m < 3; ++m)
-        for (int c = 0; c < 3; ++c) {
-          const double q = conditions_[i].direction[static_cast<std::size_t>(m)][c];
-          if (q != 0.0) entries.emplace_back(base + c, base + m, q);
-        }
-      entries.emplace_back(base + 3, base + 3, 1.0);
-    }
-    solve::SparseMatrix q(static_cast<int>(4 * n_), static_cast<int>(4 * n_));
-    q.setFromTriplets(entries.begin(), entries.end());
-    return q;
-  }
+  // Q of the unknowns u = Q^T x, 1 for eps (scenario::condition_rotation).
+  solve::SparseMatrix rotation() const { return scenario::condition_rotation(conditions_, 4); }
 
   // The sparse system A x = b in the unknowns (v_i, eps_i), four per point; rows: per point its three
   // velocity conditions (in the point_conditions directions) and its pressure condition.
@@ -203,51 +189,9 @@ class Step {
       out.gradient[i] = l;
       out.void_ratio[i] = e;
     }
-    r = Eigen::VectorXd::Zero(x.size());
-    double worst = 0.0;
-    for (std::size_t i = 0; i < n_; ++i) {
-      const PointConditions& pc = conditions_[i];
-      const auto vi = x.segment<3>(4 * static_cast<Eigen::Index>(i));
-      Vector3 ri = Vector3::Zero();
-      if (pc.balance == Balance::momentum) {
-        const wmls::Stencil& si = ops_.stencils[i];
-        Vector3 div = Vector3::Zero();
-        for (int jj = 0; jj < si.size(); ++jj)
-          div += out.stress[static_cast<std::size_t>(si.neighbours[static_cast<std::size_t>(jj)])] * scenario::gradient_weights(si, jj);
-        const double rho = cloud_.density[i];
-        ri = cloud_.smoothing_length[i] * (rho / dt_ * (vi - cloud_.velocity[i]) - div - rho * bc_.gravity);  // (5.2)
-      } else {
-        const Vector3& n = pc.normal;
-        const Tensor shifted = cloud_.stress[i] + pc.pressure * Tensor::Identity();
-        ri = (out.stress[i] + pc.pressure * Tensor::Identity()) * n;
-        if (pc.balance == Balance::membrane) ri += dt_ * shifted * scenario::normal_rate(out.gradient[i], n);
-      }
-      for (std::size_t m = 0; m < 3; ++m) {
-        const auto row = static_cast<Eigen::Index>(4 * i + m);
-        if (static_cast<int>(m) < pc.kinematic) {
-          r[row] = kinematic_scale_ * (pc.direction[m].dot(vi) - pc.velocity[m]);
-          continue;
-        }
-        r[row] = pc.direction[m].dot(ri);
-      }
-    }
+    scenario::step_residual(cloud_, ops_, conditions_, out.stress, out.gradient, bc_.gravity, kinematic_scale_, dt_, 4, x, r);
     centring_.add_to_residual(x, conditions_, kinematic_scale_, 4, r);
-    // The largest equation residual (not the prescribed rows, nor the pressure rows, which are zero), and
-    // its point; the centring's rows count as equations without a point.
-    for (std::size_t i = 0; i < n_; ++i)
-      for (int m = conditions_[i].kinematic; m < 3; ++m) {
-        const double ri = std::abs(r[4 * static_cast<Eigen::Index>(i) + m]);
-        if (!(ri <= worst)) {
-          worst = ri;
-          if (where) *where = static_cast<wmls::PointIndex>(i);
-        }
-      }
-    const double border = r.tail(centring_.size()).lpNorm<Eigen::Infinity>();
-    if (!(border <= worst)) {
-      worst = border;
-      if (where) *where = -1;
-    }
-    return worst;
+    return scenario::largest_equation_residual(conditions_, 4, centring_.size(), r, where);
   }
 
   // dT_j/dL_j of (5.11) at a state: dt d(W T^n - T^n W + H(T^n, D, e^{n+1}))/dL with the law's tangent
@@ -272,15 +216,8 @@ class Step {
   // The stress scale of the convergence test (scenario::stress_scale), the same as SPARC's.
   double stress_scale() const { return scenario::stress_scale(cloud_, bc_); }
 
-  // v^n with the prescribed components of v^{n+1} and without the free rigid motions, eps = 0, reactions
-  // 0: the iterative solvers' start.
-  Eigen::VectorXd initial_guess() const {
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(unknowns());
-    for (std::size_t i = 0; i < n_; ++i)
-      x.segment<3>(4 * static_cast<Eigen::Index>(i)) = scenario::with_prescribed_velocity(cloud_.velocity[i], conditions_[i]);
-    centring_.remove_modes(x, 4);
-    return x;
-  }
+  // The iterative solvers' start, eps = 0 (scenario::step_start).
+  Eigen::VectorXd initial_guess() const { return scenario::step_start(cloud_, conditions_, centring_, 4, unknowns()); }
 
  private:
   // Plates and walls carry the homogeneous Neumann condition of Sect. 5.2 for eps; the membrane and the
@@ -461,14 +398,13 @@ class Step {
 // with the law's stress of (5.11), each needing solves with the step's linear operator A. First the
 // defect correction A dx = -R(x), Anderson-mixed; where that stalls (A, with isotropic moduli, misses
 // the law's anisotropic tangent, e.g. past the peak and beside rough plates), Newton's method from the
-// best iterate, with A as the preconditioner of its Krylov solves.
+// best iterate (Equations), with A as the preconditioner of its Krylov solves.
 class Corrections {
  public:
   using Solve = std::function<void(const Eigen::VectorXd& rhs, Eigen::VectorXd& out)>;  // out = A^{-1} rhs
 
-  // krylov: the Krylov solver of the Newton steps (its tolerance is the forcing term).
-  Corrections(const Step& step, Solve solve, double target, Eigen::VectorXd x, solve::LinearSolver& krylov)
-      : step_(step), solve_(std::move(solve)), target_(target), x_(std::move(x)), krylov_(krylov) {
+  Corrections(const Step& step, Solve solve, double target, Eigen::VectorXd x)
+      : step_(step), solve_(std::move(solve)), target_(target), x_(std::move(x)) {
     const auto start = std::chrono::steady_clock::now();
     worst_ = step_.residual(x_, state_, r_, &worst_point_);
     residual_seconds_ += seconds_since(start);
@@ -479,8 +415,6 @@ class Corrections {
   const Step::State& state() const { return state_; }
   double worst() const { return worst_; }
   wmls::PointIndex worst_point() const { return worst_point_; }
-  int newton_steps() const { return newton_steps_; }
-  int krylov_iterations() const { return krylov_iterations_; }
   // Wall time of the residual evaluations (the line searches' included), part of the step's solves.
   double residual_seconds() const { return residual_seconds_; }
   // Why the last phase stopped short of the target, for the step's error.
@@ -538,42 +472,6 @@ class Corrections {
     if (!converged()) failure_ = fmt::format("FPM: the corrections did not converge in {} solves", max);
   }
 
-  // Newton's method from the best iterate, at most `max` steps: J dx = -R by GMRES to a relative
-  // residual of krylov.tolerance (1e-3: an inexact Newton step, the line search and the next step absorb
-  // the rest), right-preconditioned by `solve` (A's LU, or an incomplete factorisation of A), with J
-  // applied from the law's tangent (Step::apply_jacobian, the action SPARC's Newton uses); then |R| is
-  // reduced by backtracking (Armijo, at most 10 halvings).
-  void newton_krylov(int max) {
-    const std::string stalled = failure_.empty() ? std::string("FPM:") : failure_ + "; then";
-    for (int k = 0; k < max && !converged(); ++k) {
-      const std::vector<scenario::StressByGradient> m = step_.stress_by_gradient(state_);
-      const solve::LinearOperator jacobian = [&](const Eigen::VectorXd& w, Eigen::VectorXd& y) {
-        step_.apply_jacobian(m, w, y);
-      };
-      const solve::LinearOperator precondition = [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) { solve_(y, z); };
-      Eigen::VectorXd dx = Eigen::VectorXd::Zero(x_.size());
-      krylov_.set_operator(jacobian, precondition, x_.size());
-      const solve::SolveReport krylov = krylov_.solve(-r_, dx);
-      ++newton_steps_;
-      krylov_iterations_ += krylov.iterations;
-      const double norm0 = r_.norm();
-      double alpha = 1.0;
-      for (int halving = 0; !try_candidate(x_ + alpha * dx, (1.0 - 1e-4 * alpha) * norm0); ++halving) {
-        if (halving == 10) {
-          failure_ = fmt::format("{} Newton step {} does not reduce the residual (largest {:.3g} kPa at point {}, "
-                                 "GMRES {} iterations to {:.2g})", stalled, k + 1, worst_, worst_point_,
-                                 krylov.iterations, krylov.relative_residual);
-          return;
-        }
-        alpha *= 0.5;
-      }
-    }
-    if (!converged()) {
-      failure_ = fmt::format("{} Newton did not converge in {} steps (largest residual {:.3g} kPa at point {}, "
-                             "target {:.3g} kPa)", stalled, max, worst_, worst_point_, target_);
-    }
-  }
-
  private:
   // Takes the candidate if its residual norm is below `bound` (and its state acceptable).
   bool try_candidate(const Eigen::VectorXd& candidate, double bound) {
@@ -600,13 +498,79 @@ class Corrections {
   Solve solve_;
   double target_;
   Eigen::VectorXd x_, r_, trial_r_;
-  solve::LinearSolver& krylov_;
-  int newton_steps_ = 0, krylov_iterations_ = 0;
   double residual_seconds_ = 0.0;
   Step::State state_, trial_state_;
   double worst_ = 0.0;
   wmls::PointIndex worst_point_ = -1;
   std::string failure_;
+};
+
+// FPM's step equations R(x) = 0 as the shared nonlinear solve sees them (scenario::StepEquations), for
+// Newton's method after the defect corrections: the unknowns x (v, eps per point, then the centring's
+// reactions), R from the law's stress of (5.11) (Step::residual), J from the law's tangent
+// (Step::apply_jacobian, the action SPARC's Newton uses), its solves by GMRES to a relative residual of
+// krylov's tolerance (1e-3: an inexact Newton step, the line search and the next step absorb the rest),
+// right-preconditioned by A's solve (its LU, or its preconditioner).
+class Equations final : public scenario::StepEquations {
+ public:
+  Equations(const Step& step, Corrections::Solve precondition, double target, solve::LinearSolver& krylov,
+            scenario::StepReport& report)
+      : StepEquations(step.conditions(), 4, step.border(), target),
+        step_(step), precondition_(std::move(precondition)), krylov_(krylov), report_(report) {}
+
+  bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) override {
+    const auto start = std::chrono::steady_clock::now();
+    try {
+      step_.residual(x, trial_, r, nullptr);
+    } catch (const scenario::StepFailure& e) {
+      report_.seconds["residual"] += seconds_since(start);
+      trial_x_.resize(0);
+      return refuse(e);
+    }
+    trial_x_ = x;
+    report_.seconds["residual"] += seconds_since(start);
+    return true;
+  }
+  void linearise(const Eigen::VectorXd& x) override { m_ = step_.stress_by_gradient(at(x)); }
+  void apply_jacobian(const Eigen::VectorXd& u, Eigen::VectorXd& y) override { step_.apply_jacobian(m_, u, y); }
+  solve::SolveReport solve_linearised(const Eigen::VectorXd& b, Eigen::VectorXd& y) override {
+    const solve::LinearOperator jacobian = [&](const Eigen::VectorXd& w, Eigen::VectorXd& out) {
+      step_.apply_jacobian(m_, w, out);
+    };
+    const solve::LinearOperator precondition = [&](const Eigen::VectorXd& w, Eigen::VectorXd& z) { precondition_(w, z); };
+    krylov_.set_operator(jacobian, precondition, b.size());
+    y = Eigen::VectorXd::Zero(b.size());
+    solve::SolveReport solved = krylov_.solve(b, y);
+    report_.linear_iterations += solved.iterations;
+    // An inexact Newton step: GMRES stopped by its iteration limit with the residual reduced still gives
+    // a direction the line search can use (it decides whether R falls); a breakdown does not.
+    if (!solved.ok && solved.reason == "DIVERGED_ITS" && solved.relative_residual < 1.0) solved.ok = true;
+    return solved;
+  }
+
+  // The state at x: SNES's last iterate, whose residual was the last evaluated.
+  const Step::State& at(const Eigen::VectorXd& x) {
+    if (!(it_x_.size() == x.size() && it_x_ == x)) {
+      if (trial_x_.size() == x.size() && trial_x_ == x) {
+        std::swap(it_, trial_);
+        std::swap(it_x_, trial_x_);
+      } else {
+        Eigen::VectorXd r;
+        step_.residual(x, it_, r, nullptr);
+        it_x_ = x;
+      }
+    }
+    return it_;
+  }
+
+ private:
+  const Step& step_;
+  Corrections::Solve precondition_;
+  solve::LinearSolver& krylov_;
+  scenario::StepReport& report_;
+  std::vector<scenario::StressByGradient> m_;
+  Step::State it_, trial_;
+  Eigen::VectorXd it_x_, trial_x_;
 };
 
 // The near-null space of A Q for the iterative solvers: the six rigid-body motions in the unknowns of
@@ -642,7 +606,8 @@ Fpm::Fpm(const Material& material, FpmSettings settings)
     : material_(material), settings_(std::move(settings)),
       solver_(std::make_unique<solve::LinearSolver>(solve::System::velocity_pressure, settings_.solver)),
       newton_(std::make_unique<solve::LinearSolver>(solve::System::velocity_pressure, settings_.solver,
-                                                    solve::Role::newton)) {
+                                                    solve::Role::newton)),
+      snes_(std::make_unique<solve::NewtonSolver>(settings_.solver, std::max(settings_.max_newton_iterations, 1), 10)) {
   if (!(settings_.dt_virt_factor >= 0.0)) throw std::invalid_argument("FPM: dt_virt_factor must be >= 0");
   if (!(settings_.moduli_floor > 0.0 && settings_.moduli_floor < 1.0))
     throw std::invalid_argument("FPM: moduli_floor must lie in (0, 1)");
@@ -753,37 +718,45 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   // sample. Corrections with the same linear operator (a defect correction: A dx = -R(v)) remove it
   // until the step's equations hold with the law's stress (docs/fpm.md); max_corrections = 0 is the
   // paper's single solve.
-  Corrections corrections(step, apply_inverse, settings_.tolerance * step.stress_scale(), std::move(x), *newton_);
+  const double target = settings_.tolerance * step.stress_scale();
+  Corrections corrections(step, apply_inverse, target, std::move(x));
   report.seconds["linear solve"] = seconds_since(start);
   start = clock::now();
-  if (settings_.max_corrections > 0) {
-    if (direct) corrections.defect_corrections(settings_.max_corrections);
-    if (!corrections.converged() && settings_.max_newton_iterations > 0)
-      corrections.newton_krylov(settings_.max_newton_iterations);
-    if (!corrections.converged()) throw scenario::StepFailure(corrections.worst_point(), corrections.failure());
-  }
-  if (!direct) report.iterations = corrections.newton_steps();
-  report.linear_iterations = corrections.krylov_iterations();
-  report.seconds["corrections"] = seconds_since(start);
+  if (direct && settings_.max_corrections > 0) corrections.defect_corrections(settings_.max_corrections);
   report.seconds["residual"] = corrections.residual_seconds();  // within "linear solve" and "corrections"
-  const Step::State& state = corrections.state();
   x = corrections.x();
   report.residual = corrections.worst();
+  const Step::State* state = &corrections.state();
+  Equations equations(step, apply_inverse, target, *newton_, report);
+  if (settings_.max_corrections > 0 && !corrections.converged()) {
+    if (settings_.max_newton_iterations == 0) throw scenario::StepFailure(corrections.worst_point(), corrections.failure());
+    scenario::StepReport newton;  // its iterations are Newton's; the direct solve counts solves with A
+    try {
+      scenario::solve_step_equations(*snes_, equations, x, "FPM", newton);
+    } catch (const scenario::StepFailure& e) {
+      if (corrections.failure().empty()) throw;
+      throw scenario::StepFailure(e.point(), corrections.failure() + "; then " + e.what());
+    }
+    if (!direct) report.iterations = newton.iterations;
+    report.residual = newton.residual;
+    state = &equations.at(x);
+  }
+  report.seconds["corrections"] = seconds_since(start);
   refactor_ = report.iterations > settings_.refactor_after;
 
   start = clock::now();
-  step.material_states().advance(cloud, state.gradient, dt, settings_.jaumann);
+  step.material_states().advance(cloud, state->gradient, dt, settings_.jaumann);
   auto& gradient_field = cloud.add_tensor_field(kVelocityGradient);
   auto& mu_field = cloud.add_scalar_field("shear_modulus");
   auto& c_field = cloud.add_scalar_field("compression_modulus");
   auto& eps_field = cloud.add_scalar_field("correction_pressure");
   for (std::size_t i = 0; i < n; ++i) {
     cloud.velocity[i] = x.segment<3>(4 * static_cast<Eigen::Index>(i));
-    cloud.stress[i] = state.stress[i];
+    cloud.stress[i] = state->stress[i];
     // mass balance, consistent with e: rho (1 + e) constant, rho^{n+1} = rho^n (1 - dt tr D)
-    cloud.density[i] *= (1.0 + cloud.void_ratio[i]) / (1.0 + state.void_ratio[i]);
-    cloud.void_ratio[i] = state.void_ratio[i];
-    gradient_field[i] = state.gradient[i];
+    cloud.density[i] *= (1.0 + cloud.void_ratio[i]) / (1.0 + state->void_ratio[i]);
+    cloud.void_ratio[i] = state->void_ratio[i];
+    gradient_field[i] = state->gradient[i];
     mu_field[i] = step.linearisation()[i].mu;
     c_field[i] = step.linearisation()[i].c;
     eps_field[i] = x[4 * static_cast<Eigen::Index>(i) + 3];

@@ -27,6 +27,7 @@
 #include "material/material.hpp"
 #include "scenario/scheme.hpp"
 #include "solve/linear_solver.hpp"
+#include "solve/newton_solver.hpp"
 
 namespace mfsoil::fpm {
 
@@ -60,11 +61,11 @@ struct FpmSettings {
   // Where the defect corrections stall (A, with isotropic moduli, misses the law's anisotropic tangent:
   // past the peak, beside rough plates), at most this many Newton steps from the best iterate: the
   // Jacobian of the step's equations applied from the law's tangent (as SPARC's), GMRES preconditioned
-  // by A, a backtracking line search (docs/fpm.md). The iterative linear solvers go straight to these
+  // by A, SNES's backtracking line search, the nonlinear solve SPARC's step uses (docs/fpm.md). The iterative linear solvers go straight to these
   // steps. 30: on the shipped rough-plate case (273 points) 3-8 were needed. 0: the defect corrections
   // alone.
   int max_newton_iterations = 30;
-  // The linear solves (the scenario's [solver] table). A direct one (MUMPS's LU) solves A itself, for the
+  // The linear solves (the scenario's [solver] table). A direct one (a sparse LU) solves A itself, for the
   // first solve and every defect correction; an iterative one never does: its preconditioner of A (set up
   // once per step) preconditions the Newton-Krylov corrections, which start from v^n and go straight to
   // Newton (docs/fpm.md). "auto" takes the direct one on small clouds.
@@ -111,7 +112,8 @@ class Fpm final : public scenario::Scheme {
   FpmSettings settings_;
   // The solver of A, which keeps its factors from step to step (refactor_after), and whether the next
   // step must factor afresh; the Krylov solver of the Newton steps, preconditioned by it.
-  std::unique_ptr<solve::LinearSolver> solver_, newton_;
+  std::unique_ptr<solve::LinearSolver> solver_, newton_;  // A's solves; the Krylov solves of Newton's steps
+  std::unique_ptr<solve::NewtonSolver> snes_;  // Newton's steps (scenario::solve_step_equations)
   bool refactor_ = true;
 };
 

@@ -1,5 +1,7 @@
 #include "scenario/step_jacobian.hpp"
 
+#include <cmath>
+
 #include "scenario/kinematics.hpp"
 
 namespace mfsoil::scenario {
@@ -14,6 +16,82 @@ Eigen::Matrix<double, 9, 1> components(const Tensor& t) {
 }
 
 }  // namespace
+
+Eigen::VectorXd step_start(const cloud::PointCloud& cloud, std::span<const PointConditions> conditions,
+                           const Centring& centring, int stride, Eigen::Index unknowns) {
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(unknowns);
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    x.segment<3>(stride * static_cast<Eigen::Index>(i)) = with_prescribed_velocity(cloud.velocity[i], conditions[i]);
+  centring.remove_modes(x, stride);
+  return x;
+}
+
+Eigen::SparseMatrix<double, Eigen::ColMajor, int> condition_rotation(std::span<const PointConditions> conditions,
+                                                                     int stride) {
+  std::vector<Eigen::Triplet<double, int>> entries;
+  entries.reserve(static_cast<std::size_t>(stride + 6) * conditions.size());
+  for (std::size_t i = 0; i < conditions.size(); ++i) {
+    const int base = stride * static_cast<int>(i);
+    for (int m = 0; m < 3; ++m)
+      for (int c = 0; c < 3; ++c) {
+        const double q = conditions[i].direction[static_cast<std::size_t>(m)][c];
+        if (q != 0.0) entries.emplace_back(base + c, base + m, q);
+      }
+    for (int extra = 3; extra < stride; ++extra) entries.emplace_back(base + extra, base + extra, 1.0);
+  }
+  const int size = stride * static_cast<int>(conditions.size());
+  Eigen::SparseMatrix<double, Eigen::ColMajor, int> q(size, size);
+  q.setFromTriplets(entries.begin(), entries.end());
+  return q;
+}
+
+void step_residual(const cloud::PointCloud& cloud, const Discretisation& ops, std::span<const PointConditions> conditions,
+                   std::span<const Tensor> stress, std::span<const Tensor> gradient, const Vector3& gravity,
+                   double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& r) {
+  using Balance = PointConditions::Balance;
+  const auto& rows = Discretisation::gradient_rows;
+  r = Eigen::VectorXd::Zero(x.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const PointConditions& pc = conditions[i];
+    const Vector3 vi = x.segment<3>(stride * static_cast<Eigen::Index>(i));
+    Vector3 ri = Vector3::Zero();
+    if (pc.balance == Balance::momentum) {
+      const wmls::Stencil& s = ops.stencils[i];
+      Vector3 div = Vector3::Zero();  // (div T)_a = sum_c d T_ac / d x_c
+      for (int jj = 0; jj < s.size(); ++jj) {
+        const Tensor& tj = stress[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(jj)])];
+        for (int c = 0; c < 3; ++c) div += s.coefficients(rows[static_cast<std::size_t>(c)], jj) * tj.col(c);
+      }
+      const double rho = cloud.density[i];
+      ri = cloud.smoothing_length[i] * (rho / dt * (vi - cloud.velocity[i]) - div - rho * gravity);  // (6.1), (5.2)
+    } else {
+      const Vector3& n = pc.normal;
+      ri = (stress[i] + pc.pressure * Tensor::Identity()) * n;
+      if (pc.balance == Balance::membrane)
+        ri += dt * (cloud.stress[i] + pc.pressure * Tensor::Identity()) * normal_rate(gradient[i], n);
+    }
+    for (std::size_t m = 0; m < 3; ++m) {
+      const auto row = stride * static_cast<Eigen::Index>(i) + static_cast<Eigen::Index>(m);
+      r[row] = static_cast<int>(m) < pc.kinematic ? kinematic_scale * (pc.direction[m].dot(vi) - pc.velocity[m])
+                                                  : pc.direction[m].dot(ri);
+    }
+  }
+}
+
+double largest_equation_residual(std::span<const PointConditions> conditions, int stride, int border,
+                                 const Eigen::VectorXd& r, wmls::PointIndex* where) {
+  double worst = r.tail(border).lpNorm<Eigen::Infinity>();
+  if (where) *where = -1;
+  for (std::size_t i = 0; i < conditions.size(); ++i)
+    for (int m = conditions[i].kinematic; m < 3; ++m) {
+      const double ri = std::abs(r[stride * static_cast<Eigen::Index>(i) + m]);
+      if (!(ri <= worst)) {
+        worst = ri;
+        if (where) *where = static_cast<wmls::PointIndex>(i);
+      }
+    }
+  return worst;
+}
 
 void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& ops,
                          std::span<const PointConditions> conditions, std::span<const StressByGradient> stress_by_gradient,

@@ -1,20 +1,24 @@
-// The action of the Jacobian of the step's equations on a velocity change, for the Krylov solvers of
-// both schemes: SPARC's matrix-free Newton and FPM's Newton-Krylov corrections. The rows are those of
-// scenario::point_conditions in each point's condition directions, as both schemes write them:
-//   momentum (interior):  h_i (rho_i / dt dv_i - sum_j s_ij . dT_j)
-//   plates and walls:     (dT_i n) . d
-//   membrane:             (dT_i n + dt (T^n_i + sigma_c I) n'(dL_i)) . d,  n' = -L^T n + (n . L n) n
-//   prescribed:           kinematic_scale dv_i . d
-// with dL_j = grad dv on j's gradient stencil and dT_j = M_j : dL_j, M_j = dT_j / dL_j (9 x 9, entry
-// (3a + c, 3p + q)) at the iterate: dt d(W T - T W + H)/dL for an explicit stress update. O(N x
-// neighbours) per product, O(N) memory: the neighbours-of-neighbours matrix is never formed.
+// The step's equations of both schemes, written once: their residual from the stress at the end of the
+// step, and the action of their Jacobian on a velocity change (for the Krylov solvers of SPARC's
+// matrix-free Newton and FPM's Newton corrections). The rows are those of scenario::point_conditions in
+// each point's condition directions:
+//   momentum (interior):  h_i (rho_i (v_i - v^n_i) / dt - sum_j s_ij . T_j - rho_i g)   (6.1), (5.2)
+//   plates and walls:     ((T_i + sigma_c I) n) . d
+//   membrane:             ((T_i + sigma_c I) n + dt (T^n_i + sigma_c I) n'(L_i)) . d,  n' = -L^T n + (n . L n) n
+//   prescribed:           kinematic_scale (v_i . d - v_prescribed)
+// with T_j = T^{n+1}_j and L_j = grad v on j's gradient stencil; linearised, dL_j = grad dv and dT_j =
+// M_j : dL_j, M_j = dT_j / dL_j (9 x 9, entry (3a + c, 3p + q)) at the iterate: dt d(W T - T W + H)/dL
+// for an explicit stress update. O(N x neighbours) per product, O(N) memory: the neighbours-of-
+// neighbours matrix is never formed.
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/SparseCore>
 
 #include <span>
 #include <vector>
 
+#include "scenario/centring.hpp"
 #include "scenario/point_conditions.hpp"
 #include "scenario/scheme.hpp"
 
@@ -24,6 +28,31 @@ using StressByGradient = Eigen::Matrix<double, 9, 9>;
 
 // y = J x. stride: unknowns per point in x and y (3: v; 4: v and FPM's eps, which no row depends on and
 // whose rows y gets 0 in). conditions[i] and stress_by_gradient[i] for every point of the cloud.
+// The iteration's start: v^n with the prescribed components of v^{n+1} imposed and the free rigid motions
+// removed (Centring::remove_modes), every other unknown (a pressure, the reactions) 0; `unknowns` in all.
+Eigen::VectorXd step_start(const cloud::PointCloud& cloud, std::span<const PointConditions> conditions,
+                           const Centring& centring, int stride, Eigen::Index unknowns);
+
+// Q, block diagonal with each point's condition directions as the columns of its velocity block (and 1
+// for every further unknown of the point): in the unknowns u = Q^T v a prescribed component's row is
+// kinematic_scale u_m and an equation's diagonal entry is that of its own direction, so that the
+// relaxation of AMG meets no zero diagonal (the rows are in the directions, the Cartesian unknowns not).
+Eigen::SparseMatrix<double, Eigen::ColMajor, int> condition_rotation(std::span<const PointConditions> conditions,
+                                                                     int stride);
+
+// r = R(x) for stress[j] = T^{n+1}_j and gradient[j] = L_j at every point (the scheme's, from the velocity
+// part of x). stride: unknowns per point (3: v; 4: v and FPM's eps, whose rows r gets 0 in); r has x's
+// size, rows beyond the points' (a border) 0.
+void step_residual(const cloud::PointCloud& cloud, const Discretisation& ops, std::span<const PointConditions> conditions,
+                   std::span<const Tensor> stress, std::span<const Tensor> gradient, const Vector3& gravity,
+                   double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& r);
+
+// The largest equation row of r in kPa (not the prescribed rows, satisfied exactly from the start, nor
+// rows beyond the first three of a point), and its point; the `border` rows after the points' count as
+// equations without a point (where = -1).
+double largest_equation_residual(std::span<const PointConditions> conditions, int stride, int border,
+                                 const Eigen::VectorXd& r, wmls::PointIndex* where = nullptr);
+
 void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& ops,
                          std::span<const PointConditions> conditions, std::span<const StressByGradient> stress_by_gradient,
                          double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& y);

@@ -24,6 +24,8 @@ namespace mfsoil::solve {
 namespace {
 
 using petsc::check;
+using petsc::copy_in;
+using petsc::copy_out;
 using petsc::Options;
 using petsc::OptionsText;
 
@@ -82,20 +84,6 @@ Mat to_petsc(const SparseMatrix& a, int block) {
   return m;
 }
 
-void copy_in(const Eigen::VectorXd& from, Vec to) {
-  PetscScalar* v = nullptr;
-  check(VecGetArray(to, &v));
-  Eigen::Map<Eigen::VectorXd>(v, from.size()) = from;
-  check(VecRestoreArray(to, &v));
-}
-void copy_out(Vec from, Eigen::VectorXd& to) {
-  PetscInt n = 0;
-  check(VecGetLocalSize(from, &n));
-  const PetscScalar* v = nullptr;
-  check(VecGetArrayRead(from, &v));
-  to = Eigen::Map<const Eigen::VectorXd>(v, n);
-  check(VecRestoreArrayRead(from, &v));
-}
 
 // The span of modes as a MatNullSpace (orthonormalised, dependent columns dropped: MatNullSpace wants
 // an orthonormal basis), or nullptr for none.

@@ -158,6 +158,21 @@ void check(PetscErrorCode code) {
   throw Failure(message.empty() ? fmt::format("PETSc error {}", code) : message);
 }
 
+void copy_in(const Eigen::VectorXd& from, Vec to) {
+  PetscScalar* v = nullptr;
+  check(VecGetArray(to, &v));
+  Eigen::Map<Eigen::VectorXd>(v, from.size()) = from;
+  check(VecRestoreArray(to, &v));
+}
+void copy_out(Vec from, Eigen::VectorXd& to) {
+  PetscInt n = 0;
+  check(VecGetLocalSize(from, &n));
+  const PetscScalar* v = nullptr;
+  check(VecGetArrayRead(from, &v));
+  to = Eigen::Map<const Eigen::VectorXd>(v, n);
+  check(VecRestoreArrayRead(from, &v));
+}
+
 Options::Options(const std::vector<OptionsText>& texts, bool with_command_line, bool count_usage)
     : count_usage_(count_usage) {
   start();

@@ -2,6 +2,7 @@
 // solver. The rest of the program never sees a PETSc type (solve/linear_solver.hpp, solve/petsc.hpp).
 #pragma once
 
+#include <Eigen/Core>
 #include <petscksp.h>
 
 #include <stdexcept>
@@ -23,6 +24,10 @@ struct Failure : std::runtime_error {
 };
 // Throws Failure for an error code.
 void check(PetscErrorCode code);
+
+// An Eigen vector into a PETSc vector of its size, and back (to takes the vector's size).
+void copy_in(const Eigen::VectorXd& from, Vec to);
+void copy_out(Vec from, Eigen::VectorXd& to);
 
 // One piece of a solver's options: PETSc options text and where it comes from (for the report of
 // unused options: empty for the program's own defaults, e.g. "solver.options" for a scenario's).

@@ -13,6 +13,7 @@
 #include "scenario/centring.hpp"
 #include "scenario/kinematics.hpp"
 #include "scenario/material_fields.hpp"
+#include "scenario/nonlinear_step.hpp"
 #include "scenario/step_jacobian.hpp"
 #include "scenario/point_conditions.hpp"
 #include "scenario/resources.hpp"
@@ -84,15 +85,8 @@ class Step {
   Eigen::Index unknowns() const { return 3 * static_cast<Eigen::Index>(n_) + centring_.size(); }
   const scenario::MaterialStates& material_states() const { return states_; }
 
-  // The velocity field v^n with the prescribed components of v^{n+1} imposed and the free rigid motions
-  // removed, reactions 0: Newton's start.
-  Eigen::VectorXd initial_guess() const {
-    Eigen::VectorXd v = Eigen::VectorXd::Zero(unknowns());
-    for (std::size_t i = 0; i < n_; ++i)
-      v.segment<3>(3 * static_cast<Eigen::Index>(i)) = scenario::with_prescribed_velocity(cloud_.velocity[i], conditions_[i]);
-    centring_.remove_modes(v, 3);
-    return v;
-  }
+  // Newton's start (scenario::step_start).
+  Eigen::VectorXd initial_guess() const { return scenario::step_start(cloud_, conditions_, centring_, 3, unknowns()); }
 
   // L, T^{n+1} and the residual at v, with the derivatives asked for. Throws StepFailure at the first
   // point whose state is not finite.
@@ -228,79 +222,22 @@ class Step {
   // without assembling it: dL_j = G_j x and dT_j = dT_j/dL_j : dL_j at every point, then the rows
   // apply the divergence stencils to dT (6.1), or the normal and n' to it at the boundary. O(N x
   // neighbours) time and O(N) memory, where the assembled rows reach the neighbours' neighbours.
+  // x and y: velocities only, or with the centring's reactions and rows after them (the bordered system).
   void apply_jacobian(const Iterate& it, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
     scenario::apply_step_jacobian(cloud_, ops_, conditions_, it.stress_by_gradient, kinematic_scale_, dt_, 3, x, y);
+    if (x.size() == unknowns()) centring_.add_to_residual(x, conditions_, kinematic_scale_, 3, y);
   }
 
-  // Q, block diagonal with the condition directions of each point as columns: in the unknowns u = Q^T v
-  // a prescribed component's row is kinematic_scale u_m and an equation's diagonal entry is that of its
-  // own direction, so the relaxation of AMG meets no zero diagonal (the rows are in the directions, the
-  // Cartesian unknowns are not).
-  solve::SparseMatrix rotation() const {
-    std::vector<Eigen::Triplet<double, int>> entries;
-    entries.reserve(9 * n_);
-    for (std::size_t i = 0; i < n_; ++i)
-      for (int m = 0; m < 3; ++m)
-        for (int c = 0; c < 3; ++c) {
-          const double q = conditions_[i].direction[static_cast<std::size_t>(m)][c];
-          if (q != 0.0) entries.emplace_back(static_cast<int>(3 * i) + c, static_cast<int>(3 * i) + m, q);
-        }
-    solve::SparseMatrix q(static_cast<int>(3 * n_), static_cast<int>(3 * n_));
-    q.setFromTriplets(entries.begin(), entries.end());
-    return q;
-  }
+  // Q of the unknowns u = Q^T v (scenario::condition_rotation).
+  solve::SparseMatrix rotation() const { return scenario::condition_rotation(conditions_, 3); }
 
   // The rigid-body motions in the unknowns u = Q^T v (scenario::rigid_body_modes).
   Eigen::MatrixXd rigid_body_modes() const { return scenario::rigid_body_modes(cloud_, conditions_); }
 
-  // Largest equation residual in kPa (kinematic rows are satisfied exactly from the start), and where;
-  // the centring's rows count as equations without a point.
-  double equation_residual(const Iterate& it, wmls::PointIndex* where = nullptr) const {
-    double worst = it.residual.tail(centring_.size()).lpNorm<Eigen::Infinity>();
-    if (where && worst > 0.0) *where = -1;
-    for (std::size_t i = 0; i < n_; ++i)
-      for (int m = conditions_[i].kinematic; m < 3; ++m) {
-        const double r = std::abs(it.residual[static_cast<Eigen::Index>(3 * i) + m]);
-        if (!(r <= worst)) {
-          worst = r;
-          if (where) *where = static_cast<wmls::PointIndex>(i);
-        }
-      }
-    return worst;
-  }
-
  private:
   void residual(const Eigen::VectorXd& v, Iterate& it) const {
-    const auto& rows = scenario::Discretisation::gradient_rows;
-    it.residual.resize(unknowns());
-    for (std::size_t i = 0; i < n_; ++i) {
-      const PointConditions& pc = conditions_[i];
-      const auto vi = v.segment<3>(3 * static_cast<Eigen::Index>(i));
-      Vector3 r = Vector3::Zero();
-      if (pc.balance == Balance::momentum) {
-        const wmls::Stencil& s = ops_.stencils[i];
-        Vector3 div = Vector3::Zero();  // (div T)_a = sum_c d T_ac / d x_c
-        for (int jj = 0; jj < s.size(); ++jj) {
-          const Tensor& tj = it.stress[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(jj)])];
-          for (int c = 0; c < 3; ++c) div += s.coefficients(rows[static_cast<std::size_t>(c)], jj) * tj.col(c);
-        }
-        const double rho = cloud_.density[i];
-        r = cloud_.smoothing_length[i] * (rho / dt_ * (vi - cloud_.velocity[i]) - div - rho * bc_.gravity);  // (6.1)
-      } else {
-        const Vector3& n = pc.normal;
-        r = (it.stress[i] + pc.pressure * Tensor::Identity()) * n;
-        if (pc.balance == Balance::membrane) {
-          const Tensor& l = it.velocity_gradient[i];
-          r += dt_ * (cloud_.stress[i] + pc.pressure * Tensor::Identity()) * scenario::normal_rate(l, n);
-        }
-      }
-      for (std::size_t m = 0; m < 3; ++m) {
-        const auto row = static_cast<Eigen::Index>(3 * i + m);
-        it.residual[row] = static_cast<int>(m) < pc.kinematic
-                               ? kinematic_scale_ * (pc.direction[m].dot(vi) - pc.velocity[m])
-                               : pc.direction[m].dot(r);
-      }
-    }
+    scenario::step_residual(cloud_, ops_, conditions_, it.stress, it.velocity_gradient, bc_.gravity, kinematic_scale_, dt_, 3,
+                            v, it.residual);
     centring_.add_to_residual(v, conditions_, kinematic_scale_, 3, it.residual);
   }
 
@@ -331,6 +268,202 @@ class Step {
 
 };
 
+// SPARC's step as the shared nonlinear solve sees it (scenario::StepEquations): the unknowns are the
+// velocities and the centring's reactions, the residual and Jacobian those of Step. A direct solve (small
+// clouds) gets the assembled exact Jacobian; an iterative one the exact Jacobian as an operator and the
+// compact matrix as the preconditioner's, in the unknowns of the condition directions (Step::rotation),
+// with the rigid-body motions as its near-null space.
+class Equations final : public scenario::StepEquations {
+ public:
+  Equations(const Step& step, double target, solve::LinearSolver& solver, solve::LinearSolver& centred,
+            scenario::StepReport& report)
+      : StepEquations(step.conditions(), 3, step.centring().size(), target), step_(step), solver_(solver),
+        centred_(centred), report_(report), nv_(3 * static_cast<Eigen::Index>(step.conditions().size())),
+        matrix_free_(!solver.direct(step.conditions().size())) {
+    if (matrix_free_) {
+      q_ = step.rotation();
+      solver_.set_near_null_space(step.rigid_body_modes());
+      centring_ = step.centring().in_directions(step.conditions(), 3);
+    }
+  }
+
+  bool residual(const Eigen::VectorXd& v, Eigen::VectorXd& r) override {
+    const auto start = std::chrono::steady_clock::now();
+    try {
+      step_.evaluate(v, matrix_free_ ? Derivatives::gradient : Derivatives::full, trial_);
+    } catch (const scenario::StepFailure& e) {
+      report_.seconds["residual"] += seconds_since(start);
+      trial_v_.resize(0);
+      return refuse(e);
+    }
+    trial_v_ = v;
+    r = trial_.residual;
+    report_.seconds["residual"] += seconds_since(start);
+    return true;
+  }
+
+  void linearise(const Eigen::VectorXd& v) override {
+    const auto start = std::chrono::steady_clock::now();
+    take(v);
+    if (!matrix_free_) {
+      jacobian_ = step_.jacobian(it_);
+      solver_.set_matrix(jacobian_);
+    } else if (linearisations_ == 0 && centring_.cols() == 0) {
+      // The preconditioner is set up once per step, from the first iterate's compact matrix: the
+      // Krylov method absorbs a preconditioner a Newton iterate old (the iterations did not change),
+      // and the setup is a large part of the step.
+      solver_.set_operator(action(), step_.jacobian(it_, true, false) * q_);
+    } else if (centring_.cols() == 0) {
+      solver_.set_operator(action());
+    } else if (linearisations_ == 0) {
+      solver_.set_matrix(step_.jacobian(it_, true, false) * q_);
+      // The setup (and M^{-1} B of the border) counts as the linear solve's.
+      report_.seconds["assembly"] += seconds_since(start);
+      const auto setup_start = std::chrono::steady_clock::now();
+      set_up_bordered();
+      report_.seconds["linear solve"] += seconds_since(setup_start);
+      ++linearisations_;
+      return;
+    }
+    ++linearisations_;
+    report_.seconds["assembly"] += seconds_since(start);
+  }
+
+  void apply_jacobian(const Eigen::VectorXd& u, Eigen::VectorXd& y) override {
+    if (matrix_free_)
+      step_.apply_jacobian(it_, u, y);
+    else
+      y = jacobian_ * u;
+  }
+
+  solve::SolveReport solve_linearised(const Eigen::VectorXd& b, Eigen::VectorXd& y) override {
+    const auto start = std::chrono::steady_clock::now();
+    solve::SolveReport solved;
+    if (!matrix_free_) {
+      solved = solver_.solve(b, y);
+    } else {
+      // Inexact Newton: the linear residual need only fall to a tenth of the target, since the next
+      // iterate's residual is then that of the linear model up to O(|dv|^2); the last Newton step of a
+      // tight solve otherwise spends most of the iterations (1e-8 asked where 1e-4 sufficed).
+      // The 2-norm bounds the largest row, which the target is stated for.
+      const double forcing = std::min(0.1 * target() / b.norm(), 0.1);
+      solved = centring_.cols() == 0 ? solve_velocities(b, y, forcing) : solve_centred(b, y, forcing);
+    }
+    report_.seconds["preconditioner setup"] += solved.setup_seconds;
+    report_.seconds["linear solve"] += seconds_since(start);
+    report_.linear_iterations += solved.iterations;
+    return solved;
+  }
+
+  // The iterate at v: SNES's last, whose residual was the last evaluated (the line search's accepted trial).
+  const Iterate& at(const Eigen::VectorXd& v) {
+    take(v);
+    return it_;
+  }
+
+ private:
+  // Makes it_ the iterate at v, evaluated once.
+  void take(const Eigen::VectorXd& v) {
+    if (it_v_.size() == v.size() && it_v_ == v) return;
+    if (trial_v_.size() == v.size() && trial_v_ == v) {
+      std::swap(it_, trial_);
+      std::swap(it_v_, trial_v_);
+      return;
+    }
+    step_.evaluate(v, matrix_free_ ? Derivatives::gradient : Derivatives::full, it_);
+    it_v_ = v;
+  }
+
+  // J Q on the velocities' unknowns u = Q^T v.
+  solve::LinearOperator action() {
+    return [this](const Eigen::VectorXd& u, Eigen::VectorXd& out) {
+      x_.noalias() = q_ * u;
+      step_.apply_jacobian(it_, x_, out);
+    };
+  }
+
+  solve::SolveReport solve_velocities(const Eigen::VectorXd& b, Eigen::VectorXd& y, double forcing) {
+    Eigen::VectorXd u = Eigen::VectorXd::Zero(nv_);
+    solver_.set_tolerance(forcing);
+    const solve::SolveReport solved = solver_.solve(b, u);
+    y.noalias() = q_ * u;
+    return solved;
+  }
+
+  // The centring (scenario::Centring) by projection: with B its orthonormal modes in u (the constraint's
+  // rows and the reactions' columns) and P = I - B B^T, J Q u + B lambda = b, B^T u = 0 is solved as
+  // (P J Q P + B B^T) u = P b, then lambda = B^T (b - J Q u): the operator's range is P's for the first
+  // term and B's for the second, so B^T u = 0. Its preconditioner solves the compact matrix's centred
+  // system [M B; B^T 0] for the first and is B B^T for the second: z = w - M^{-1} B S^{-1} B^T w,
+  // w = M^{-1} P y, S = B^T M^{-1} B. M alone is near singular in the free rigid motions that the
+  // operator no longer has (GMRES with M^{-1} broke down after 600 iterations at 2.7e-5 on 273 points).
+  solve::SolveReport solve_centred(const Eigen::VectorXd& b, Eigen::VectorXd& y, double forcing) {
+    const auto project = [&](Eigen::VectorXd& w) { w.noalias() -= centring_ * (centring_.transpose() * w); };
+    const solve::LinearOperator jq = [&](const Eigen::VectorXd& u, Eigen::VectorXd& out) {
+      projected_ = u;
+      project(projected_);
+      x_.noalias() = q_ * projected_;
+      step_.apply_jacobian(it_, x_, out);
+      project(out);
+      out.noalias() += centring_ * (centring_.transpose() * u);
+    };
+    const solve::LinearOperator precondition = [&](const Eigen::VectorXd& w, Eigen::VectorXd& z) {
+      Eigen::VectorXd pw = w;
+      project(pw);
+      solver_.apply_preconditioner(pw, z);
+      Eigen::VectorXd unused;
+      bordered_.complete(z, Eigen::VectorXd::Zero(centring_.cols()), unused);
+      z.noalias() += centring_ * (centring_.transpose() * w);
+    };
+    Eigen::VectorXd rhs = b.head(nv_), u = Eigen::VectorXd::Zero(nv_);
+    project(rhs);
+    centred_.set_tolerance(forcing);
+    centred_.set_max_iterations(3000);
+    centred_.set_operator(jq, precondition, nv_);
+    solve::SolveReport solved = centred_.solve(rhs, u);
+    // "auto" takes the LU of the same compact matrix where its multigrid did not carry the solve (a
+    // distorted cloud), as its own solves do (solve::LinearSolver::solve).
+    if (!solved.ok && solver_.fall_back()) {
+      set_up_bordered();
+      const solve::SolveReport first = solved;
+      u.setZero();
+      solved = centred_.solve(rhs, u);
+      solved.iterations += first.iterations;
+      solved.setup_seconds += first.setup_seconds;
+      solved.fallback = first.message;
+    }
+    project(u);
+    y.resize(b.size());
+    y.head(nv_).noalias() = q_ * u;
+    Eigen::VectorXd ju(nv_);
+    step_.apply_jacobian(it_, y.head(nv_), ju);
+    y.tail(centring_.cols()) = centring_.transpose() * (b.head(nv_) - ju) / step_.kinematic_scale();
+    return solved;
+  }
+
+  void set_up_bordered() {
+    const solve::SolveReport set = solver_.setup();
+    report_.seconds["preconditioner setup"] += set.setup_seconds;
+    if (!set.ok) throw scenario::StepFailure(-1, "SPARC: " + set.message);
+    bordered_ = scenario::BorderedPreconditioner(
+        [this](const Eigen::VectorXd& w, Eigen::VectorXd& z) { solver_.apply_preconditioner(w, z); }, centring_,
+        centring_.transpose());
+  }
+
+  const Step& step_;
+  solve::LinearSolver& solver_;
+  solve::LinearSolver& centred_;
+  scenario::StepReport& report_;
+  Eigen::Index nv_;
+  bool matrix_free_;
+  int linearisations_ = 0;
+  solve::SparseMatrix q_, jacobian_;
+  Eigen::MatrixXd centring_;  // the free rigid motions in the unknowns u (columns), if matrix-free
+  scenario::BorderedPreconditioner bordered_;
+  Iterate it_, trial_;
+  Eigen::VectorXd it_v_, trial_v_, x_, projected_;
+};
+
 }  // namespace
 
 StepSystem step_system(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
@@ -353,7 +486,8 @@ StepSystem step_system(const Material& material, const SparcSettings& settings, 
 Sparc::Sparc(const Material& material, SparcSettings settings)
     : material_(material), settings_(std::move(settings)),
       solver_(std::make_unique<solve::LinearSolver>(solve::System::velocity, settings_.solver)),
-      centred_(std::make_unique<solve::LinearSolver>(solve::System::velocity, settings_.solver, solve::Role::newton)) {
+      centred_(std::make_unique<solve::LinearSolver>(solve::System::velocity, settings_.solver, solve::Role::newton)),
+      newton_(std::make_unique<solve::NewtonSolver>(settings_.solver, settings_.max_iterations, settings_.max_halvings)) {
   if (!(settings_.tolerance > 0.0)) throw std::invalid_argument("SPARC: tolerance must be positive");
   if (settings_.max_iterations < 1) throw std::invalid_argument("SPARC: max_iterations must be at least 1");
   if (settings_.max_halvings < 0) throw std::invalid_argument("SPARC: max_halvings must be >= 0");
@@ -367,174 +501,14 @@ double Sparc::step_memory(double points) const {
 
 scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
                                  const scenario::BoundaryConditions& bc, double dt) {
-  using clock = std::chrono::steady_clock;
   if (!(dt > 0.0)) throw std::invalid_argument("SPARC: the time step must be positive");
   if (operators.stencils.size() != cloud.size()) throw std::logic_error("SPARC: stencils do not match the cloud");
   scenario::StepReport report;
-  double& t_jacobian = report.seconds["assembly"];
-  double& t_solve = report.seconds["linear solve"];
-  double& t_residual = report.seconds["residual"];
-
-  Step step(material_, settings_, cloud, operators, bc, dt);
-  const double target = settings_.tolerance * step.stress_scale();
-  // A direct solve (small clouds) gets the assembled exact Jacobian; an iterative one the exact Jacobian
-  // as an operator and the compact matrix as the preconditioner's, in the unknowns of the condition
-  // directions (Step::rotation), with the rigid-body motions as its near-null space.
-  const bool matrix_free = !solver_->direct(cloud.size());
-  const Derivatives derivatives = matrix_free ? Derivatives::gradient : Derivatives::full;
-  const solve::SparseMatrix q = matrix_free ? step.rotation() : solve::SparseMatrix();
-  if (matrix_free) solver_->set_near_null_space(step.rigid_body_modes());
-  const Eigen::MatrixXd centring = matrix_free ? step.centring().in_directions(step.conditions(), 3) : Eigen::MatrixXd();
-  const Eigen::Index nv = 3 * static_cast<Eigen::Index>(cloud.size());
-  Eigen::VectorXd v = step.initial_guess(), x(nv), projected(nv);
-  scenario::BorderedPreconditioner bordered;  // of the centred system, from the compact matrix's preconditioner
-  Iterate it, trial;
-  auto start = clock::now();
-  step.evaluate(v, derivatives, it);
-  t_residual += seconds_since(start);
-  wmls::PointIndex worst_point = -1;
-  double worst = step.equation_residual(it, &worst_point);
-  while (!(worst <= target)) {
-    if (report.iterations == settings_.max_iterations) {
-      throw scenario::StepFailure(worst_point, fmt::format("SPARC: Newton did not converge in {} iterations (largest "
-                                                           "residual {:.3g} kPa at point {}, target {:.3g} kPa)",
-                                                           report.iterations, worst, worst_point, target));
-    }
-    ++report.iterations;
-    start = clock::now();
-    Eigen::VectorXd dv = Eigen::VectorXd::Zero(v.size());
-    solve::SolveReport solved;
-    if (matrix_free) {
-      // The centring (scenario::Centring) by projection: with B its orthonormal modes in u (the
-      // constraint's rows and the reactions' columns) and P = I - B B^T, J Q du + B dlambda = -r,
-      // B^T du = 0 is solved as (P J Q P + B B^T) du = -P r, then dlambda = -B^T (r + J Q du): the
-      // operator's range is P's for the first term and B's for the second, so B^T du = 0. Its
-      // preconditioner solves the compact matrix's centred system [M B; B^T 0] for the first and is
-      // B B^T for the second: z = w - M^{-1} B S^{-1} B^T w, w = M^{-1} P y, S = B^T M^{-1} B. M alone is
-      // near singular in the free rigid motions that the operator no longer has (GMRES with M^{-1} broke
-      // down after 600 iterations at 2.7e-5 on 273 points).
-      const auto project = [&](Eigen::VectorXd& y) {
-        if (centring.cols() > 0) y.noalias() -= centring * (centring.transpose() * y);
-      };
-      const solve::LinearOperator jq = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) {
-        projected = u;
-        project(projected);
-        x.noalias() = q * projected;
-        step.apply_jacobian(it, x, y);
-        if (centring.cols() > 0) {
-          project(y);
-          y.noalias() += centring * (centring.transpose() * u);
-        }
-      };
-      // Inexact Newton: the linear residual need only fall to a tenth of the target, since the next
-      // iterate's residual is then that of the linear model up to O(|dv|^2); the last Newton step of a
-      // tight solve otherwise spends most of the iterations (1e-8 asked where 1e-4 sufficed).
-      // The 2-norm bounds the largest row, which the target is stated for.
-      // The preconditioner is set up once per step, from the first iterate's compact matrix: the
-      // Krylov method absorbs a preconditioner a Newton iterate old (the iterations did not change),
-      // and the setup is a large part of the step.
-      const double forcing = std::min(0.1 * target / it.residual.norm(), 0.1);
-      Eigen::VectorXd rhs = -it.residual.head(nv);
-      project(rhs);
-      Eigen::VectorXd u = Eigen::VectorXd::Zero(nv);
-      if (centring.cols() == 0) {
-        solver_->set_tolerance(forcing);
-        if (report.iterations == 1) solver_->set_operator(jq, step.jacobian(it, true, false) * q);
-        else solver_->set_operator(jq);
-        t_jacobian += seconds_since(start);
-        start = clock::now();
-        solved = solver_->solve(rhs, u);
-      } else {
-        const auto set_up_preconditioner = [&] {
-          const solve::SolveReport set = solver_->setup();
-          report.seconds["preconditioner setup"] += set.setup_seconds;
-          if (!set.ok) throw scenario::StepFailure(-1, "SPARC: " + set.message);
-          bordered = scenario::BorderedPreconditioner(
-              [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) { solver_->apply_preconditioner(y, z); }, centring,
-              centring.transpose());
-        };
-        if (report.iterations == 1) {
-          solver_->set_matrix(step.jacobian(it, true, false) * q);
-          // The setup (and M^{-1} B of the border) counts as the linear solve's, as in the branch above.
-          t_jacobian += seconds_since(start);
-          start = clock::now();
-          set_up_preconditioner();
-          t_solve += seconds_since(start);
-          start = clock::now();
-        }
-        const solve::LinearOperator precondition = [&](const Eigen::VectorXd& y, Eigen::VectorXd& z) {
-          Eigen::VectorXd py = y;
-          project(py);
-          solver_->apply_preconditioner(py, z);
-          Eigen::VectorXd unused;
-          bordered.complete(z, Eigen::VectorXd::Zero(centring.cols()), unused);
-          z.noalias() += centring * (centring.transpose() * y);
-        };
-        centred_->set_tolerance(forcing);
-        centred_->set_max_iterations(3000);
-        centred_->set_operator(jq, precondition, nv);
-        t_jacobian += seconds_since(start);
-        start = clock::now();
-        solved = centred_->solve(rhs, u);
-        // "auto" takes the LU of the same compact matrix where its multigrid did not carry the solve
-        // (a distorted cloud), as its own solves do (solve::LinearSolver::solve).
-        if (!solved.ok && solver_->fall_back()) {
-          set_up_preconditioner();
-          const solve::SolveReport first = solved;
-          u.setZero();
-          solved = centred_->solve(rhs, u);
-          solved.iterations += first.iterations;
-          solved.setup_seconds += first.setup_seconds;
-          solved.fallback = first.message;
-        }
-      }
-      project(u);
-      dv.head(nv).noalias() = q * u;
-      if (centring.cols() > 0) {
-        Eigen::VectorXd ju(nv);
-        step.apply_jacobian(it, dv.head(nv), ju);
-        dv.tail(centring.cols()) = -centring.transpose() * (it.residual.head(nv) + ju) / step.kinematic_scale();
-      }
-    } else {
-      solver_->set_matrix(step.jacobian(it));
-      t_jacobian += seconds_since(start);
-      start = clock::now();
-      solved = solver_->solve(-it.residual, dv);
-    }
-    report.seconds["preconditioner setup"] += solved.setup_seconds;
-    t_solve += seconds_since(start);
-    report.linear_iterations += solved.iterations;
-    if (!solved.ok)
-      throw scenario::StepFailure(-1, fmt::format("SPARC: Newton iteration {}: {}", report.iterations, solved.message));
-    // Backtracking on the residual norm (the Jacobian of the rate-independent law jumps where a point's
-    // stretching changes direction, so a full step can overshoot).
-    start = clock::now();
-    const double norm0 = it.residual.norm();
-    double alpha = 1.0;
-    for (int halving = 0;; ++halving) {
-      const Eigen::VectorXd candidate = v + alpha * dv;
-      bool finite = true;
-      try {
-        step.evaluate(candidate, derivatives, trial);
-      } catch (const scenario::StepFailure&) {
-        finite = false;
-      }
-      if (finite && trial.residual.norm() <= (1.0 - 1e-4 * alpha) * norm0) {
-        v = candidate;
-        std::swap(it, trial);
-        break;
-      }
-      if (halving == settings_.max_halvings) {
-        throw scenario::StepFailure(worst_point, fmt::format("SPARC: line search failed after {} halvings in Newton "
-                                                             "iteration {} (largest residual {:.3g} kPa at point {})",
-                                                             halving, report.iterations, worst, worst_point));
-      }
-      alpha *= 0.5;
-    }
-    t_residual += seconds_since(start);
-    worst = step.equation_residual(it, &worst_point);
-  }
-  report.residual = worst;
+  const Step step(material_, settings_, cloud, operators, bc, dt);
+  Equations equations(step, settings_.tolerance * step.stress_scale(), *solver_, *centred_, report);
+  Eigen::VectorXd v = step.initial_guess();
+  scenario::solve_step_equations(*newton_, equations, v, "SPARC", report);
+  const Iterate& it = equations.at(v);
 
   // x is moved by the framework; the law's state variables, v, T, e and rho here, with div v^{n+1} = tr L^{n+1}
   // (Sect. 6.1).

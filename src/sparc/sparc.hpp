@@ -18,6 +18,7 @@
 #include "material/material.hpp"
 #include "scenario/scheme.hpp"
 #include "solve/linear_solver.hpp"
+#include "solve/newton_solver.hpp"
 
 namespace mfsoil::sparc {
 
@@ -30,10 +31,11 @@ struct SparcSettings {
   // is about 1e5 times the rounding level of the residual, far below any physical effect.
   double tolerance = 1e-9;
   int max_iterations = 25;
-  // Backtracking line search: the Newton step is halved until the residual norm falls (Armijo, 1e-4),
-  // at most this many times; a step still not accepted ends the step with StepFailure.
+  // Backtracking line search (SNES's "bt": Armijo, 1e-4, with a cubic model; each backtrack shortens the
+  // Newton step at least by half): at most this many backtracks; a step still not accepted ends the
+  // step with StepFailure.
   int max_halvings = 10;
-  // The linear solves (the scenario's [solver] table): a direct one (MUMPS's LU) of the assembled exact
+  // The linear solves (the scenario's [solver] table): a direct one (a sparse LU) of the assembled exact
   // Jacobian, or an iterative one on the exact Jacobian as an operator (never assembled), preconditioned
   // from the compact matrix with the rigid-body motions as its near-null space, to Newton's forcing
   // term (never below solver.tolerance). "auto" takes the direct one on small clouds (docs/sparc.md).
@@ -81,6 +83,7 @@ class Sparc final : public scenario::Scheme {
   std::unique_ptr<solve::LinearSolver> solver_;
   // The Krylov solve of a centred matrix-free system, preconditioned through solver_ (Sparc::step).
   std::unique_ptr<solve::LinearSolver> centred_;
+  std::unique_ptr<solve::NewtonSolver> newton_;
 };
 
 }  // namespace mfsoil::sparc

@@ -1,0 +1,46 @@
+#include "scenario/nonlinear_step.hpp"
+
+#include <fmt/format.h>
+
+#include "scenario/step_jacobian.hpp"
+
+namespace mfsoil::scenario {
+
+bool StepEquations::converged(const Eigen::VectorXd& r) {
+  worst_ = largest_equation_residual(conditions_, stride_, border_, r, &worst_point_);
+  return worst_ <= target_;
+}
+
+bool StepEquations::refuse(const StepFailure& failure) {
+  refusal_ = failure.what();
+  refused_point_ = failure.point();
+  return false;
+}
+
+void solve_step_equations(solve::NewtonSolver& solver, StepEquations& equations, Eigen::VectorXd& x,
+                          std::string_view method, StepReport& report) {
+  const solve::NewtonReport newton = solver.solve(equations, x);
+  report.iterations += newton.iterations;
+  report.residual = equations.worst();
+  if (newton.converged) return;
+  const std::string where = fmt::format("largest residual {:.3g} kPa at point {}, target {:.3g} kPa", equations.worst(),
+                                        equations.worst_point(), equations.target());
+  const int iteration = newton.iterations + 1;
+  if (newton.reason == "DIVERGED_MAX_IT")
+    throw StepFailure(equations.worst_point(),
+                      fmt::format("{}: Newton did not converge in {} iterations ({})", method, newton.iterations, where));
+  if (newton.reason == "DIVERGED_LINEAR_SOLVE")
+    throw StepFailure(-1, fmt::format("{}: Newton iteration {}: {}", method, iteration, newton.message));
+  if (newton.reason == "DIVERGED_FUNCTION_DOMAIN")
+    throw StepFailure(equations.refused_point(),
+                      fmt::format("{}: Newton iteration {} reached a state the law cannot take: {}", method, iteration,
+                                  equations.refusal()));
+  if (newton.reason == "DIVERGED_LINE_SEARCH")
+    throw StepFailure(equations.worst_point(),
+                      fmt::format("{}: line search failed in Newton iteration {}: no step along it reduces the "
+                                  "residual ({})", method, iteration, where));
+  throw StepFailure(equations.worst_point(),
+                    fmt::format("{}: Newton stopped in iteration {}: {} ({})", method, iteration, newton.reason, where));
+}
+
+}  // namespace mfsoil::scenario

@@ -1,0 +1,54 @@
+// The nonlinear solve of one step, the same for every scheme: the scheme states its equations (a
+// StepEquations: the residual, the Jacobian's action, the linear solve with it), solve::NewtonSolver
+// (PETSc's SNES) iterates, and a solve that does not converge becomes the StepFailure on which the
+// framework cuts the step, named by SNES's reason and the point of the largest residual.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "scenario/point_conditions.hpp"
+#include "scenario/scheme.hpp"
+#include "solve/newton_solver.hpp"
+
+namespace mfsoil::scenario {
+
+class StepEquations : public solve::NonlinearProblem {
+ public:
+  // Converged where the largest equation row (largest_equation_residual: `stride` unknowns per point,
+  // then `border` rows of constraints) is at most target, in kPa.
+  StepEquations(std::span<const PointConditions> conditions, int stride, int border, double target)
+      : conditions_(conditions), stride_(stride), border_(border), target_(target) {}
+
+  bool converged(const Eigen::VectorXd& r) final;
+
+  double target() const { return target_; }
+  // Of the last iterate SNES tested.
+  double worst() const { return worst_; }
+  wmls::PointIndex worst_point() const { return worst_point_; }
+  // The last state outside the law's domain (refuse), for the step's error.
+  const std::string& refusal() const { return refusal_; }
+  wmls::PointIndex refused_point() const { return refused_point_; }
+
+ protected:
+  // For residual(): the scheme's failure at a trial iterate, kept for the error; returns false.
+  bool refuse(const StepFailure& failure);
+
+ private:
+  std::span<const PointConditions> conditions_;
+  int stride_, border_;
+  double target_;
+  double worst_ = 0.0;
+  wmls::PointIndex worst_point_ = -1, refused_point_ = -1;
+  std::string refusal_;
+};
+
+// Solves the equations from x (overwritten by the converged iterate) and adds the iterations to report;
+// throws StepFailure, its message starting with `method`, where SNES did not converge.
+void solve_step_equations(solve::NewtonSolver& solver, StepEquations& equations, Eigen::VectorXd& x,
+                          std::string_view method, StepReport& report);
+
+}  // namespace mfsoil::scenario

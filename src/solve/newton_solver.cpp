@@ -1,0 +1,204 @@
+#include "solve/newton_solver.hpp"
+
+#include <petscsnes.h>
+
+#include <exception>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include "solve/petsc_calls.hpp"
+
+namespace mfsoil::solve {
+
+using petsc::check;
+using petsc::copy_in;
+using petsc::copy_out;
+using petsc::Options;
+
+struct NewtonSolver::Impl {
+  SolverSettings settings;
+  int max_iterations = 0, max_backtracks = 0;
+  std::unique_ptr<Options> options;
+  SNES snes = nullptr;
+  Mat jacobian = nullptr;  // a MATSHELL: the problem's J u
+  Vec x = nullptr, f = nullptr;
+  Eigen::Index rows = 0;
+
+  // During a solve.
+  NonlinearProblem* problem = nullptr;
+  std::exception_ptr failure;
+  std::string linear_message;
+  Eigen::VectorXd in, out;
+
+  ~Impl() { release(); }
+
+  void release() {
+    if (!petsc::running()) return;
+    SNESDestroy(&snes);
+    MatDestroy(&jacobian);
+    VecDestroy(&x);
+    VecDestroy(&f);
+    options.reset();
+    rows = 0;
+  }
+
+  // Runs a callback's body, keeping what it throws for solve() to rethrow (PETSc's C frames in between
+  // must not see it).
+  template <typename Body>
+  PetscErrorCode guarded(Body&& body) {
+    try {
+      body();
+    } catch (...) {
+      failure = std::current_exception();
+      return PETSC_ERR_USER;
+    }
+    return 0;
+  }
+
+  static Impl& of(void* context) { return *static_cast<Impl*>(context); }
+
+  static PetscErrorCode function(SNES snes, Vec x, Vec f, void* context) {
+    Impl& self = of(context);
+    return self.guarded([&] {
+      copy_out(x, self.in);
+      if (!self.problem->residual(self.in, self.out)) {
+        check(SNESSetFunctionDomainError(snes));
+        return;
+      }
+      if (self.out.size() != self.in.size()) throw std::logic_error("a residual of the wrong size");
+      copy_in(self.out, f);
+    });
+  }
+  static PetscErrorCode linearise(SNES, Vec x, Mat, Mat, void* context) {
+    Impl& self = of(context);
+    return self.guarded([&] {
+      copy_out(x, self.in);
+      self.problem->linearise(self.in);
+    });
+  }
+  static PetscErrorCode multiply(Mat m, Vec u, Vec y) {
+    void* context = nullptr;
+    MatShellGetContext(m, &context);
+    Impl& self = of(context);
+    return self.guarded([&] {
+      copy_out(u, self.in);
+      self.problem->apply_jacobian(self.in, self.out);
+      copy_in(self.out, y);
+    });
+  }
+  static PetscErrorCode solve_linearised(PC pc, Vec b, Vec y) {
+    void* context = nullptr;
+    PCShellGetContext(pc, &context);
+    Impl& self = of(context);
+    return self.guarded([&] {
+      copy_out(b, self.in);
+      self.out = Eigen::VectorXd::Zero(self.in.size());
+      const SolveReport solved = self.problem->solve_linearised(self.in, self.out);
+      if (!solved.ok) {
+        // KSP "preonly" turns it into KSP_DIVERGED_PC_FAILED, and SNES into DIVERGED_LINEAR_SOLVE.
+        self.linear_message = solved.message;
+        check(PCSetFailedReason(pc, PC_SUBPC_ERROR));
+        self.out.setZero();
+      }
+      copy_in(self.out, y);
+    });
+  }
+  static PetscErrorCode test(SNES snes, PetscInt iteration, PetscReal, PetscReal, PetscReal fnorm,
+                             SNESConvergedReason* reason, void* context) {
+    Impl& self = of(context);
+    *reason = SNES_CONVERGED_ITERATING;
+    return self.guarded([&] {
+      Vec r = nullptr;
+      check(SNESGetFunction(snes, &r, nullptr, nullptr));
+      copy_out(r, self.in);
+      PetscInt limit = 0;
+      check(SNESGetTolerances(snes, nullptr, nullptr, nullptr, &limit, nullptr));
+      if (PetscIsInfOrNanReal(fnorm))
+        *reason = SNES_DIVERGED_FNORM_NAN;
+      else if (self.problem->converged(self.in))
+        *reason = SNES_CONVERGED_FNORM_ABS;
+      else if (iteration >= limit)
+        *reason = SNES_DIVERGED_MAX_IT;
+    });
+  }
+
+  // The SNES of a system of n unknowns, from the defaults, the scenario's options and the command line.
+  void prepare(Eigen::Index n) {
+    if (snes != nullptr && n == rows) return;
+    release();
+    // Backtracking (Armijo with a cubic model of |R|^2): the Jacobian of a rate-independent law jumps
+    // where a point's stretching turns, so that a full Newton step can overshoot.
+    std::vector<petsc::OptionsText> texts{{"-snes_type newtonls -snes_linesearch_type bt", ""}};
+    if (!settings.options.empty()) texts.push_back({settings.options, "solver.options"});
+    options = std::make_unique<Options>(texts);
+    const Options::Scope scope(*options);
+    rows = n;
+    const auto size = static_cast<PetscInt>(n);
+    check(VecCreateSeq(PETSC_COMM_SELF, size, &x));
+    check(VecDuplicate(x, &f));
+    check(MatCreateShell(PETSC_COMM_SELF, size, size, size, size, this, &jacobian));
+    check(MatShellSetOperation(jacobian, MATOP_MULT, reinterpret_cast<void (*)(void)>(&Impl::multiply)));
+    check(SNESCreate(PETSC_COMM_SELF, &snes));
+    check(SNESSetFunction(snes, f, &Impl::function, this));
+    check(SNESSetJacobian(snes, jacobian, jacobian, &Impl::linearise, this));
+    check(SNESSetConvergenceTest(snes, &Impl::test, this, nullptr));
+    // stol 0: the problem's criterion alone ends the iteration (SNES would otherwise call a tiny
+    // step "converged").
+    check(SNESSetTolerances(snes, PETSC_DEFAULT, PETSC_DEFAULT, 0.0, max_iterations, PETSC_DEFAULT));
+    KSP ksp = nullptr;
+    check(SNESGetKSP(snes, &ksp));
+    // The pass-through: its own options only under the prefix step_, so that the command line's -ksp_*
+    // and -pc_* reach the schemes' solvers and not this one.
+    check(KSPSetOptionsPrefix(ksp, "step_"));
+    check(KSPSetType(ksp, KSPPREONLY));
+    PC pc = nullptr;
+    check(KSPGetPC(ksp, &pc));
+    check(PCSetType(pc, PCSHELL));
+    check(PCShellSetContext(pc, this));
+    check(PCShellSetApply(pc, &Impl::solve_linearised));
+    check(PCShellSetName(pc, "the step's linear solve"));
+    SNESLineSearch search = nullptr;
+    check(SNESGetLineSearch(snes, &search));
+    check(SNESLineSearchSetTolerances(search, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT,
+                                      max_backtracks));
+    check(SNESSetFromOptions(snes));
+  }
+};
+
+NewtonSolver::NewtonSolver(SolverSettings settings, int max_iterations, int max_backtracks)
+    : impl_(std::make_unique<Impl>()) {
+  if (max_iterations < 1) throw std::invalid_argument("Newton: the iteration limit must be at least 1");
+  impl_->settings = std::move(settings);
+  impl_->max_iterations = max_iterations;
+  impl_->max_backtracks = max_backtracks;
+}
+
+NewtonSolver::~NewtonSolver() = default;
+
+NewtonReport NewtonSolver::solve(NonlinearProblem& problem, Eigen::VectorXd& x) {
+  Impl& s = *impl_;
+  s.prepare(x.size());
+  const Options::Scope scope(*s.options);
+  s.problem = &problem;
+  s.failure = nullptr;
+  s.linear_message.clear();
+  copy_in(x, s.x);
+  const PetscErrorCode code = SNESSolve(s.snes, nullptr, s.x);
+  s.problem = nullptr;
+  if (s.failure) std::rethrow_exception(std::exchange(s.failure, nullptr));
+  check(code);
+  copy_out(s.x, x);
+  NewtonReport report;
+  SNESConvergedReason reason = SNES_CONVERGED_ITERATING;
+  check(SNESGetConvergedReason(s.snes, &reason));
+  PetscInt iterations = 0;
+  check(SNESGetIterationNumber(s.snes, &iterations));
+  report.iterations = static_cast<int>(iterations);
+  report.converged = reason == SNES_CONVERGED_FNORM_ABS;
+  report.reason = SNESConvergedReasons[reason];
+  if (reason == SNES_DIVERGED_LINEAR_SOLVE) report.message = s.linear_message;
+  return report;
+}
+
+}  // namespace mfsoil::solve

@@ -1,0 +1,64 @@
+// The nonlinear solve of a step, through PETSc's SNES: Newton's method with a backtracking line search
+// by default, any of SNES's methods by its options (-snes_type newtontr, -snes_linesearch_type l2,
+// -snes_monitor, -snes_converged_reason, ...). The equations say what they are and how their linear
+// solves go (NonlinearProblem); SNES iterates, searches along the step and decides when to stop. Its own
+// linear solver is a pass-through to the problem's (a KSP "preonly" whose preconditioner is the
+// problem's solve), so that the schemes' preconditioners, borders and fallbacks stay theirs. PETSc's
+// types stay inside src/solve/.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <string>
+
+#include "solve/linear_solver.hpp"
+
+namespace mfsoil::solve {
+
+// R(x) = 0, as a scheme poses it for one step.
+class NonlinearProblem {
+ public:
+  virtual ~NonlinearProblem() = default;
+  // r = R(x). False where x lies outside the equations' domain (a state the law cannot take, a
+  // non-finite value): the solve stops there (SNES's function domain error).
+  virtual bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) = 0;
+  // Whether the residual r (of the current iterate) meets the problem's own criterion; SNES's norms
+  // are not used for that.
+  virtual bool converged(const Eigen::VectorXd& r) = 0;
+  // The Jacobian at the iterate x, for the products and solves until the next call.
+  virtual void linearise(const Eigen::VectorXd& x) = 0;
+  // y = J u.
+  virtual void apply_jacobian(const Eigen::VectorXd& u, Eigen::VectorXd& y) = 0;
+  // y ~ J^{-1} b (b is the current residual: SNES steps to x - lambda y), to the problem's own forcing
+  // term; the report says how it went (a failed solve stops the nonlinear one).
+  virtual SolveReport solve_linearised(const Eigen::VectorXd& b, Eigen::VectorXd& y) = 0;
+};
+
+struct NewtonReport {
+  bool converged = false;
+  int iterations = 0;   // nonlinear
+  std::string reason;   // SNES's converged reason, e.g. "CONVERGED_FNORM_ABS", "DIVERGED_LINE_SEARCH"
+  std::string message;  // the failed linear solve's message, for DIVERGED_LINEAR_SOLVE
+};
+
+class NewtonSolver {
+ public:
+  // settings: the scenario's [solver] table, whose options may hold -snes_* options too.
+  // max_iterations: the nonlinear iteration limit unless -snes_max_it; max_backtracks: the line
+  // search's (-snes_linesearch_max_it).
+  NewtonSolver(SolverSettings settings, int max_iterations, int max_backtracks);
+  ~NewtonSolver();
+  NewtonSolver(const NewtonSolver&) = delete;
+  NewtonSolver& operator=(const NewtonSolver&) = delete;
+
+  // Iterates from x (overwritten by the last iterate, converged or not). Never throws for equations
+  // that do not converge: the report says so, with SNES's reason.
+  NewtonReport solve(NonlinearProblem& problem, Eigen::VectorXd& x);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace mfsoil::solve
