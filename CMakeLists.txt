@@ -52,15 +52,33 @@ endif()
 
 # Every module is one library, src/<module>/*.cpp, headers beside their sources, included as "module/x.hpp".
 # mfsoil_module(name [PUBLIC libs...] [PRIVATE libs...]) builds library mfsoil_<name> from them.
+# Every module joins mfsoil_all (src/CMakeLists.txt).
 function(mfsoil_module name)
   cmake_parse_arguments(M "" "" "PUBLIC;PRIVATE" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  list(FILTER sources EXCLUDE REGEX "/registration\\.cpp$")  # a scheme's, built by mfsoil_scheme
   if(NOT sources)
     return()
   endif()
   add_library(mfsoil_${name} ${sources})
   target_include_directories(mfsoil_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(mfsoil_${name} PUBLIC ${M_PUBLIC} PRIVATE ${M_PRIVATE} mfsoil_warnings)
+  set_property(GLOBAL APPEND PROPERTY MFSOIL_MODULES mfsoil_${name})
+endfunction()
+
+# mfsoil_scheme(name [PUBLIC libs...] [PRIVATE libs...]): a time-step scheme, the module mfsoil_<name> and
+# src/<name>/registration.cpp, which registers the scheme by name (scenario/scheme_registry.hpp) from a
+# static initialiser. Nothing calls into that file, so from a static library the linker would leave its
+# object out and the scheme would silently not exist. It is therefore an OBJECT library, and every target
+# linking mfsoil_<name> (directly or not) gets its object file on the link line through
+# $<TARGET_OBJECTS> in mfsoil_<name>'s link interface: an object file named there is always linked, and
+# CMake puts it before the libraries, so that its references to the scheme resolve.
+function(mfsoil_scheme name)
+  cmake_parse_arguments(M "" "" "PUBLIC;PRIVATE" ${ARGN})
+  mfsoil_module(${name} PUBLIC ${M_PUBLIC} PRIVATE ${M_PRIVATE})
+  add_library(mfsoil_${name}_registration OBJECT ${PROJECT_SOURCE_DIR}/src/${name}/registration.cpp)
+  target_link_libraries(mfsoil_${name}_registration PRIVATE ${M_PUBLIC} ${M_PRIVATE} mfsoil_warnings)
+  target_link_libraries(mfsoil_${name} INTERFACE $<TARGET_OBJECTS:mfsoil_${name}_registration>)
 endfunction()
 add_subdirectory(src)
 

@@ -14,12 +14,12 @@
 #include <vector>
 
 #include "app/commands.hpp"
-#include "app/schemes.hpp"
 #include "io/config.hpp"
 #include "io/output_folder.hpp"
 #include "scenario/checkpoint.hpp"
 #include "scenario/resources.hpp"
 #include "scenario/scenario.hpp"
+#include "scenario/scheme_registry.hpp"
 #include "scenario/simulation.hpp"
 
 namespace mfsoil::app {
@@ -81,18 +81,18 @@ Prepared prepare(const scenario::RunInput& input) {
   p.scenario = scenario::read_scenario(cfg, std::filesystem::path(input.config_name).parent_path());
   p.material = p.scenario.make_material();
   check_initial_state(cfg, p.scenario, *p.material);
-  SchemeOptions options;
+  scenario::SchemeOptions options;
   options.jaumann = p.scenario.jaumann;
-  // [solver]: the linear solves of the schemes that have them; kept (unchecked) for the homogeneous
-  // scheme, so that --method can switch, as the other method's table is.
-  const SchemeInfo* info = find_scheme(p.scenario.method);
+  // [solver]: the linear solves of the schemes that have them; kept (unchecked) for a scheme without,
+  // so that --method can switch, as the other methods' tables are.
+  const scenario::SchemeRegistration* info = scenario::find_scheme(p.scenario.method);
   const bool solves = info != nullptr && info->linear_system.has_value();
   const std::optional<io::Config> solver = solves ? cfg.table("solver") : std::nullopt;
   if (!solves) cfg.skip("solver");
   options.solver_table = solver ? &*solver : nullptr;
   const io::Config* table = p.scenario.method_table ? &*p.scenario.method_table : nullptr;
   try {
-    p.scheme = make_scheme(p.scenario.method, *p.material, options, table);
+    p.scheme = scenario::make_scheme(p.scenario.method, *p.material, options, table);
   } catch (const io::ConfigError&) {
     throw;
   } catch (const solve::SettingsError&) {  // the command line's PETSc options: no key of the file to name
@@ -213,7 +213,7 @@ void add_run_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("run", "a laboratory test (oedometer, triaxial) on a point cloud");
   cmd->add_option("CONFIG", a->config, "scenario config (TOML), see docs/scenarios.md")->check(CLI::ExistingFile);
   cmd->add_option("--method", a->method, "time-step scheme, overriding the config's `method`")
-      ->check(CLI::IsMember(scheme_names()));
+      ->check(CLI::IsMember(scenario::scheme_names()));
   CLI::Option* out = cmd->add_option("--out", a->out, "output folder (default out/<config name>)");
   cmd->add_option("--set", a->sets, "override a config value, KEY.PATH=VALUE (e.g. geometry.spacing=0.005), repeatable");
   cmd->add_option("--restart", a->restart, "continue the run in this folder from its last checkpoint")

@@ -13,23 +13,12 @@
 #include <stdexcept>
 
 #include "element/element_test.hpp"
+#include "scenario/scheme_registry.hpp"
 
 namespace mfsoil::scenario {
 
 namespace {
 
-// Bytes per point of one VTU (binary, ascii) and of one checkpoint, by method (the schemes' named
-// fields differ), measured on the runs of docs/scenarios.md; a scheme not measured yet counts as the
-// largest.
-struct OutputBytes {
-  std::string_view method;
-  double vtu_binary, vtu_ascii, checkpoint;
-};
-constexpr OutputBytes kOutputBytes[] = {
-    {"homogeneous", 370, 600, 260},
-    {"sparc", 470, 900, 330},
-    {"fpm", 500, 950, 350},
-};
 // The columns of curves.csv (Simulation: 16, and e_c for a critical-state law).
 constexpr double kCurveColumns = 17, kCsvBytesPerValue = 25;
 
@@ -78,6 +67,15 @@ double program_steps(const Scenario& s) {
   return std::ceil(steps);
 }
 
+// The scheme's own figures; one not measured yet counts as the largest registered.
+OutputBytes output_bytes(std::string_view method) {
+  if (const SchemeRegistration* r = find_scheme(method); r && r->output_bytes) return *r->output_bytes;
+  OutputBytes largest;
+  for (const std::string& name : scheme_names())
+    if (const auto& o = find_scheme(name)->output_bytes; o && o->checkpoint > largest.checkpoint) largest = *o;
+  return largest;
+}
+
 std::optional<double> read_number(const std::filesystem::path& file) {
   std::ifstream in(file);
   double v = 0;
@@ -123,16 +121,13 @@ ResourceEstimate estimate_resources(const Scenario& s, const Scheme& scheme) {
   e.linear_solver = scheme.linear_solver(point_count(e.points));
   e.memory_bytes = scheme.step_memory(e.points);
   e.steps = program_steps(s);
-  const OutputBytes* o = std::max_element(std::begin(kOutputBytes), std::end(kOutputBytes),
-                                          [](const OutputBytes& a, const OutputBytes& b) { return a.checkpoint < b.checkpoint; });
-  for (const OutputBytes& known : kOutputBytes)
-    if (known.method == e.method) o = &known;
+  const OutputBytes o = output_bytes(e.method);
   const int fi = s.output.field_interval;
   const double vtus = (fi > 0 ? std::floor(e.steps / fi) : 0) + 2;
   const double curves = (e.steps + 1) * kCurveColumns;  // values
-  const double checkpoint = e.points * o->checkpoint + curves * sizeof(double);
+  const double checkpoint = e.points * o.checkpoint + curves * sizeof(double);
   // Every VTU, the two checkpoints kept and the one being written, curves.csv and its incomplete copy.
-  e.output_bytes = vtus * e.points * (s.output.ascii_fields ? o->vtu_ascii : o->vtu_binary) + 3 * checkpoint +
+  e.output_bytes = vtus * e.points * (s.output.ascii_fields ? o.vtu_ascii : o.vtu_binary) + 3 * checkpoint +
                    2 * curves * kCsvBytesPerValue;
   return e;
 }

@@ -27,6 +27,13 @@ struct ResourceEstimate {
   std::string method, linear_solver;
 };
 
+// Bytes per point of one VTU (binary, ascii) and of one checkpoint: a scheme's named fields make them
+// differ. Each scheme states its own in its registration (scenario/scheme_registry.hpp), measured on the
+// runs of docs/scenarios.md ("Resources").
+struct OutputBytes {
+  double vtu_binary = 0, vtu_ascii = 0, checkpoint = 0;
+};
+
 // The measured peak memory of a step: kBaseBytes + bytes_per_point N (N / kMeasuredPoints)^(growth - 1),
 // growth > 1 where it grows faster than the cloud (the fill-in of a sparse LU).
 struct StepMemory {
@@ -53,7 +60,8 @@ struct StepMemoryBySolve {
   double operator()(double points, std::string_view linear_solver) const;
 };
 
-// From the geometry, the scheme (its linear solve for the cloud, its memory), the outputs and the loading
+// From the geometry, the scheme (its linear solve for the cloud, its memory, the output bytes of its
+// registration, or the largest registered for a scheme that states none), the outputs and the loading
 // program (whose stress targets are converted into strain by the element test of the same path).
 ResourceEstimate estimate_resources(const Scenario& s, const Scheme& scheme);
 

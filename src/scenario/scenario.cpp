@@ -11,6 +11,7 @@
 #include "io/point_file.hpp"
 #include "scenario/apparatus.hpp"
 #include "scenario/material_config.hpp"
+#include "scenario/scheme_registry.hpp"
 
 namespace mfsoil::scenario {
 
@@ -251,9 +252,8 @@ Scenario read_scenario(const io::Config& c, const std::filesystem::path& config_
     s.test = TestKind::triaxial;
   else
     c.fail("test", "must be \"oedometer\" or \"triaxial\"");
-  s.method = c.string("method", s.method);
-  if (s.method != "sparc" && s.method != "fpm" && s.method != "homogeneous")
-    c.fail("method", "must be \"sparc\", \"fpm\" or \"homogeneous\"");
+  s.method = c.string("method", default_scheme());
+  if (!find_scheme(s.method)) c.fail("method", "must be " + quoted_choices(scheme_names()));
   s.jaumann = c.boolean("jaumann", s.jaumann);
 
   read_geometry(c, s, config_dir);
@@ -273,9 +273,9 @@ Scenario read_scenario(const io::Config& c, const std::filesystem::path& config_
   check_points_file_stencils(c, s);
   read_output(c, s);
 
-  // The table of the method that runs goes to the scheme factory; the other one may stay in the file
-  // (to switch with --method) and is not checked.
-  for (const std::string m : {"sparc", "fpm"}) {
+  // The table of the method that runs goes to the scheme factory; the other schemes' may stay in the file
+  // (to switch with --method) and are not checked.
+  for (const std::string& m : scheme_names()) {
     if (m == s.method)
       s.method_table = c.table(m);
     else

@@ -115,8 +115,8 @@ struct OutputSettings {
 
 struct Scenario {
   TestKind test = TestKind::oedometer;
-  std::string method = "sparc";  // fpm | sparc | homogeneous
-  bool jaumann = true;           // Jaumann-Zaremba spin terms in the stress rate (off: T' = H)
+  std::string method;    // a registered scheme's name (scenario/scheme_registry.hpp); default: default_scheme()
+  bool jaumann = true;   // Jaumann-Zaremba spin terms in the stress rate (off: T' = H)
   Geometry geometry;
   MaterialChoice material;  // [material]: the law and every parameter, defaults filled in
   InitialState initial;
@@ -124,7 +124,7 @@ struct Scenario {
   TimeStepping time;
   WmlsSettings wmls;
   OutputSettings output;
-  // The table [sparc] or [fpm] of the chosen method (read by the scheme factory), if present.
+  // The table [<method>] of the chosen method (read by its scheme's registration), if present.
   std::optional<io::Config> method_table;
 
   std::unique_ptr<Material> make_material() const;

@@ -1,2 +1,2 @@
 # SPARC (Sect. 6): the explicit-stress, implicit-velocity time step.
-mfsoil_module(sparc PUBLIC mfsoil_scenario mfsoil_solve PRIVATE fmt::fmt)
+mfsoil_scheme(sparc PUBLIC mfsoil_scenario mfsoil_solve PRIVATE fmt::fmt)

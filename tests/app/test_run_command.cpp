@@ -389,7 +389,11 @@ INSTANTIATE_TEST_SUITE_P(
         BadRun{"set_wrong_type", "", "", "--set initial.e0=dense", "--set initial.e0=dense: key 'initial.e0' = \"dense\": must be a number"},
         BadRun{"set_no_value", "", "", "--set geometry.spacing", "--set 'geometry.spacing': expected KEY=VALUE"},
         BadRun{"set_not_a_table", "", "", "--set test.x=1", "--set test.x=1: 'test' is not a table"},
-        BadRun{"method_unknown", "", "", "--method dem", "--method"},
+        BadRun{"method_unknown", "", "", "--method dem", "--method: dem not in {fpm,homogeneous,sparc}"},
+        BadRun{"method_unknown_in_config", "method = \"homogeneous\"", "method = \"dem\"", "",
+               "test.toml:2: key 'method' = \"dem\": must be \"fpm\", \"homogeneous\" or \"sparc\""},
+        BadRun{"homogeneous_parameters", "[time]", "[homogeneous]\nx = 1\n[time]", "",
+               "test.toml:12: key 'homogeneous.x' = 1: the homogeneous scheme has no parameters"},
         BadRun{"neighbours_too_many", "[output]", "[wmls]\nneighbours = 200\n[output]", "",
                "key 'wmls.neighbours' = 200: the cloud has only 125 points"}),
     [](const testing::TestParamInfo<BadRun>& p) { return p.param.name; });

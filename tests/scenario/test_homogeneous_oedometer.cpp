@@ -14,8 +14,8 @@
 
 #include "element/element_test.hpp"
 #include "element/lab_tests.hpp"
+#include "homogeneous/homogeneous_scheme.hpp"
 #include "io/config.hpp"
-#include "scenario/homogeneous_scheme.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/simulation.hpp"
 
@@ -67,7 +67,7 @@ PointStates run_homogeneous(double strain_increment, const std::string& name) {
   Scenario s = read_scenario(cfg);
   cfg.check_all_keys_used();
   auto material = s.make_material();
-  auto scheme = std::make_unique<HomogeneousScheme>(*material);
+  auto scheme = std::make_unique<homogeneous::HomogeneousScheme>(*material);
   Simulation sim(RunInput{"test.toml", config(strain_increment), {}}, s, std::move(material), std::move(scheme),
                  scratch(name));
   PointStates out;

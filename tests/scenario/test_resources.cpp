@@ -5,8 +5,8 @@
 #include <fmt/format.h>
 
 #include "checkpoint_sample.hpp"
+#include "homogeneous/homogeneous_scheme.hpp"
 #include "io/config.hpp"
-#include "scenario/homogeneous_scheme.hpp"
 #include "scenario/resources.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/simulation.hpp"
@@ -54,7 +54,7 @@ eps1_max = 0.1
 // preset `preset`.
 ResourceEstimate estimate_resources(const Scenario& s, const std::string& preset = "auto") {
   const auto material = s.make_material();
-  if (s.method == "homogeneous") return scenario::estimate_resources(s, HomogeneousScheme(*material));
+  if (s.method == "homogeneous") return scenario::estimate_resources(s, homogeneous::HomogeneousScheme(*material));
   sparc::SparcSettings settings;
   settings.solver.preset = preset;
   return scenario::estimate_resources(s, sparc::Sparc(*material, settings));
@@ -98,7 +98,7 @@ TEST(Resources, StepsFollowTheProgram) {
   s = scenario(text);
   const double estimate = estimate_resources(s).steps;
   auto material = s.make_material();
-  auto scheme = std::make_unique<HomogeneousScheme>(*material);
+  auto scheme = std::make_unique<homogeneous::HomogeneousScheme>(*material);
   Simulation sim(RunInput{"test.toml", text, {}}, s, std::move(material), std::move(scheme), test::scratch_dir("res-steps"));
   RunOptions quiet;
   quiet.quiet = true;

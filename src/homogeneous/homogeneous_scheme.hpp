@@ -9,16 +9,16 @@
 #include "scenario/resources.hpp"
 #include "scenario/scheme.hpp"
 
-namespace mfsoil::scenario {
+namespace mfsoil::homogeneous {
 
-class HomogeneousScheme final : public Scheme {
+class HomogeneousScheme final : public scenario::Scheme {
  public:
   // material: must outlive the scheme. jaumann: include the spin terms W T - T W (they vanish here, since
   // the imposed fields have no spin, up to the rounding of the stencils).
   explicit HomogeneousScheme(const Material& material, bool jaumann = true) : material_(material), jaumann_(jaumann) {}
   std::string_view name() const override { return "homogeneous"; }
   // 8 kB a point: the cloud, its stencils and the outputs' buffers (docs/scenarios.md, "Resources").
-  double step_memory(double points) const override { return StepMemory{8e3, 1.0}(points); }
+  double step_memory(double points) const override { return scenario::StepMemory{8e3, 1.0}(points); }
 
   // Oedometer (a cloud without membrane points): v = (v_p x1 / h, 0, 0), h the current height (the x of
   // the top-plate points). Triaxial (membrane points present, axis on y = z = 0): v = (v_p x1 / h,
@@ -29,12 +29,12 @@ class HomogeneousScheme final : public Scheme {
   //   T^{n+1} = T^n + dt (W T^n - T^n W + H(T^n, D, e^n)),  e^{n+1} = e^n + dt (1 + e^n) tr D,
   //   rho^{n+1} = rho^n (1 - dt tr D)                                               (Sect. 6.1)
   // Throws StepFailure (the cloud unchanged) if the Newton fails, a value is not finite or e <= 0.
-  StepReport step(cloud::PointCloud& cloud, const Discretisation& operators, const BoundaryConditions& bc,
-                  double dt) override;
+  scenario::StepReport step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
+                            const scenario::BoundaryConditions& bc, double dt) override;
 
  private:
   const Material& material_;
   bool jaumann_;
 };
 
-}  // namespace mfsoil::scenario
+}  // namespace mfsoil::homogeneous

@@ -1,4 +1,4 @@
-#include "scenario/homogeneous_scheme.hpp"
+#include "homogeneous/homogeneous_scheme.hpp"
 
 #include <fmt/format.h>
 
@@ -9,7 +9,14 @@
 
 #include "scenario/material_fields.hpp"
 
-namespace mfsoil::scenario {
+namespace mfsoil::homogeneous {
+
+// The framework's types, which the step uses throughout.
+using scenario::BoundaryConditions;
+using scenario::Discretisation;
+using scenario::MaterialStates;
+using scenario::StepFailure;
+using scenario::StepReport;
 
 namespace {
 
@@ -123,4 +130,4 @@ StepReport HomogeneousScheme::step(cloud::PointCloud& c, const Discretisation& o
   return report;
 }
 
-}  // namespace mfsoil::scenario
+}  // namespace mfsoil::homogeneous
