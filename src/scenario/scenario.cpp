@@ -273,8 +273,8 @@ Scenario read_scenario(const io::Config& c, const std::filesystem::path& config_
   check_points_file_stencils(c, s);
   read_output(c, s);
 
-  // The table of the method that runs goes to the scheme factory; the other schemes' may stay in the file
-  // (to switch with --method) and are not checked.
+  // The table of the method that runs goes to its scheme (make_scheme); the other schemes' tables may
+  // stay in the file (to switch with --method) and are not checked.
   for (const std::string& m : scheme_names()) {
     if (m == s.method)
       s.method_table = c.table(m);

@@ -134,8 +134,8 @@ struct Scenario {
 
 // Reads and validates a scenario from the root of a config file (with any --set overrides applied).
 // Every error is a ConfigError naming the key and its line. Does not call check_all_keys_used: the
-// scheme factory reads method_table first. config_dir: the folder of the config file, against which a
-// relative geometry.points_file is resolved.
+// scheme (make_scheme) reads method_table first. config_dir: the folder of the config file, against
+// which a relative geometry.points_file is resolved.
 Scenario read_scenario(const io::Config& config, const std::filesystem::path& config_dir = {});
 
 // The initial cloud: generated sample (sorted for locality), initial stress, void ratio and density.

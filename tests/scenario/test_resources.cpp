@@ -4,11 +4,14 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "checkpoint_sample.hpp"
 #include "homogeneous/homogeneous_scheme.hpp"
 #include "io/config.hpp"
 #include "scenario/resources.hpp"
 #include "scenario/scenario.hpp"
+#include "scenario/scheme_registry.hpp"
 #include "scenario/simulation.hpp"
 #include "sparc/sparc.hpp"
 
@@ -106,6 +109,33 @@ TEST(Resources, StepsFollowTheProgram) {
   ASSERT_EQ(r.status, RunStatus::complete) << r.message;
   std::printf("estimated %.0f steps, the run took %ld\n", estimate, r.steps);
   EXPECT_NEAR(estimate, double(r.steps), 0.02 * double(r.steps));  // each phase's last step is a part step
+}
+
+// A scheme that states no output bytes in a registration (none has it registered).
+class Unmeasured final : public Scheme {
+ public:
+  std::string_view name() const override { return "unmeasured"; }
+  StepReport step(cloud::PointCloud&, const Discretisation&, const BoundaryConditions&, double) override {
+    throw StepFailure(-1, "not run");
+  }
+  double step_memory(double) const override { return 0; }
+};
+
+// The output written follows the figures each scheme's registration states; a scheme without counts as
+// the largest registered (FPM's), so that a run is never refused too late for want of disk.
+TEST(Resources, OutputFollowsTheSchemesOwnFigures) {
+  const Scenario s = scenario(oedometer("spacing = 0.025", "[60, 30]", "strain_increment = 1e-4"));
+  const auto material = s.make_material();
+  const ResourceEstimate h = scenario::estimate_resources(s, homogeneous::HomogeneousScheme(*material));
+  const ResourceEstimate u = scenario::estimate_resources(s, Unmeasured{});
+  ASSERT_NE(find_scheme("homogeneous"), nullptr);
+  ASSERT_NE(find_scheme("fpm"), nullptr);
+  const OutputBytes hb = *find_scheme("homogeneous")->output_bytes, fb = *find_scheme("fpm")->output_bytes;
+  EXPECT_GT(fb.checkpoint, hb.checkpoint);
+  // Only the per-point terms differ: a VTU every 25 steps and the first and last, three checkpoints.
+  const double vtus = std::floor(h.steps / 25) + 2;
+  const double expected = h.points * (vtus * (fb.vtu_binary - hb.vtu_binary) + 3 * (fb.checkpoint - hb.checkpoint));
+  EXPECT_NEAR(u.output_bytes - h.output_bytes, expected, 1e-9 * u.output_bytes);
 }
 
 TEST(Resources, ATimeStepThatCannotAdvanceTheTestIsRefused) {
