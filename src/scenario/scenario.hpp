@@ -115,8 +115,8 @@ struct OutputSettings {
 
 struct Scenario {
   TestKind test = TestKind::oedometer;
-  std::string method = "sparc";  // fpm | sparc | homogeneous
-  bool jaumann = true;           // Jaumann-Zaremba spin terms in the stress rate (off: T' = H)
+  std::string method;    // a registered scheme's name (scenario/scheme_registry.hpp); default: default_scheme()
+  bool jaumann = true;   // Jaumann-Zaremba spin terms in the stress rate (off: T' = H)
   Geometry geometry;
   MaterialChoice material;  // [material]: the law and every parameter, defaults filled in
   InitialState initial;
@@ -124,7 +124,7 @@ struct Scenario {
   TimeStepping time;
   WmlsSettings wmls;
   OutputSettings output;
-  // The table [sparc] or [fpm] of the chosen method (read by the scheme factory), if present.
+  // The table [<method>] of the chosen method (read by its scheme's registration), if present.
   std::optional<io::Config> method_table;
 
   std::unique_ptr<Material> make_material() const;
@@ -134,8 +134,8 @@ struct Scenario {
 
 // Reads and validates a scenario from the root of a config file (with any --set overrides applied).
 // Every error is a ConfigError naming the key and its line. Does not call check_all_keys_used: the
-// scheme factory reads method_table first. config_dir: the folder of the config file, against which a
-// relative geometry.points_file is resolved.
+// scheme (make_scheme) reads method_table first. config_dir: the folder of the config file, against
+// which a relative geometry.points_file is resolved.
 Scenario read_scenario(const io::Config& config, const std::filesystem::path& config_dir = {});
 
 // The initial cloud: generated sample (sorted for locality), initial stress, void ratio and density.
