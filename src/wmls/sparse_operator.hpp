@@ -1,4 +1,4 @@
-// Sparse assembly of WMLS operators (issue 3, item 4): one row per point, the stencil coefficients of one
+// Sparse assembly of WMLS operators: one row per point, the stencil coefficients of one
 // operator at the columns of its neighbours, ready for the implicit solvers. Row-major so that a row is
 // one stencil and a matrix-vector product streams through the stencils in point order.
 #pragma once
