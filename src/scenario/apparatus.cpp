@@ -133,16 +133,34 @@ void lagrangian_update(cloud::PointCloud& c, const Apparatus& a, double dt, doub
   }
 }
 
-void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation& operators) {
+void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation& operators,
+                                     const AdmissibleState& admissible) {
   namespace sf = cloud::surface;
   const auto on_plate = [&](std::size_t i) { return (c.surfaces[i] & (sf::top | sf::bottom)) != 0; };
   // Degree 1 at most: the plate point lies outside its neighbours off the plate, and a quadratic
   // extrapolated there made both methods fail within six steps (docs/wmls.md, Sect. 7).
   wmls::StencilBuilder fit = operators.fit.builder({wmls::DifferentialOperator::value()}, 1);
+  wmls::StencilBuilder mean = operators.fit.builder({wmls::DifferentialOperator::value()}, 0);
   const std::span<const Eigen::Vector3d> x(c.position);
   std::vector<wmls::PointIndex> off_plate;
   std::vector<Tensor> stress = c.stress;
   std::vector<double> e = c.void_ratio;
+  wmls::Stencil s;
+  const auto extend = [&](wmls::StencilBuilder& builder, std::size_t i, double radius) {
+    try {
+      builder.build(x, x[i], static_cast<wmls::PointIndex>(i), off_plate, radius, s);
+    } catch (const wmls::StencilError& error) {
+      throw StepFailure(static_cast<wmls::PointIndex>(i),
+                        fmt::format("rough plate point without a fit to its neighbours off the plate: {}", error.what()));
+    }
+    stress[i] = Tensor::Zero();
+    e[i] = 0;
+    for (int k = 0; k < s.size(); ++k) {
+      const auto j = static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(k)]);
+      stress[i] += s.coefficients(0, k) * c.stress[j];
+      e[i] += s.coefficients(0, k) * c.void_ratio[j];
+    }
+  };
   for (std::size_t i = 0; i < c.size(); ++i) {
     if (!on_plate(i)) continue;
     off_plate.clear();
@@ -152,23 +170,9 @@ void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation&
         off_plate.push_back(j);
         reach = std::max(reach, (x[static_cast<std::size_t>(j)] - x[i]).norm());
       }
-    wmls::Stencil s;
-    try {
-      // 1.5 x the farthest: every neighbour keeps a weight well above the Gaussian's cut-off.
-      fit.build(x, x[i], static_cast<wmls::PointIndex>(i), off_plate, 1.5 * reach, s);
-    } catch (const wmls::StencilError& error) {
-      throw StepFailure(static_cast<wmls::PointIndex>(i),
-                        fmt::format("rough plate point without a fit to its neighbours off the plate: {}", error.what()));
-    }
-    Tensor t = Tensor::Zero();
-    double ei = 0;
-    for (int k = 0; k < s.size(); ++k) {
-      const auto j = static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(k)]);
-      t += s.coefficients(0, k) * c.stress[j];
-      ei += s.coefficients(0, k) * c.void_ratio[j];
-    }
-    stress[i] = t;
-    e[i] = ei;
+    // 1.5 x the farthest: every neighbour keeps a weight well above the Gaussian's cut-off.
+    extend(fit, i, 1.5 * reach);
+    if (admissible && !admissible(i, stress[i], e[i])) extend(mean, i, 1.5 * reach);
   }
   for (std::size_t i = 0; i < c.size(); ++i) {
     if (!on_plate(i)) continue;

@@ -3,6 +3,8 @@
 // takes are in scenario/measurement.hpp).
 #pragma once
 
+#include <functional>
+
 #include <string>
 
 #include "cloud/point_cloud.hpp"
@@ -71,9 +73,16 @@ void lagrangian_update(cloud::PointCloud& cloud, const Apparatus& apparatus, dou
 // its one-sided stretching it drifted into an oscillation along the plate that no refinement removed
 // (at 576 points T11 = -6.7 MPa at the rim, +0.03 MPa one ring in, -0.6 to -0.8 MPa elsewhere, and the
 // plate force 2 to 3 times the mid-height section's). The interior's stress extended to the plate is in
-// equilibrium with it; docs/sparc.md has the study. Throws StepFailure naming a point without enough
-// neighbours off the plates for the fit.
-void extend_interior_to_rough_plates(cloud::PointCloud& cloud, const Discretisation& operators);
+// equilibrium with it; docs/sparc.md has the study. The fit extrapolates (a plate point lies outside its
+// neighbours off the plate), and at the rim, where the stress turns sharply under the membrane, it can
+// overshoot into a state the law does not admit (tension in sand, at eps1 = 0.067 on the 273-point dense
+// sample). Where `admissible` (if given) refuses the fit's state, the point takes the fit of degree 0
+// instead, a weighted mean of its neighbours' states with positive weights: admissible whenever theirs
+// are and the law's admissible states are a convex set, as compressive stresses and positive void ratios
+// are. Throws StepFailure naming a point without enough neighbours off the plates for the fit.
+using AdmissibleState = std::function<bool(std::size_t point, const Tensor& stress, double void_ratio)>;
+void extend_interior_to_rough_plates(cloud::PointCloud& cloud, const Discretisation& operators,
+                                     const AdmissibleState& admissible = {});
 
 // n^{n+1} = normalise(n + dt (-L^T n + (n . L n) n)): one explicit step of the rate of the unit normal
 // of a material surface under the velocity gradient L.

@@ -163,7 +163,12 @@ Measurement Simulation::step_once(const Discretisation& ops, double dt, double p
   check_state(cloud_, *material_, fmt::format("after the {} step", scheme_->name()));
   state_.top += dt * plate_velocity;
   lagrangian_update(cloud_, apparatus_, dt, state_.top, ops);
-  if (bc.plates == Plates::rough) extend_interior_to_rough_plates(cloud_, ops);
+  if (bc.plates == Plates::rough) {
+    const MaterialStates states(*material_, cloud_);
+    extend_interior_to_rough_plates(cloud_, ops, [&](std::size_t i, const Tensor& stress, double void_ratio) {
+      return !material_->inadmissible(stress, void_ratio, states.at(i, 0.0).variables);
+    });
+  }
   check_state(cloud_, *material_, "after the move");
   if (!(state_.top > 0)) throw StepFailure(-1, "the top plate has reached the bottom plate");
   return measure(cloud_, apparatus_, reference_, *material_);

@@ -2,6 +2,8 @@
 // below wmls::FitSettings::condition_bound), and every stencil of a step following [wmls].
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 
@@ -155,6 +157,48 @@ TEST(FitSettings, TheRoughPlateFitFollowsTheScenariosWeightOnALinearBasis) {
   }
   EXPECT_LT(exact, 1e-9 * 300);
   EXPECT_GT(apart, 1e-2);  // kPa: the weights differ, so do the extrapolated curvatures
+}
+
+// Where the extrapolated state is one the law refuses, the plate point takes the weighted mean of its
+// neighbours off the plate: a stress compressive everywhere inside, -(1e3 x1 - 3) kPa, whose linear
+// extrapolation to the bottom plate (x1 = 0) is tensile (+3 kPa), ends compressive there and within the
+// neighbours' range; the top plate, where the extrapolation is admissible, keeps the exact linear value.
+TEST(FitSettings, AnInadmissibleExtrapolationToARoughPlateTakesTheNeighboursMean) {
+  cloud::PointCloud c = shipped_triaxial(0.0);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    c.stress[i] = -(1e3 * c.position[i][0] - 3.0) * Tensor::Identity();
+    c.void_ratio[i] = 0.7;
+    c.density[i] = 1.6;
+  }
+  const Discretisation d = OperatorBuilder(WmlsSettings{}).build(c);
+  const AdmissibleState compressive = [](std::size_t, const Tensor& t, double e) {
+    return e > 0 && Eigen::SelfAdjointEigenSolver<Tensor>(t, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff() < 0;
+  };
+  cloud::PointCloud plain = c, limited = c;
+  extend_interior_to_rough_plates(plain, d);
+  extend_interior_to_rough_plates(limited, d, compressive);
+  int bottom = 0, top = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const double x1 = c.position[i][0];
+    if (c.surfaces[i] & cloud::surface::bottom) {
+      ++bottom;
+      EXPECT_NEAR(plain.stress[i](0, 0), 3.0, 1e-9) << i;  // the exact linear extrapolation: tension
+      double lo = 0, hi = -1e300;
+      for (const wmls::PointIndex j : d.neighbours.of(i)) {
+        if (c.surfaces[static_cast<std::size_t>(j)] & cloud::surface::plates) continue;
+        lo = std::min(lo, c.stress[static_cast<std::size_t>(j)](0, 0));
+        hi = std::max(hi, c.stress[static_cast<std::size_t>(j)](0, 0));
+      }
+      EXPECT_GE(limited.stress[i](0, 0), lo - 1e-9) << i;
+      EXPECT_LE(limited.stress[i](0, 0), hi + 1e-9) << i;
+      EXPECT_TRUE(compressive(i, limited.stress[i], limited.void_ratio[i])) << i;
+    } else if (c.surfaces[i] & cloud::surface::top) {
+      ++top;
+      EXPECT_NEAR(limited.stress[i](0, 0), -(1e3 * x1 - 3.0), 1e-9) << i;
+    }
+  }
+  EXPECT_GT(bottom, 0);
+  EXPECT_GT(top, 0);
 }
 
 }  // namespace
