@@ -1,7 +1,7 @@
-// The lubricated triaxial test on a strongly jittered cloud (docs/scenarios.md, "Irregular clouds"):
-// between smooth plates a homogeneous sample keeps a linear velocity field, which the WMLS stencils
-// reproduce on any cloud, so the jittered cloud must give the regular cloud's curve, not merely one
-// near the element test. What differs from the element test (2.4 % in q after the first step, 0.8 % at
+// The lubricated triaxial test on a strongly jittered cloud (docs/scenarios.md, "Irregular clouds
+// between smooth plates"): between smooth plates a homogeneous sample keeps a linear velocity field,
+// which the WMLS stencils reproduce on any cloud, so the jittered cloud must give the regular cloud's
+// curve, not merely one near the element test. What differs from the element test (2.4 % in q after the first step, 0.8 % at
 // eps1 = 0.01, 0.02 % at 0.1) is the time error of the stress update, the same on both clouds.
 #include <gtest/gtest.h>
 
