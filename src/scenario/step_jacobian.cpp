@@ -1,6 +1,8 @@
 #include "scenario/step_jacobian.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "scenario/kinematics.hpp"
 
@@ -18,10 +20,21 @@ Eigen::Matrix<double, 9, 1> components(const Tensor& t) {
 }  // namespace
 
 Eigen::VectorXd step_start(const cloud::PointCloud& cloud, std::span<const PointConditions> conditions,
-                           const Centring& centring, int stride, Eigen::Index unknowns) {
+                           const Centring& centring, const BoundaryConditions& bc, int stride, Eigen::Index unknowns) {
+  namespace sf = cloud::surface;
+  const bool at_rest = std::all_of(cloud.velocity.begin(), cloud.velocity.end(), [](const Vector3& v) { return v.isZero(0.0); });
+  double bottom = std::numeric_limits<double>::infinity(), top = -bottom;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (cloud.surfaces[i] & sf::bottom) bottom = std::min(bottom, cloud.position[i][0]);
+    if (cloud.surfaces[i] & sf::top) top = std::max(top, cloud.position[i][0]);
+  }
+  const bool interpolate = at_rest && bc.plate_velocity != 0.0 && top > bottom;
   Eigen::VectorXd x = Eigen::VectorXd::Zero(unknowns);
-  for (std::size_t i = 0; i < cloud.size(); ++i)
-    x.segment<3>(stride * static_cast<Eigen::Index>(i)) = with_prescribed_velocity(cloud.velocity[i], conditions[i]);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const Vector3 v = interpolate ? Vector3(bc.plate_velocity * (cloud.position[i][0] - bottom) / (top - bottom), 0, 0)
+                                  : cloud.velocity[i];
+    x.segment<3>(stride * static_cast<Eigen::Index>(i)) = with_prescribed_velocity(v, conditions[i]);
+  }
   centring.remove_modes(x, stride);
   return x;
 }

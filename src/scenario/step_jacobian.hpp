@@ -30,8 +30,12 @@ using StressByGradient = Eigen::Matrix<double, 9, 9>;
 // whose rows y gets 0 in). conditions[i] and stress_by_gradient[i] for every point of the cloud.
 // The iteration's start: v^n with the prescribed components of v^{n+1} imposed and the free rigid motions
 // removed (Centring::remove_modes), every other unknown (a pressure, the reactions) 0; `unknowns` in all.
+// From rest (v^n = 0 everywhere: the first step of a run) the start is instead the axial velocity that
+// moves linearly from the bottom plate's to the top plate's, v1 = v_p (x1 - x_bottom) / (x_top - x_bottom):
+// from v = 0 the plate's whole motion would be a jump across the first layer of points, far from the
+// step's solution (Newton needed 5 iterations for step 1 of the shipped triaxial example, 2 later).
 Eigen::VectorXd step_start(const cloud::PointCloud& cloud, std::span<const PointConditions> conditions,
-                           const Centring& centring, int stride, Eigen::Index unknowns);
+                           const Centring& centring, const BoundaryConditions& bc, int stride, Eigen::Index unknowns);
 
 // Q, block diagonal with each point's condition directions as the columns of its velocity block (and 1
 // for every further unknown of the point): in the unknowns u = Q^T v a prescribed component's row is

@@ -4,6 +4,8 @@
 
 #include <cctype>
 #include <cstdlib>
+#include <filesystem>
+#include <system_error>
 #include <map>
 #include <string>
 #include <utility>
@@ -35,6 +37,7 @@ struct Session {
   std::vector<char*> argv;                   // PETSc keeps a pointer to it
   bool started = false, finished = false;
   std::string error;  // PETSc's message of the last error
+  std::string session_dir;  // OpenMPI's private session directory base, if this process made one
   // Options of the scenarios' texts by (name, origin), and whether a solver used them.
   std::map<std::pair<std::string, std::string>, bool> given;
 };
@@ -111,8 +114,14 @@ void finish_petsc() {
   Session& s = session();
   if (!s.started || s.finished) return;
   s.finished = true;
-  [[maybe_unused]] const HiddenFromLeakCheck hidden;
-  PetscFinalize();
+  {
+    [[maybe_unused]] const HiddenFromLeakCheck hidden;
+    PetscFinalize();
+  }
+  if (!s.session_dir.empty()) {
+    std::error_code ignored;
+    std::filesystem::remove_all(s.session_dir, ignored);
+  }
 }
 
 namespace petsc {
@@ -129,6 +138,18 @@ void start() {
   if (std::getenv("OMPI_COMM_WORLD_SIZE") == nullptr && std::getenv("PMIX_RANK") == nullptr) {
     setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
     setenv("OMPI_MCA_pml", "ob1", 0);
+    // Every singleton of a user shares the session directory /tmp/ompi.<host>.<uid>/jf.0, which the
+    // first to finish removes while another may be creating it ("A call to mkdir was unable to create
+    // the desired directory", orte_init failed: seen when tests ran side by side). A private base per
+    // process, removed at the end, takes it out of the race.
+    if (std::getenv("OMPI_MCA_orte_tmpdir_base") == nullptr) {
+      const char* base = std::getenv("TMPDIR");
+      std::string pattern = std::string(base != nullptr && *base != '\0' ? base : "/tmp") + "/mfsoil-mpi-XXXXXX";
+      if (mkdtemp(pattern.data()) != nullptr) {
+        s.session_dir = pattern;
+        setenv("OMPI_MCA_orte_tmpdir_base", pattern.c_str(), 1);
+      }
+    }
   }
   for (std::string& w : s.words) s.argv.push_back(w.data());
   s.argv.push_back(nullptr);

@@ -86,7 +86,7 @@ class Step {
   const scenario::MaterialStates& material_states() const { return states_; }
 
   // Newton's start (scenario::step_start).
-  Eigen::VectorXd initial_guess() const { return scenario::step_start(cloud_, conditions_, centring_, 3, unknowns()); }
+  Eigen::VectorXd initial_guess() const { return scenario::step_start(cloud_, conditions_, centring_, bc_, 3, unknowns()); }
 
   // L, T^{n+1} and the residual at v, with the derivatives asked for. Throws StepFailure at the first
   // point whose state is not finite.
