@@ -10,6 +10,7 @@
 #include <new>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "app/commands.hpp"
@@ -50,7 +51,7 @@ namespace {
 // then PETSc ends.
 void finish_petsc(bool report) {
   const std::vector<std::string> unused = mfsoil::solve::unused_petsc_options();
-  if (report && !unused.empty()) {
+  if (report && !unused.empty() && mfsoil::solve::first_rank()) {
     std::string names;
     for (const std::string& u : unused) names += (names.empty() ? "" : ", ") + u;
     fmt::print(stderr, "mfsoil: warning: PETSc option{} not used: {}\n", unused.size() > 1 ? "s" : "", names);
@@ -58,6 +59,8 @@ void finish_petsc(bool report) {
   mfsoil::solve::finish_petsc();
 }
 
+// On several ranks (mpirun) the first rank alone prints; every rank ends alike, since every rank runs the
+// whole problem and an error of the first rank's alone is passed on to all (solve::on_first_rank).
 int run(int argc, char** argv) {
   CLI::App app{"mfsoil: meshfree soil mechanics (element tests, WMLS, FPM and SPARC)"};
   app.require_subcommand(1);
@@ -70,7 +73,11 @@ int run(int argc, char** argv) {
   std::vector<char*> own = mfsoil::solve::take_petsc_options(argc, argv);
   argc = static_cast<int>(own.size());
   argv = own.data();
+  bool first = true;
   try {
+    // Under mpirun every rank takes part in the solves from the start.
+    mfsoil::solve::start_petsc_under_mpirun();
+    first = mfsoil::solve::first_rank();
     // CLI11 would take an unknown command for a missing one ("A subcommand is required").
     if (argc == 1 || argv[1][0] != '-') {
       std::string known;
@@ -81,28 +88,32 @@ int run(int argc, char** argv) {
       }
       if (argc == 1) throw std::invalid_argument(fmt::format("give a command: {} (mfsoil --help)", known));
       if (!found) throw std::invalid_argument(fmt::format("unknown command '{}' (commands: {})", argv[1], known));
+      // Only `run` shares its solves among ranks; any other command would run as many times as ranks.
+      if (mfsoil::solve::ranks() > 1 && std::string_view(argv[1]) != "run")
+        throw std::invalid_argument(fmt::format("{}: runs on one rank; start it without mpirun (only `run` uses several)",
+                                                argv[1]));
     }
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
-    std::fputs(app.help().c_str(), stdout);
+    if (first) std::fputs(app.help().c_str(), stdout);
     return 0;
   } catch (const CLI::CallForAllHelp&) {
-    std::fputs(app.help("", CLI::AppFormatMode::All).c_str(), stdout);
+    if (first) std::fputs(app.help("", CLI::AppFormatMode::All).c_str(), stdout);
     return 0;
   } catch (const CLI::ParseError& e) {
     // One line, naming the option or value: CLI11's own message does that.
-    fmt::print(stderr, "mfsoil: error: {}\n", e.what());
+    if (first) fmt::print(stderr, "mfsoil: error: {}\n", e.what());
     return 2;
   } catch (const mfsoil::app::ExitStatus& e) {  // a command that chose its exit code (an interrupted run)
-    fmt::print(stderr, "mfsoil: {}\n", e.what());
+    if (first) fmt::print(stderr, "mfsoil: {}\n", e.what());
     return e.code();
   } catch (const std::invalid_argument& e) {  // bad input found while running a command
-    fmt::print(stderr, "mfsoil: error: {}\n", e.what());
+    if (first) fmt::print(stderr, "mfsoil: error: {}\n", e.what());
     return 2;
   } catch (const std::bad_alloc&) {  // a length beyond any allocation (std::bad_array_new_length)
     out_of_memory();
   } catch (const std::exception& e) {  // a run that failed (divergence, I/O)
-    fmt::print(stderr, "mfsoil: failed: {}\n", e.what());
+    if (first) fmt::print(stderr, "mfsoil: failed: {}\n", e.what());
     return 1;
   }
   return 0;

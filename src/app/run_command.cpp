@@ -21,6 +21,7 @@
 #include "scenario/scenario.hpp"
 #include "scenario/scheme_registry.hpp"
 #include "scenario/simulation.hpp"
+#include "solve/petsc.hpp"
 
 namespace mfsoil::app {
 namespace {
@@ -147,19 +148,27 @@ class InterruptHandlers {
   std::vector<std::pair<int, struct sigaction>> installed_;
 };
 
+// On several ranks every rank reads the config or the checkpoint and runs the whole problem (the solves
+// are shared out, solve::ranks); the output folder is the first rank's alone, which also writes and
+// prints everything. A step of the way that only the first rank takes (solve::on_first_rank) ends the
+// run on every rank if it fails.
 void run(const RunArgs& a) {
   scenario::RunInput input;
   std::optional<io::OutputFolder> folder;
+  std::filesystem::path out;
   std::optional<scenario::Checkpoint> checkpoint;
+  const bool first = solve::first_rank();
   if (!a.restart.empty()) {
     if (!a.config.empty()) throw std::invalid_argument("--restart: the config comes from the checkpoint; give no CONFIG");
     if (!a.sets.empty() || !a.method.empty())
       throw std::invalid_argument("--restart: --set and --method would change the run; a restart continues it as it was");
     if (a.out_given && std::filesystem::path(a.out) != std::filesystem::path(a.restart))
       throw std::invalid_argument("--restart: the run continues in its own folder; give no --out");
-    folder.emplace(a.restart, "--restart");  // held before the checkpoint is read: no other run changes it
-    scenario::RestartPoint from = scenario::read_latest_checkpoint(folder->path());
-    if (!from.note.empty()) fmt::print(stderr, "mfsoil: warning: {}\n", from.note);
+    // Held before the checkpoint is read: no other run changes it.
+    solve::on_first_rank([&] { folder.emplace(a.restart, "--restart"); });
+    out = a.restart;
+    scenario::RestartPoint from = scenario::read_latest_checkpoint(out);
+    if (!from.note.empty() && first) fmt::print(stderr, "mfsoil: warning: {}\n", from.note);
     checkpoint = std::move(from.checkpoint);
     input = checkpoint->input;
   } else {
@@ -170,20 +179,22 @@ void run(const RunArgs& a) {
     if (!a.method.empty()) input.overrides.emplace_back("method", a.method);
   }
   Prepared p = prepare(input);
-  if (!checkpoint)
-    folder.emplace(a.out_given ? std::filesystem::path(a.out)
-                               : std::filesystem::path("out") / std::filesystem::path(a.config).stem(),
-                   "--out");
-  const std::filesystem::path& out = folder->path();
+  if (!checkpoint) {
+    out = a.out_given ? std::filesystem::path(a.out) : std::filesystem::path("out") / std::filesystem::path(a.config).stem();
+    solve::on_first_rank([&] { folder.emplace(out, "--out"); });
+  }
   // The resources the run needs against the machine's (scenario/resources.hpp), once the folder is known
-  // to be usable; a refused run leaves no folder it created.
+  // to be usable; a refused run leaves no folder it created. (On several ranks: the first rank's
+  // machine, every rank holding as much as it.)
   const scenario::Scheme& scheme = *p.scheme;
-  scenario::check_resources(p.scenario, scenario::estimate_resources(p.scenario, scheme), scenario::machine_resources(out),
-                            a.allow_large);
-  if (!checkpoint) clear_previous_run(out);
+  const scenario::ResourceEstimate needed = scenario::estimate_resources(p.scenario, scheme);
+  solve::on_first_rank([&] {
+    scenario::check_resources(p.scenario, needed, scenario::machine_resources(out), a.allow_large);
+    if (!checkpoint) clear_previous_run(out);
+  });
   scenario::Simulation sim(input, std::move(p.scenario), std::move(p.material), std::move(p.scheme), out);
   if (checkpoint) sim.resume(*checkpoint);
-  if (!a.quiet) {
+  if (!a.quiet && first) {
     // The linear solver follows the cloud ([solver] preset "auto"): the line says which one this run takes.
     const std::string solver = scheme.linear_solver(sim.cloud().size());
     fmt::print(stderr, "{} {} with {} on {} points -> {}{}{}\n", checkpoint ? "continuing" : "running",
@@ -194,11 +205,13 @@ void run(const RunArgs& a) {
   scenario::RunOptions options;
   options.stop_after_steps = a.stop_after_steps;
   options.quiet = a.quiet;
-  options.interruption = [] { return static_cast<int>(interrupting_signal); };
+  // mpirun passes a signal on to every rank, not at the same moment: the ranks stop at the same step.
+  options.interruption = [] { return solve::largest_of_ranks(static_cast<int>(interrupting_signal)); };
   const InterruptHandlers handlers;
   const scenario::RunResult r = sim.run(options);
   if (r.status == scenario::RunStatus::failed) throw std::runtime_error(r.message);
   if (r.status == scenario::RunStatus::interrupted) throw ExitStatus(128 + r.signal, r.message);
+  if (!first) return;
   fmt::print("{}: {} ({:.2f} s)\n", r.status == scenario::RunStatus::complete ? "done" : "stopped", r.message,
              r.wall_seconds);
   if (r.status == scenario::RunStatus::complete)

@@ -14,6 +14,7 @@
 #include "io/atomic_file.hpp"
 #include "io/lab_figures.hpp"
 #include "io/svg_plot.hpp"
+#include "solve/petsc.hpp"
 
 #ifndef MFSOIL_VERSION
 #define MFSOIL_VERSION "unknown"
@@ -22,13 +23,19 @@
 namespace mfsoil::scenario {
 
 void Observers::started(const Simulation& s) const {
-  for (Observer* o : list_) o->started(s);
+  solve::on_first_rank([&] {
+    for (Observer* o : list_) o->started(s);
+  });
 }
 void Observers::stepped(const Simulation& s, const StepInfo& info) const {
-  for (Observer* o : list_) o->stepped(s, info);
+  solve::on_first_rank([&] {
+    for (Observer* o : list_) o->stepped(s, info);
+  });
 }
 void Observers::ended(const Simulation& s, const RunResult& r) const {
-  for (Observer* o : list_) o->ended(s, r);
+  solve::on_first_rank([&] {
+    for (Observer* o : list_) o->ended(s, r);
+  });
 }
 
 bool at_interval(long step, int interval) { return step == 0 || (interval > 0 && step % interval == 0); }

@@ -33,7 +33,9 @@ class Observer {
   virtual void ended(const Simulation&, const RunResult&) {}
 };
 
-// The observers of a run, told in order.
+// The observers of a run, told in order. On several ranks (solve::ranks) only the first rank tells
+// them, so that one set of outputs is written and one progress line printed; what they throw is
+// thrown on every rank (solve::on_first_rank), so that all ranks end the run alike.
 class Observers {
  public:
   Observers(std::initializer_list<Observer*> list) : list_(list) {}

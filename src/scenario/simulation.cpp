@@ -11,6 +11,7 @@
 #include "scenario/material_fields.hpp"
 #include "scenario/observers.hpp"
 #include "scenario/state_check.hpp"
+#include "solve/petsc.hpp"
 
 namespace mfsoil::scenario {
 
@@ -236,7 +237,7 @@ void Simulation::restore(const Snapshot& s) {
 bool Simulation::halve_time_step(const std::string& why, bool talk) {  // time.max_step_halvings
   if (halvings_ >= scenario_.time.max_step_halvings) return false;
   ++halvings_;
-  if (talk) fmt::print(stderr, "step {} failed ({}); trying again with dt / {}\n", state_.step + 1, why, 1 << halvings_);
+  if (talk && solve::first_rank()) fmt::print(stderr, "step {} failed ({}); trying again with dt / {}\n", state_.step + 1, why, 1 << halvings_);
   return true;
 }
 
@@ -287,7 +288,7 @@ std::optional<Simulation::Failure> Simulation::advance(const Observers& observer
 
 RunResult Simulation::run(const RunOptions& options) {
   const auto start = Clock::now();
-  std::filesystem::create_directories(out_);
+  solve::on_first_rank([&] { std::filesystem::create_directories(out_); });
   const bool talk = scenario_.output.progress && !options.quiet;
   StepCallback callback(options.on_step);
   FieldSeries fields(out_, state_.fields, scenario_.output);
@@ -336,8 +337,10 @@ RunResult Simulation::run(const RunOptions& options) {
     // and says so in the summary if that can still be written.
     const RunResult r = failure({state_.step, -1, e.what()});
     try {
-      curve_files.ended(*this, r);
-      summary.ended(*this, r);
+      if (solve::first_rank()) {
+        curve_files.ended(*this, r);
+        summary.ended(*this, r);
+      }
     } catch (const std::runtime_error&) {
     }
     return r;

@@ -31,10 +31,11 @@ struct RunOptions {
   // checkpoint there; for tests of the restart and for splitting a long run by hand.
   long stop_after_steps = 0;
   // Called after every accepted step (and once for the initial state), e.g. by tests that compare
-  // every point with the element test.
+  // every point with the element test; on several ranks on the first rank alone, as every observer.
   std::function<void(const Simulation&)> on_step;
   // Asked after every accepted step: a signal number (SIGINT, SIGTERM) ends the run there with a
-  // checkpoint and the status interrupted; 0 goes on.
+  // checkpoint and the status interrupted; 0 goes on. On several ranks every rank must give the same
+  // answer (solve::largest_of_ranks).
   std::function<int()> interruption;
   bool quiet = false;  // no progress or quality lines on stderr
 };

@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "solve/petsc.hpp"
 #include "solve/petsc_calls.hpp"
 
 namespace mfsoil::solve {
@@ -26,6 +27,7 @@ namespace {
 using petsc::check;
 using petsc::copy_in;
 using petsc::copy_out;
+using petsc::new_vector;
 using petsc::Options;
 using petsc::OptionsText;
 
@@ -39,13 +41,16 @@ std::string preset_options(System system, std::string_view preset, std::size_t p
   (void)system;
   if (preset == "auto") preset = points <= kDirectPoints ? "direct" : "gamg";
   // SuperLU: on this machine's clouds up to 1e3 points the fastest of PETSc's sparse LUs (MUMPS, UMFPACK,
-  // PETSc's own), 1.8 times faster than MUMPS on SPARC's exact Jacobian (docs/benchmarks.md).
-  if (preset == "direct") return "-ksp_type preonly -pc_type lu -pc_factor_mat_solver_type superlu";
+  // PETSc's own), 1.8 times faster than MUMPS on SPARC's exact Jacobian (docs/benchmarks.md); but
+  // sequential: on several ranks MUMPS, a parallel LU.
+  const std::string lu =
+      std::string("-pc_type lu -pc_factor_mat_solver_type ") + (ranks() > 1 ? "mumps" : "superlu");
+  if (preset == "direct") return "-ksp_type preonly " + lu;
   // GMRES keeps up to 300 vectors: on distorted clouds the compact matrix's preconditioner leaves 100-200
   // iterations, and a shorter restart stagnates (PETSc allocates the vectors only as they are needed).
   const std::string krylov = "-ksp_type gmres -ksp_gmres_restart 300";
   if (preset == "gamg") return krylov + " -pc_type gamg -pc_gamg_sym_graph true -pc_gamg_agg_nsmooths 0";
-  if (preset == "gmres-lu") return krylov + " -pc_type lu -pc_factor_mat_solver_type superlu";
+  if (preset == "gmres-lu") return krylov + " " + lu;
   throw std::invalid_argument(fmt::format("unknown solver preset '{}'", preset));
 }
 
@@ -64,17 +69,30 @@ std::vector<OptionsText> option_texts(System system, Role role, const SolverSett
   return texts;
 }
 
-// A copy of a in PETSc's compressed rows (AIJ), with the point's unknowns as a block.
-Mat to_petsc(const SparseMatrix& a, int block) {
+// A copy of a (square) in PETSc's compressed rows (AIJ), with the point's unknowns as a block; on
+// several ranks each rank copies its own rows (petsc::owned_rows) of the whole a it holds.
+Mat to_petsc(MPI_Comm comm, const SparseMatrix& a, int block) {
   Eigen::SparseMatrix<double, Eigen::RowMajor, PetscInt> rows = a;
   rows.makeCompressed();
+  const auto n = static_cast<PetscInt>(a.rows());
+  const PetscInt local = petsc::owned_rows(comm, n, block);
+  PetscInt begin = 0;
+  MPI_Exscan(&local, &begin, 1, MPIU_INT, MPI_SUM, comm);
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  if (rank == 0) begin = 0;  // MPI_Exscan leaves the first rank's undefined
+  // The owned rows' starts, from 0.
+  const PetscInt* outer = rows.outerIndexPtr() + begin;
+  std::vector<PetscInt> starts(outer, outer + local + 1);
+  for (PetscInt& k : starts) k -= outer[0];
   Mat m = nullptr;
-  check(MatCreate(PETSC_COMM_SELF, &m));
-  check(MatSetSizes(m, static_cast<PetscInt>(a.rows()), static_cast<PetscInt>(a.cols()), static_cast<PetscInt>(a.rows()),
-                    static_cast<PetscInt>(a.cols())));
+  check(MatCreate(comm, &m));
+  check(MatSetSizes(m, local, local, n, n));
   check(MatSetBlockSize(m, block));
-  check(MatSetType(m, MATSEQAIJ));
-  check(MatSeqAIJSetPreallocationCSR(m, rows.outerIndexPtr(), rows.innerIndexPtr(), rows.valuePtr()));
+  check(MatSetType(m, MATAIJ));
+  // The call of the other type does nothing.
+  check(MatSeqAIJSetPreallocationCSR(m, starts.data(), rows.innerIndexPtr() + outer[0], rows.valuePtr() + outer[0]));
+  check(MatMPIAIJSetPreallocationCSR(m, starts.data(), rows.innerIndexPtr() + outer[0], rows.valuePtr() + outer[0]));
   // -mat_type (e.g. baij: the point's block stored whole, so that ILU and the smoothers invert 3 x 3 or
   // 4 x 4 blocks instead of single entries).
   char type[64] = "";
@@ -86,8 +104,9 @@ Mat to_petsc(const SparseMatrix& a, int block) {
 
 
 // The span of modes as a MatNullSpace (orthonormalised, dependent columns dropped: MatNullSpace wants
-// an orthonormal basis), or nullptr for none.
-MatNullSpace near_null_space(const Eigen::MatrixXd& modes) {
+// an orthonormal basis), or nullptr for none; each rank holds `local` rows of its vectors, as of the
+// matrix it is for.
+MatNullSpace near_null_space(MPI_Comm comm, const Eigen::MatrixXd& modes, PetscInt local) {
   if (modes.cols() == 0) return nullptr;
   const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(modes);
   const Eigen::Index rank = qr.rank();
@@ -97,11 +116,13 @@ MatNullSpace near_null_space(const Eigen::MatrixXd& modes) {
   std::vector<Vec> vecs(static_cast<std::size_t>(rank));
   for (Eigen::Index k = 0; k < rank; ++k) {
     Vec& v = vecs[static_cast<std::size_t>(k)];
-    check(VecCreateSeq(PETSC_COMM_SELF, static_cast<PetscInt>(q.rows()), &v));
+    check(VecCreate(comm, &v));
+    check(VecSetSizes(v, local, static_cast<PetscInt>(q.rows())));
+    check(VecSetType(v, VECSTANDARD));
     copy_in(q.col(k), v);
   }
   MatNullSpace space = nullptr;
-  const PetscErrorCode code = MatNullSpaceCreate(PETSC_COMM_SELF, PETSC_FALSE, static_cast<PetscInt>(rank), vecs.data(), &space);
+  const PetscErrorCode code = MatNullSpaceCreate(comm, PETSC_FALSE, static_cast<PetscInt>(rank), vecs.data(), &space);
   for (Vec& v : vecs) VecDestroy(&v);
   check(code);
   return space;
@@ -171,6 +192,10 @@ struct Engine {
       : system(s), settings(std::move(set)), role(r), block(unknowns_per_point(s)), tolerance(settings.tolerance) {}
   ~Engine() { release(); }
 
+  // Of every PETSc object of the solve: all ranks, or for a trial this one alone (a trial is set up on
+  // each rank by itself, nobody waiting for the others).
+  MPI_Comm comm() const { return trial ? PETSC_COMM_SELF : PETSC_COMM_WORLD; }
+
   // The relative tolerance and the iteration limit in force (the options' -ksp_max_it wins).
   void apply_tolerances() {
     if (ksp == nullptr) return;
@@ -204,6 +229,8 @@ struct Engine {
     PCShellGetContext(pc, &self);
     return self->call(self->precondition, x, y);
   }
+  // The operators are the program's functions of whole vectors: every rank gathers x whole, computes
+  // the whole y (the same on every rank) and keeps its own rows.
   PetscErrorCode call(const LinearOperator& f, Vec x, Vec y) {
     try {
       copy_out(x, in);
@@ -233,11 +260,11 @@ struct Engine {
     const Options::Scope scope(*options);
     rows = n;
     const auto size = static_cast<PetscInt>(n);
-    check(MatCreateShell(PETSC_COMM_SELF, size, size, size, size, this, &shell));
+    const PetscInt local = petsc::owned_rows(comm(), size, block);
+    check(MatCreateShell(comm(), local, local, size, size, this, &shell));
     check(MatShellSetOperation(shell, MATOP_MULT, reinterpret_cast<void (*)(void)>(&Engine::multiply)));
     check(MatSetBlockSize(shell, block));
-    check(VecCreateSeq(PETSC_COMM_SELF, size, &rhs));
-    check(VecSetBlockSize(rhs, block));
+    rhs = new_vector(comm(), size, block);
     check(VecDuplicate(rhs, &sol));
     make_ksp();
   }
@@ -246,7 +273,7 @@ struct Engine {
   // sets and sub-solvers of the matrix it was set up with.
   void make_ksp() {
     KSPDestroy(&ksp);
-    check(KSPCreate(PETSC_COMM_SELF, &ksp));
+    check(KSPCreate(comm(), &ksp));
     // Right preconditioning: the residual the Krylov method measures is that of the system itself, so
     // the tolerance means |b - A x| <= tol |b| whatever the preconditioner (Newton's forcing term).
     check(KSPSetPCSide(ksp, PC_RIGHT));
@@ -281,13 +308,19 @@ struct Engine {
       for (Eigen::Index i = 0; i < rows; ++i) (i % 4 == 3 ? p : v).indices.push_back(static_cast<int>(i));
       sets = {v, p};
     }
+    PetscInt begin = 0, end = 0;
+    check(VecGetOwnershipRange(rhs, &begin, &end));
     for (const Field& f : sets) {
+      // Each rank names its own rows of the set.
+      std::vector<PetscInt> owned;
+      for (const int i : f.indices)
+        if (i >= begin && i < end) owned.push_back(i);
       IS is = nullptr;
-      check(ISCreateGeneral(PETSC_COMM_SELF, static_cast<PetscInt>(f.indices.size()), f.indices.data(), PETSC_COPY_VALUES, &is));
+      check(ISCreateGeneral(comm(), static_cast<PetscInt>(owned.size()), owned.data(), PETSC_COPY_VALUES, &is));
       if (modes.cols() > 0) {
         Eigen::MatrixXd restricted(static_cast<Eigen::Index>(f.indices.size()), modes.cols());
         for (std::size_t k = 0; k < f.indices.size(); ++k) restricted.row(static_cast<Eigen::Index>(k)) = modes.row(f.indices[k]);
-        MatNullSpace space = near_null_space(restricted);
+        MatNullSpace space = near_null_space(comm(), restricted, static_cast<PetscInt>(owned.size()));
         if (space != nullptr) {
           check(PetscObjectCompose(reinterpret_cast<PetscObject>(is), "nearnullspace", reinterpret_cast<PetscObject>(space)));
           check(MatNullSpaceDestroy(&space));
@@ -310,9 +343,9 @@ struct Engine {
       sign = p->diagonal().unaryExpr([](double d) { return d < 0.0 ? -1.0 : 1.0; });
       if (sign_vec == nullptr) check(VecDuplicate(rhs, &sign_vec));
       copy_in(sign, sign_vec);
-      pmat = to_petsc(sign.asDiagonal() * *p, block);
+      pmat = to_petsc(comm(), sign.asDiagonal() * *p, block);
       empty_line = first_empty_line(*p);
-      MatNullSpace space = near_null_space(modes);
+      MatNullSpace space = near_null_space(comm(), modes, petsc::owned_rows(comm(), static_cast<PetscInt>(modes.rows()), block));
       if (space != nullptr) {
         MatSetNearNullSpace(pmat, space);
         MatNullSpaceDestroy(&space);

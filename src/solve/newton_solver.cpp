@@ -58,6 +58,10 @@ struct NewtonSolver::Impl {
 
   static Impl& of(void* context) { return *static_cast<Impl*>(context); }
 
+  // On several ranks SNES's vectors are distributed and the problem's are whole: every callback gathers
+  // its input whole on every rank (petsc::copy_out), the problem computes the whole result on every
+  // rank alike, and each rank keeps its own rows (petsc::copy_in).
+
   static PetscErrorCode function(SNES snes, Vec x, Vec f, void* context) {
     Impl& self = of(context);
     return self.guarded([&] {
@@ -135,11 +139,17 @@ struct NewtonSolver::Impl {
     const Options::Scope scope(*options);
     rows = n;
     const auto size = static_cast<PetscInt>(n);
-    check(VecCreateSeq(PETSC_COMM_SELF, size, &x));
+    // The problem does not say its block: PETSc splits the rows evenly. (Only SNES's vector operations and
+    // norms use this layout; the linear solves have their own, in whole blocks.)
+    check(VecCreate(PETSC_COMM_WORLD, &x));
+    check(VecSetSizes(x, PETSC_DECIDE, size));
+    check(VecSetType(x, VECSTANDARD));
     check(VecDuplicate(x, &f));
-    check(MatCreateShell(PETSC_COMM_SELF, size, size, size, size, this, &jacobian));
+    PetscInt local = 0;
+    check(VecGetLocalSize(x, &local));
+    check(MatCreateShell(PETSC_COMM_WORLD, local, local, size, size, this, &jacobian));
     check(MatShellSetOperation(jacobian, MATOP_MULT, reinterpret_cast<void (*)(void)>(&Impl::multiply)));
-    check(SNESCreate(PETSC_COMM_SELF, &snes));
+    check(SNESCreate(PETSC_COMM_WORLD, &snes));
     check(SNESSetFunction(snes, f, &Impl::function, this));
     check(SNESSetJacobian(snes, jacobian, jacobian, &Impl::linearise, this));
     check(SNESSetConvergenceTest(snes, &Impl::test, this, nullptr));

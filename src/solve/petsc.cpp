@@ -4,7 +4,9 @@
 
 #include <cctype>
 #include <cstdlib>
+#include <exception>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -34,6 +36,7 @@ struct Session {
   std::vector<std::string> words{"mfsoil"};  // argv for PetscInitialize: the program, then PETSc's options
   std::vector<char*> argv;                   // PETSc keeps a pointer to it
   bool started = false, finished = false;
+  int rank = 0, ranks = 1;  // of PETSC_COMM_WORLD, known once started
   std::string error;  // PETSc's message of the last error
   // Options of the scenarios' texts by (name, origin), and whether a solver used them.
   std::map<std::pair<std::string, std::string>, bool> given;
@@ -115,6 +118,55 @@ void finish_petsc() {
   PetscFinalize();
 }
 
+bool under_mpirun() { return std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMIX_RANK") != nullptr; }
+
+void start_petsc_under_mpirun() {
+  if (under_mpirun()) petsc::start();
+}
+
+int rank() {
+  if (!session().started && under_mpirun()) petsc::start();
+  return session().rank;
+}
+
+int ranks() {
+  if (!session().started && under_mpirun()) petsc::start();
+  return session().ranks;
+}
+
+void on_first_rank(const std::function<void()>& f) {
+  if (ranks() == 1) return f();
+  // What the first rank's f threw: 0 nothing, 1 std::invalid_argument, 2 any other std::exception.
+  int kind = 0;
+  std::string message;
+  std::exception_ptr thrown;
+  if (rank() == 0) {
+    try {
+      f();
+    } catch (const std::invalid_argument& e) {
+      kind = 1, message = e.what(), thrown = std::current_exception();
+    } catch (const std::exception& e) {
+      kind = 2, message = e.what(), thrown = std::current_exception();
+    }
+  }
+  int length = static_cast<int>(message.size());
+  MPI_Bcast(&kind, 1, MPI_INT, 0, PETSC_COMM_WORLD);
+  if (kind == 0) return;
+  MPI_Bcast(&length, 1, MPI_INT, 0, PETSC_COMM_WORLD);
+  message.resize(static_cast<std::size_t>(length));
+  MPI_Bcast(message.data(), length, MPI_CHAR, 0, PETSC_COMM_WORLD);
+  if (thrown) std::rethrow_exception(thrown);
+  if (kind == 1) throw std::invalid_argument(message);
+  throw std::runtime_error(message);
+}
+
+int largest_of_ranks(int value) {
+  if (ranks() == 1) return value;
+  int largest = value;
+  MPI_Allreduce(&value, &largest, 1, MPI_INT, MPI_MAX, PETSC_COMM_WORLD);
+  return largest;
+}
+
 namespace petsc {
 
 void start() {
@@ -126,7 +178,7 @@ void start() {
   s.started = true;
   // Not started by mpirun: one rank (MPI's singleton start). OpenMPI then starts no runtime daemon and
   // probes no network transport (0.14 s instead of 0.65 s here); what the environment sets wins.
-  if (std::getenv("OMPI_COMM_WORLD_SIZE") == nullptr && std::getenv("PMIX_RANK") == nullptr) {
+  if (!under_mpirun()) {
     setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
     setenv("OMPI_MCA_pml", "ob1", 0);
   }
@@ -143,6 +195,8 @@ void start() {
   // caller reports in one line.
   PetscPopSignalHandler();
   PetscPushErrorHandler(record_error, nullptr);
+  MPI_Comm_rank(PETSC_COMM_WORLD, &s.rank);
+  MPI_Comm_size(PETSC_COMM_WORLD, &s.ranks);
   std::atexit(finish_petsc);
 }
 
@@ -159,18 +213,54 @@ void check(PetscErrorCode code) {
 }
 
 void copy_in(const Eigen::VectorXd& from, Vec to) {
+  PetscInt begin = 0, end = 0;
+  check(VecGetOwnershipRange(to, &begin, &end));
   PetscScalar* v = nullptr;
   check(VecGetArray(to, &v));
-  Eigen::Map<Eigen::VectorXd>(v, from.size()) = from;
+  Eigen::Map<Eigen::VectorXd>(v, end - begin) = from.segment(begin, end - begin);
   check(VecRestoreArray(to, &v));
 }
 void copy_out(Vec from, Eigen::VectorXd& to) {
-  PetscInt n = 0;
-  check(VecGetLocalSize(from, &n));
+  PetscInt n = 0, local = 0;
+  check(VecGetSize(from, &n));
+  check(VecGetLocalSize(from, &local));
+  Vec all = from;
+  VecScatter gather = nullptr;
+  if (local < n) {  // distributed: every rank gathers the whole vector
+    check(VecScatterCreateToAll(from, &gather, &all));
+    check(VecScatterBegin(gather, from, all, INSERT_VALUES, SCATTER_FORWARD));
+    check(VecScatterEnd(gather, from, all, INSERT_VALUES, SCATTER_FORWARD));
+  }
   const PetscScalar* v = nullptr;
-  check(VecGetArrayRead(from, &v));
+  check(VecGetArrayRead(all, &v));
   to = Eigen::Map<const Eigen::VectorXd>(v, n);
-  check(VecRestoreArrayRead(from, &v));
+  check(VecRestoreArrayRead(all, &v));
+  if (gather != nullptr) {
+    VecScatterDestroy(&gather);
+    VecDestroy(&all);
+  }
+}
+
+PetscInt owned_rows(MPI_Comm comm, PetscInt rows, int block) {
+  int size = 1, r = 0;
+  MPI_Comm_size(comm, &size);
+  MPI_Comm_rank(comm, &r);
+  const PetscInt blocks = rows / block, share = blocks / size, extra = blocks % size;
+  return block * (share + (r < extra ? 1 : 0));
+}
+
+Vec new_vector(MPI_Comm comm, PetscInt rows, int block) {
+  Vec v = nullptr;
+  check(VecCreate(comm, &v));
+  try {
+    check(VecSetSizes(v, owned_rows(comm, rows, block), rows));
+    check(VecSetBlockSize(v, block));
+    check(VecSetType(v, VECSTANDARD));
+  } catch (...) {
+    VecDestroy(&v);
+    throw;
+  }
+  return v;
 }
 
 Options::Options(const std::vector<OptionsText>& texts, bool with_command_line, bool count_usage)

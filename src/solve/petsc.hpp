@@ -1,8 +1,10 @@
 // PETSc, the engine of every linear solve, as the program sees it: started once per process on the
-// first solve (with MPI: one rank, no mpirun needed), its options taken from the command line as in any
-// PETSc program, and the options nobody used reported at the end.
+// first solve (with MPI: one rank, no mpirun needed), or at the program's start under mpirun (every
+// rank then takes part in every solve); its options taken from the command line as in any PETSc
+// program, and the options nobody used reported at the end.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -18,6 +20,28 @@ std::vector<char*> take_petsc_options(int argc, char** argv);
 // that its solver did not use, each as "-name" ("-name (solver.options)" for the latter); empty when
 // all were used. Valid until finish_petsc.
 std::vector<std::string> unused_petsc_options();
+
+// Whether the program was started by mpirun (OpenMPI's or PMIx's environment): then PETSc and MPI
+// start at the program's start (start_petsc_under_mpirun), with every rank mpirun started.
+bool under_mpirun();
+// Starts PETSc and MPI now under mpirun; without mpirun nothing (PETSc starts with the first solve, on
+// one rank).
+void start_petsc_under_mpirun();
+
+// This process's rank and the number of ranks: 0 and 1 without mpirun. Under mpirun every rank holds
+// the whole problem (cloud, stencils, law, residuals) and the solves are distributed over the ranks
+// (README, "Running on several ranks"); the first rank alone writes files and prints.
+int rank();
+int ranks();
+inline bool first_rank() { return rank() == 0; }
+
+// Runs f on the first rank only (writing a file, taking the output folder) and throws what it threw on
+// every rank (std::invalid_argument as itself, any other std::exception as std::runtime_error, the
+// first rank the original), so that all ranks take the same way out. Collective: every rank calls it.
+void on_first_rank(const std::function<void()>& f);
+
+// The largest of the ranks' values (the value itself on one rank). Collective.
+int largest_of_ranks(int value);
 
 // Ends PETSc (and MPI, if PETSc started it) if it was started; later solves are an error. Without a
 // call PETSc ends at exit.

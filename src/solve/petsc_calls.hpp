@@ -25,7 +25,17 @@ struct Failure : std::runtime_error {
 // Throws Failure for an error code.
 void check(PetscErrorCode code);
 
-// An Eigen vector into a PETSc vector of its size, and back (to takes the vector's size).
+// On several ranks every PETSc object of a solve lives on PETSC_COMM_WORLD, each rank owning a
+// contiguous range of whole blocks (a point's unknowns): the blocks are split evenly, the first ranks
+// taking one more where they do not divide, so that the rows after the points' (a border of
+// constraints) are the last rank's. On one rank it owns everything, as without MPI.
+PetscInt owned_rows(MPI_Comm comm, PetscInt rows, int block);
+// A vector of `rows` rows in blocks of `block`, distributed so.
+Vec new_vector(MPI_Comm comm, PetscInt rows, int block);
+
+// The program's vectors are whole on every rank. copy_in: a whole Eigen vector into a PETSc vector of
+// its size, each rank its own rows; copy_out: a PETSc vector gathered whole on every rank (to takes
+// its size).
 void copy_in(const Eigen::VectorXd& from, Vec to);
 void copy_out(Vec from, Eigen::VectorXd& to);
 
