@@ -262,6 +262,11 @@ std::optional<Simulation::Failure> Simulation::advance(const Observers& observer
     const auto start = Clock::now();
     Discretisation ops;
     std::optional<Snapshot> before;  // taken after the operators, which set the smoothing lengths
+    // On several ranks each holds the whole problem and takes every decision itself: alike, unless
+    // something failed on one alone (solve::expect_same_on_all_ranks).
+    const auto agree = [&](bool failed) {
+      solve::expect_same_on_all_ranks(failed ? 1 : 0, fmt::format("the outcome of step {}", state_.step + 1));
+    };
     try {
       ops = operators_.build(cloud_);
       before = snapshot();
@@ -270,14 +275,17 @@ std::optional<Simulation::Failure> Simulation::advance(const Observers& observer
       const Measurement m = take_step(ops, plan, *before, report);
       record(plan, m);
     } catch (const StepFailure& e) {
+      agree(true);
       if (before) restore(*before);
       if (halve_time_step(e.what(), talk)) continue;
       return Failure{state_.step + 1, e.point(), e.what()};
     } catch (const MaterialError& e) {
+      agree(true);
       if (before) restore(*before);
       if (halve_time_step(e.what(), talk)) continue;
       return Failure{state_.step + 1, e.point(), e.what()};
     }
+    agree(false);
     halvings_ = std::max(0, halvings_ - 1);
     observers.stepped(*this, StepInfo{ops, seconds_since(start)});
     return std::nullopt;

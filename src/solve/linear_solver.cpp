@@ -221,20 +221,26 @@ struct Engine {
   static PetscErrorCode multiply(Mat m, Vec x, Vec y) {
     Engine* self = nullptr;
     MatShellGetContext(m, &self);
-    const PetscErrorCode code = self->call(self->action, x, y);
+    const PetscErrorCode code = self->call(self->action, x, y, true);
     return code != 0 || self->sign_vec == nullptr ? code : VecPointwiseMult(y, y, self->sign_vec);
   }
   static PetscErrorCode apply(PC pc, Vec x, Vec y) {
     Engine* self = nullptr;
     PCShellGetContext(pc, &self);
-    return self->call(self->precondition, x, y);
+    return self->call(self->precondition, x, y, false);
   }
   // The operators are the program's functions of whole vectors: every rank gathers x whole, computes
-  // the whole y (the same on every rank) and keeps its own rows.
-  PetscErrorCode call(const LinearOperator& f, Vec x, Vec y) {
+  // the whole y (the same on every rank) and keeps its own rows. timed: an action (-log_view's
+  // ProgramAction), not a preconditioner (whose solves PETSc times itself).
+  PetscErrorCode call(const LinearOperator& f, Vec x, Vec y, bool timed) {
     try {
       copy_out(x, in);
-      f(in, out);
+      if (timed) {
+        const petsc::ProgramAction timer;
+        f(in, out);
+      } else {
+        f(in, out);
+      }
       if (out.size() != in.size()) throw std::logic_error("a linear operator gave a vector of the wrong size");
       copy_in(out, y);
     } catch (...) {

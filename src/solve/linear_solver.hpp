@@ -2,7 +2,9 @@
 // direct factorisation) per system, configured by a named preset, the scenario's [solver] options and
 // the command line's PETSc options, in that order. Matrices keep the point's unknowns as a block;
 // a matrix known only by its action is a MATSHELL with an assembled preconditioner's matrix beside it.
-// PETSc's types stay inside src/solve/.
+// Under mpirun every solver is shared by all ranks, each owning a contiguous range of whole blocks,
+// while the caller's matrices, vectors and operators stay whole on every rank (every rank calls every
+// member alike). PETSc's types stay inside src/solve/.
 #pragma once
 
 #include <Eigen/Core>
@@ -38,7 +40,7 @@ struct SolveReport {
 struct SolverSettings {
   // One of solver_presets(): "auto" a direct solve up to kDirectPoints points and "gamg" beyond (falling
   // back to "gmres-lu" where it does not converge);
-  // "direct" a sparse LU (SuperLU) of the assembled matrix; "gamg" GMRES preconditioned by PETSc's
+  // "direct" a sparse LU (SuperLU; MUMPS, parallel, on several ranks) of the assembled matrix; "gamg" GMRES preconditioned by PETSc's
   // algebraic multigrid on the preconditioner's matrix, with the rigid-body motions as its near-null
   // space; "gmres-lu" GMRES preconditioned by the LU of the preconditioner's matrix, for distorted clouds
   // (docs/benchmarks.md says which converge where).

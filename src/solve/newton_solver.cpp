@@ -87,7 +87,10 @@ struct NewtonSolver::Impl {
     Impl& self = of(context);
     return self.guarded([&] {
       copy_out(u, self.in);
-      self.problem->apply_jacobian(self.in, self.out);
+      {
+        const petsc::ProgramAction timed;
+        self.problem->apply_jacobian(self.in, self.out);
+      }
       copy_in(self.out, y);
     });
   }

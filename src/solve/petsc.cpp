@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cctype>
+#include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <map>
@@ -37,6 +38,7 @@ struct Session {
   std::vector<char*> argv;                   // PETSc keeps a pointer to it
   bool started = false, finished = false;
   int rank = 0, ranks = 1;  // of PETSC_COMM_WORLD, known once started
+  PetscLogEvent program_action = 0;
   std::string error;  // PETSc's message of the last error
   // Options of the scenarios' texts by (name, origin), and whether a solver used them.
   std::map<std::pair<std::string, std::string>, bool> given;
@@ -167,6 +169,17 @@ int largest_of_ranks(int value) {
   return largest;
 }
 
+void expect_same_on_all_ranks(int value, const std::string& what) {
+  if (ranks() == 1) return;
+  int low = value, high = value;
+  MPI_Allreduce(&value, &low, 1, MPI_INT, MPI_MIN, PETSC_COMM_WORLD);
+  MPI_Allreduce(&value, &high, 1, MPI_INT, MPI_MAX, PETSC_COMM_WORLD);
+  if (low == high) return;
+  if (rank() == 0) fmt::print(stderr, "mfsoil: failed: the ranks differ in {}; the run ends on every rank\n", what);
+  std::fflush(stderr);
+  MPI_Abort(PETSC_COMM_WORLD, 1);
+}
+
 namespace petsc {
 
 void start() {
@@ -195,10 +208,15 @@ void start() {
   // caller reports in one line.
   PetscPopSignalHandler();
   PetscPushErrorHandler(record_error, nullptr);
+  PetscClassId id = 0;
+  PetscClassIdRegister("mfsoil", &id);
+  PetscLogEventRegister("ProgramAction", id, &s.program_action);
   MPI_Comm_rank(PETSC_COMM_WORLD, &s.rank);
   MPI_Comm_size(PETSC_COMM_WORLD, &s.ranks);
   std::atexit(finish_petsc);
 }
+
+PetscLogEvent program_action_event() { return session().program_action; }
 
 bool running() {
   const Session& s = session();
@@ -225,9 +243,25 @@ void copy_out(Vec from, Eigen::VectorXd& to) {
   check(VecGetSize(from, &n));
   check(VecGetLocalSize(from, &local));
   Vec all = from;
-  VecScatter gather = nullptr;
   if (local < n) {  // distributed: every rank gathers the whole vector
-    check(VecScatterCreateToAll(from, &gather, &all));
+    // The gather and its whole vector, made on the vector's first gather and kept with it (every rank
+    // gathers the same vectors in the same order, so that all make it at once: it is collective).
+    PetscObject kept = nullptr;
+    check(PetscObjectQuery(reinterpret_cast<PetscObject>(from), "mfsoil_gather", &kept));
+    VecScatter gather = reinterpret_cast<VecScatter>(kept);
+    if (gather == nullptr) {
+      check(VecScatterCreateToAll(from, &gather, &all));
+      const PetscErrorCode code = PetscObjectCompose(reinterpret_cast<PetscObject>(from), "mfsoil_gather", reinterpret_cast<PetscObject>(gather));
+      const PetscErrorCode also = PetscObjectCompose(reinterpret_cast<PetscObject>(from), "mfsoil_gathered", reinterpret_cast<PetscObject>(all));
+      VecScatterDestroy(&gather);  // the vector keeps its own references
+      VecDestroy(&all);
+      check(code);
+      check(also);
+      check(PetscObjectQuery(reinterpret_cast<PetscObject>(from), "mfsoil_gather", &kept));
+      gather = reinterpret_cast<VecScatter>(kept);
+    }
+    check(PetscObjectQuery(reinterpret_cast<PetscObject>(from), "mfsoil_gathered", &kept));
+    all = reinterpret_cast<Vec>(kept);
     check(VecScatterBegin(gather, from, all, INSERT_VALUES, SCATTER_FORWARD));
     check(VecScatterEnd(gather, from, all, INSERT_VALUES, SCATTER_FORWARD));
   }
@@ -235,10 +269,6 @@ void copy_out(Vec from, Eigen::VectorXd& to) {
   check(VecGetArrayRead(all, &v));
   to = Eigen::Map<const Eigen::VectorXd>(v, n);
   check(VecRestoreArrayRead(all, &v));
-  if (gather != nullptr) {
-    VecScatterDestroy(&gather);
-    VecDestroy(&all);
-  }
 }
 
 PetscInt owned_rows(MPI_Comm comm, PetscInt rows, int block) {

@@ -43,6 +43,12 @@ void on_first_rank(const std::function<void()>& f);
 // The largest of the ranks' values (the value itself on one rank). Collective.
 int largest_of_ranks(int value);
 
+// A decision every rank must take alike (a step accepted or failed), checked: where the ranks' values
+// differ (a fault of one rank alone, as a UMAT's worker that dies on one machine), they could only
+// wait for each other for ever, so the job ends at once (MPI_Abort, exit code 1) with one line on
+// stderr naming `what`. Collective; nothing on one rank.
+void expect_same_on_all_ranks(int value, const std::string& what);
+
 // Ends PETSc (and MPI, if PETSc started it) if it was started; later solves are an error. Without a
 // call PETSc ends at exit.
 void finish_petsc();

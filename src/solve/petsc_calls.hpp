@@ -18,6 +18,17 @@ void start();
 // destroyed through PETSc.
 bool running();
 
+// -log_view's event "ProgramAction": the program's matrix-free actions (a LinearOperator as the
+// operator of a solve, the Jacobian's action of a nonlinear one), each computed whole on every rank;
+// the gathers of its input are VecScatter's events.
+PetscLogEvent program_action_event();
+struct ProgramAction {
+  ProgramAction() { PetscLogEventBegin(program_action_event(), nullptr, nullptr, nullptr, nullptr); }
+  ~ProgramAction() { PetscLogEventEnd(program_action_event(), nullptr, nullptr, nullptr, nullptr); }
+  ProgramAction(const ProgramAction&) = delete;
+  ProgramAction& operator=(const ProgramAction&) = delete;
+};
+
 // A PETSc call that returned an error: PETSc's own message ("Unknown PC type: gamgg ...").
 struct Failure : std::runtime_error {
   using std::runtime_error::runtime_error;
