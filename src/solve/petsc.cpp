@@ -239,28 +239,33 @@ void copy_in(const Eigen::VectorXd& from, Vec to) {
   check(VecRestoreArray(to, &v));
 }
 void copy_out(Vec from, Eigen::VectorXd& to) {
-  PetscInt n = 0, local = 0;
+  PetscInt n = 0;
   check(VecGetSize(from, &n));
-  check(VecGetLocalSize(from, &local));
+  const auto object = reinterpret_cast<PetscObject>(from);
+  MPI_Comm comm = MPI_COMM_NULL;
+  check(PetscObjectGetComm(object, &comm));
+  int size = 1;
+  MPI_Comm_size(comm, &size);
   Vec all = from;
-  if (local < n) {  // distributed: every rank gathers the whole vector
+  // Decided by the communicator, the same on every rank (a rank may own all rows, or none).
+  if (size > 1) {  // distributed: every rank gathers the whole vector
     // The gather and its whole vector, made on the vector's first gather and kept with it (every rank
     // gathers the same vectors in the same order, so that all make it at once: it is collective).
     PetscObject kept = nullptr;
-    check(PetscObjectQuery(reinterpret_cast<PetscObject>(from), "mfsoil_gather", &kept));
-    VecScatter gather = reinterpret_cast<VecScatter>(kept);
-    if (gather == nullptr) {
-      check(VecScatterCreateToAll(from, &gather, &all));
-      const PetscErrorCode code = PetscObjectCompose(reinterpret_cast<PetscObject>(from), "mfsoil_gather", reinterpret_cast<PetscObject>(gather));
-      const PetscErrorCode also = PetscObjectCompose(reinterpret_cast<PetscObject>(from), "mfsoil_gathered", reinterpret_cast<PetscObject>(all));
-      VecScatterDestroy(&gather);  // the vector keeps its own references
+    check(PetscObjectQuery(object, "mfsoil_gather", &kept));
+    if (kept == nullptr) {
+      VecScatter made = nullptr;
+      check(VecScatterCreateToAll(from, &made, &all));
+      const PetscErrorCode code = PetscObjectCompose(object, "mfsoil_gather", reinterpret_cast<PetscObject>(made));
+      const PetscErrorCode also = PetscObjectCompose(object, "mfsoil_gathered", reinterpret_cast<PetscObject>(all));
+      VecScatterDestroy(&made);  // the vector keeps its own references
       VecDestroy(&all);
       check(code);
       check(also);
-      check(PetscObjectQuery(reinterpret_cast<PetscObject>(from), "mfsoil_gather", &kept));
-      gather = reinterpret_cast<VecScatter>(kept);
+      check(PetscObjectQuery(object, "mfsoil_gather", &kept));
     }
-    check(PetscObjectQuery(reinterpret_cast<PetscObject>(from), "mfsoil_gathered", &kept));
+    const auto gather = reinterpret_cast<VecScatter>(kept);
+    check(PetscObjectQuery(object, "mfsoil_gathered", &kept));
     all = reinterpret_cast<Vec>(kept);
     check(VecScatterBegin(gather, from, all, INSERT_VALUES, SCATTER_FORWARD));
     check(VecScatterEnd(gather, from, all, INSERT_VALUES, SCATTER_FORWARD));

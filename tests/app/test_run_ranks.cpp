@@ -76,8 +76,8 @@ std::set<std::string> run_files(const fs::path& out) {
 // isotropic start is 1e-13 kPa, rounding; a relative bar on it would mean nothing). Why 1e-6: the two
 // runs differ only in the order of the sums of the distributed solves (dot products, the preconditioner's
 // and the factorisation's arithmetic), so each step's equations are solved to the same tolerance on
-// another path; measured 1e-12 (gamg), 1e-15 (direct) and 6e-10 (FPM, whose Newton solves are Krylov
-// solves to 1e-8) on these cases. 1e-6 is far above that and far below what a wrong row, owner or
+// another path; measured (relative to each value) 1.3e-12 (gamg), 2e-15 (direct) and 6e-10 (FPM, whose
+// Newton solves are Krylov solves to 1e-8) on these cases. 1e-6 is far above that and far below what a wrong row, owner or
 // gather does (a change of the result in the first digits, or a failed step).
 void expect_same_curves(const fs::path& one, const fs::path& two) {
   const test::Csv a = read_csv(one), b = read_csv(two);
