@@ -26,12 +26,13 @@ using test::mfsoil;
 using test::read_csv;
 using test::scratch;
 
-// Under the sanitizers the two ranks' runs would each take 20 to 30 times longer, and
-// scripts/lsan.supp was made for MPI's start on one rank (no mpirun, no runtime daemon), not for
-// OpenMPI's launcher; the code the ranks run is the plain build's, checked here.
+// Not under the sanitizers: there each rank of `mpirun -np 2` reports a leak of 32 bytes allocated by a
+// plug-in of OpenMPI's that MPI_Finalize unloads before the leak check (an "unknown module", which no
+// suppression by library name can match; seen 17 December 2026), and the runs would take 20 to 30
+// times longer. The code the ranks run is the plain build's, checked here.
 #define SKIP_UNDER_SANITIZERS()                                                                         \
-  if (test::kSanitize) GTEST_SKIP() << "mpirun under the sanitizers: 20-30 times slower, and OpenMPI's " \
-                                       "launcher is outside the leak suppressions"
+  if (test::kSanitize) GTEST_SKIP() << "mpirun under the sanitizers: a leak of an OpenMPI plug-in unloaded " \
+                                       "before the leak check, and 20-30 times slower"
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> lines;
