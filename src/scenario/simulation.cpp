@@ -11,6 +11,7 @@
 #include "scenario/material_fields.hpp"
 #include "scenario/observers.hpp"
 #include "scenario/state_check.hpp"
+#include "solve/petsc.hpp"
 
 namespace mfsoil::scenario {
 
@@ -241,7 +242,7 @@ void Simulation::restore(const Snapshot& s) {
 bool Simulation::halve_time_step(const std::string& why, bool talk) {  // time.max_step_halvings
   if (halvings_ >= scenario_.time.max_step_halvings) return false;
   ++halvings_;
-  if (talk) fmt::print(stderr, "step {} failed ({}); trying again with dt / {}\n", state_.step + 1, why, 1 << halvings_);
+  if (talk && solve::first_rank()) fmt::print(stderr, "step {} failed ({}); trying again with dt / {}\n", state_.step + 1, why, 1 << halvings_);
   return true;
 }
 
@@ -266,6 +267,11 @@ std::optional<Simulation::Failure> Simulation::advance(const Observers& observer
     const auto start = Clock::now();
     Discretisation ops;
     std::optional<Snapshot> before;  // taken after the operators, which set the smoothing lengths
+    // On several ranks each holds the whole problem and takes every decision itself: alike, unless
+    // something failed on one alone (solve::expect_same_on_all_ranks).
+    const auto agree = [&](bool failed) {
+      solve::expect_same_on_all_ranks(failed ? 1 : 0, fmt::format("the outcome of step {}", state_.step + 1));
+    };
     try {
       ops = operators_.build(cloud_);
       before = snapshot();
@@ -274,14 +280,17 @@ std::optional<Simulation::Failure> Simulation::advance(const Observers& observer
       const Measurement m = take_step(ops, plan, *before, report);
       record(plan, m);
     } catch (const StepFailure& e) {
+      agree(true);
       if (before) restore(*before);
       if (halve_time_step(e.what(), talk)) continue;
       return Failure{state_.step + 1, e.point(), e.what()};
     } catch (const MaterialError& e) {
+      agree(true);
       if (before) restore(*before);
       if (halve_time_step(e.what(), talk)) continue;
       return Failure{state_.step + 1, e.point(), e.what()};
     }
+    agree(false);
     halvings_ = std::max(0, halvings_ - 1);
     observers.stepped(*this, StepInfo{ops, seconds_since(start)});
     return std::nullopt;
@@ -292,7 +301,7 @@ std::optional<Simulation::Failure> Simulation::advance(const Observers& observer
 
 RunResult Simulation::run(const RunOptions& options) {
   const auto start = Clock::now();
-  std::filesystem::create_directories(out_);
+  solve::on_first_rank([&] { std::filesystem::create_directories(out_); });
   const bool talk = scenario_.output.progress && !options.quiet;
   StepCallback callback(options.on_step);
   FieldSeries fields(out_, state_.fields, scenario_.output);
@@ -341,8 +350,10 @@ RunResult Simulation::run(const RunOptions& options) {
     // and says so in the summary if that can still be written.
     const RunResult r = failure({state_.step, -1, e.what()});
     try {
-      curve_files.ended(*this, r);
-      summary.ended(*this, r);
+      if (solve::first_rank()) {
+        curve_files.ended(*this, r);
+        summary.ended(*this, r);
+      }
     } catch (const std::runtime_error&) {
     }
     return r;

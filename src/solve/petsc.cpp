@@ -3,11 +3,14 @@
 #include <fmt/format.h>
 
 #include <cctype>
+#include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <filesystem>
-#include <system_error>
 #include <map>
+#include <stdexcept>
 #include <string>
+#include <system_error>
 #include <utility>
 #include <vector>
 #if defined(__SANITIZE_ADDRESS__)
@@ -36,6 +39,8 @@ struct Session {
   std::vector<std::string> words{"mfsoil"};  // argv for PetscInitialize: the program, then PETSc's options
   std::vector<char*> argv;                   // PETSc keeps a pointer to it
   bool started = false, finished = false;
+  int rank = 0, ranks = 1;  // of PETSC_COMM_WORLD, known once started
+  PetscLogEvent program_action = 0;
   std::string error;  // PETSc's message of the last error
   std::string session_dir;  // OpenMPI's private session directory base, if this process made one
   // Options of the scenarios' texts by (name, origin), and whether a solver used them.
@@ -124,6 +129,66 @@ void finish_petsc() {
   }
 }
 
+bool under_mpirun() { return std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMIX_RANK") != nullptr; }
+
+void start_petsc_under_mpirun() {
+  if (under_mpirun()) petsc::start();
+}
+
+int rank() {
+  if (!session().started && under_mpirun()) petsc::start();
+  return session().rank;
+}
+
+int ranks() {
+  if (!session().started && under_mpirun()) petsc::start();
+  return session().ranks;
+}
+
+void on_first_rank(const std::function<void()>& f) {
+  if (ranks() == 1) return f();
+  // What the first rank's f threw: 0 nothing, 1 std::invalid_argument, 2 any other std::exception.
+  int kind = 0;
+  std::string message;
+  std::exception_ptr thrown;
+  if (rank() == 0) {
+    try {
+      f();
+    } catch (const std::invalid_argument& e) {
+      kind = 1, message = e.what(), thrown = std::current_exception();
+    } catch (const std::exception& e) {
+      kind = 2, message = e.what(), thrown = std::current_exception();
+    }
+  }
+  int length = static_cast<int>(message.size());
+  MPI_Bcast(&kind, 1, MPI_INT, 0, PETSC_COMM_WORLD);
+  if (kind == 0) return;
+  MPI_Bcast(&length, 1, MPI_INT, 0, PETSC_COMM_WORLD);
+  message.resize(static_cast<std::size_t>(length));
+  MPI_Bcast(message.data(), length, MPI_CHAR, 0, PETSC_COMM_WORLD);
+  if (thrown) std::rethrow_exception(thrown);
+  if (kind == 1) throw std::invalid_argument(message);
+  throw std::runtime_error(message);
+}
+
+int largest_of_ranks(int value) {
+  if (ranks() == 1) return value;
+  int largest = value;
+  MPI_Allreduce(&value, &largest, 1, MPI_INT, MPI_MAX, PETSC_COMM_WORLD);
+  return largest;
+}
+
+void expect_same_on_all_ranks(int value, const std::string& what) {
+  if (ranks() == 1) return;
+  int low = value, high = value;
+  MPI_Allreduce(&value, &low, 1, MPI_INT, MPI_MIN, PETSC_COMM_WORLD);
+  MPI_Allreduce(&value, &high, 1, MPI_INT, MPI_MAX, PETSC_COMM_WORLD);
+  if (low == high) return;
+  if (rank() == 0) fmt::print(stderr, "mfsoil: failed: the ranks differ in {}; the run ends on every rank\n", what);
+  std::fflush(stderr);
+  MPI_Abort(PETSC_COMM_WORLD, 1);
+}
+
 namespace petsc {
 
 void start() {
@@ -135,7 +200,7 @@ void start() {
   s.started = true;
   // Not started by mpirun: one rank (MPI's singleton start). OpenMPI then starts no runtime daemon and
   // probes no network transport (0.14 s instead of 0.65 s here); what the environment sets wins.
-  if (std::getenv("OMPI_COMM_WORLD_SIZE") == nullptr && std::getenv("PMIX_RANK") == nullptr) {
+  if (!under_mpirun()) {
     setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);
     setenv("OMPI_MCA_pml", "ob1", 0);
     // Every singleton of a user shares the session directory /tmp/ompi.<host>.<uid>/jf.0, which the
@@ -164,8 +229,15 @@ void start() {
   // caller reports in one line.
   PetscPopSignalHandler();
   PetscPushErrorHandler(record_error, nullptr);
+  PetscClassId id = 0;
+  PetscClassIdRegister("mfsoil", &id);
+  PetscLogEventRegister("ProgramAction", id, &s.program_action);
+  MPI_Comm_rank(PETSC_COMM_WORLD, &s.rank);
+  MPI_Comm_size(PETSC_COMM_WORLD, &s.ranks);
   std::atexit(finish_petsc);
 }
+
+PetscLogEvent program_action_event() { return session().program_action; }
 
 bool running() {
   const Session& s = session();
@@ -180,18 +252,71 @@ void check(PetscErrorCode code) {
 }
 
 void copy_in(const Eigen::VectorXd& from, Vec to) {
+  PetscInt begin = 0, end = 0;
+  check(VecGetOwnershipRange(to, &begin, &end));
   PetscScalar* v = nullptr;
   check(VecGetArray(to, &v));
-  Eigen::Map<Eigen::VectorXd>(v, from.size()) = from;
+  Eigen::Map<Eigen::VectorXd>(v, end - begin) = from.segment(begin, end - begin);
   check(VecRestoreArray(to, &v));
 }
 void copy_out(Vec from, Eigen::VectorXd& to) {
   PetscInt n = 0;
-  check(VecGetLocalSize(from, &n));
+  check(VecGetSize(from, &n));
+  const auto object = reinterpret_cast<PetscObject>(from);
+  MPI_Comm comm = MPI_COMM_NULL;
+  check(PetscObjectGetComm(object, &comm));
+  int size = 1;
+  MPI_Comm_size(comm, &size);
+  Vec all = from;
+  // Decided by the communicator, the same on every rank (a rank may own all rows, or none).
+  if (size > 1) {  // distributed: every rank gathers the whole vector
+    // The gather and its whole vector, made on the vector's first gather and kept with it (every rank
+    // gathers the same vectors in the same order, so that all make it at once: it is collective).
+    PetscObject kept = nullptr;
+    check(PetscObjectQuery(object, "mfsoil_gather", &kept));
+    if (kept == nullptr) {
+      VecScatter made = nullptr;
+      check(VecScatterCreateToAll(from, &made, &all));
+      const PetscErrorCode code = PetscObjectCompose(object, "mfsoil_gather", reinterpret_cast<PetscObject>(made));
+      const PetscErrorCode also = PetscObjectCompose(object, "mfsoil_gathered", reinterpret_cast<PetscObject>(all));
+      VecScatterDestroy(&made);  // the vector keeps its own references
+      VecDestroy(&all);
+      check(code);
+      check(also);
+      check(PetscObjectQuery(object, "mfsoil_gather", &kept));
+    }
+    const auto gather = reinterpret_cast<VecScatter>(kept);
+    check(PetscObjectQuery(object, "mfsoil_gathered", &kept));
+    all = reinterpret_cast<Vec>(kept);
+    check(VecScatterBegin(gather, from, all, INSERT_VALUES, SCATTER_FORWARD));
+    check(VecScatterEnd(gather, from, all, INSERT_VALUES, SCATTER_FORWARD));
+  }
   const PetscScalar* v = nullptr;
-  check(VecGetArrayRead(from, &v));
+  check(VecGetArrayRead(all, &v));
   to = Eigen::Map<const Eigen::VectorXd>(v, n);
-  check(VecRestoreArrayRead(from, &v));
+  check(VecRestoreArrayRead(all, &v));
+}
+
+PetscInt owned_rows(MPI_Comm comm, PetscInt rows, int block) {
+  int size = 1, r = 0;
+  MPI_Comm_size(comm, &size);
+  MPI_Comm_rank(comm, &r);
+  const PetscInt blocks = rows / block, share = blocks / size, extra = blocks % size;
+  return block * (share + (r < extra ? 1 : 0));
+}
+
+Vec new_vector(MPI_Comm comm, PetscInt rows, int block) {
+  Vec v = nullptr;
+  check(VecCreate(comm, &v));
+  try {
+    check(VecSetSizes(v, owned_rows(comm, rows, block), rows));
+    check(VecSetBlockSize(v, block));
+    check(VecSetType(v, VECSTANDARD));
+  } catch (...) {
+    VecDestroy(&v);
+    throw;
+  }
+  return v;
 }
 
 Options::Options(const std::vector<OptionsText>& texts, bool with_command_line, bool count_usage)
