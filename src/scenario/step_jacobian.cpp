@@ -17,6 +17,44 @@ Eigen::Matrix<double, 9, 1> components(const Tensor& t) {
   return out;
 }
 
+// The rows at every point from the stress T_j and velocity gradient L_j of every point and the velocity
+// part of x. affine: the residual, with its constant terms (v^n, gravity, the cell pressure, the
+// prescribed velocities); otherwise the same rows' linear part, the Jacobian's action for T = dT, L = dL.
+void equation_rows(const cloud::PointCloud& cloud, const Discretisation& ops, std::span<const PointConditions> conditions,
+                   std::span<const Tensor> stress, std::span<const Tensor> gradient, const Vector3& gravity, bool affine,
+                   double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& r) {
+  using Balance = PointConditions::Balance;
+  const auto& rows = Discretisation::gradient_rows;
+  r = Eigen::VectorXd::Zero(x.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const PointConditions& pc = conditions[i];
+    const Vector3 vi = x.segment<3>(stride * static_cast<Eigen::Index>(i));
+    Vector3 ri = Vector3::Zero();
+    if (pc.balance == Balance::momentum) {
+      const wmls::Stencil& s = ops.stencils[i];
+      Vector3 div = Vector3::Zero();  // (div T)_a = sum_c d T_ac / d x_c
+      for (int jj = 0; jj < s.size(); ++jj) {
+        const Tensor& tj = stress[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(jj)])];
+        for (int c = 0; c < 3; ++c) div += s.coefficients(rows[static_cast<std::size_t>(c)], jj) * tj.col(c);
+      }
+      const double rho = cloud.density[i];
+      ri = affine ? Vector3(cloud.smoothing_length[i] * (rho / dt * (vi - cloud.velocity[i]) - div - rho * gravity))  // (6.1), (5.2)
+                  : Vector3(cloud.smoothing_length[i] * (rho / dt * vi - div));
+    } else {
+      const Vector3& n = pc.normal;
+      ri = affine ? Vector3((stress[i] + pc.pressure * Tensor::Identity()) * n) : Vector3(stress[i] * n);
+      if (pc.balance == Balance::membrane)
+        ri += dt * (cloud.stress[i] + pc.pressure * Tensor::Identity()) * normal_rate(gradient[i], n);
+    }
+    for (std::size_t m = 0; m < 3; ++m) {
+      const auto row = stride * static_cast<Eigen::Index>(i) + static_cast<Eigen::Index>(m);
+      const double prescribed = affine ? pc.velocity[m] : 0.0;
+      r[row] = static_cast<int>(m) < pc.kinematic ? kinematic_scale * (pc.direction[m].dot(vi) - prescribed)
+                                                  : pc.direction[m].dot(ri);
+    }
+  }
+}
+
 }  // namespace
 
 Eigen::VectorXd step_start(const cloud::PointCloud& cloud, std::span<const PointConditions> conditions,
@@ -24,7 +62,7 @@ Eigen::VectorXd step_start(const cloud::PointCloud& cloud, std::span<const Point
   namespace sf = cloud::surface;
   const bool at_rest = std::all_of(cloud.velocity.begin(), cloud.velocity.end(), [](const Vector3& v) { return v.isZero(0.0); });
   double bottom = std::numeric_limits<double>::infinity(), top = -bottom;
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
+  for (std::size_t i = 0; at_rest && i < cloud.size(); ++i) {
     if (cloud.surfaces[i] & sf::bottom) bottom = std::min(bottom, cloud.position[i][0]);
     if (cloud.surfaces[i] & sf::top) top = std::max(top, cloud.position[i][0]);
   }
@@ -61,34 +99,7 @@ Eigen::SparseMatrix<double, Eigen::ColMajor, int> condition_rotation(std::span<c
 void step_residual(const cloud::PointCloud& cloud, const Discretisation& ops, std::span<const PointConditions> conditions,
                    std::span<const Tensor> stress, std::span<const Tensor> gradient, const Vector3& gravity,
                    double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& r) {
-  using Balance = PointConditions::Balance;
-  const auto& rows = Discretisation::gradient_rows;
-  r = Eigen::VectorXd::Zero(x.size());
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const PointConditions& pc = conditions[i];
-    const Vector3 vi = x.segment<3>(stride * static_cast<Eigen::Index>(i));
-    Vector3 ri = Vector3::Zero();
-    if (pc.balance == Balance::momentum) {
-      const wmls::Stencil& s = ops.stencils[i];
-      Vector3 div = Vector3::Zero();  // (div T)_a = sum_c d T_ac / d x_c
-      for (int jj = 0; jj < s.size(); ++jj) {
-        const Tensor& tj = stress[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(jj)])];
-        for (int c = 0; c < 3; ++c) div += s.coefficients(rows[static_cast<std::size_t>(c)], jj) * tj.col(c);
-      }
-      const double rho = cloud.density[i];
-      ri = cloud.smoothing_length[i] * (rho / dt * (vi - cloud.velocity[i]) - div - rho * gravity);  // (6.1), (5.2)
-    } else {
-      const Vector3& n = pc.normal;
-      ri = (stress[i] + pc.pressure * Tensor::Identity()) * n;
-      if (pc.balance == Balance::membrane)
-        ri += dt * (cloud.stress[i] + pc.pressure * Tensor::Identity()) * normal_rate(gradient[i], n);
-    }
-    for (std::size_t m = 0; m < 3; ++m) {
-      const auto row = stride * static_cast<Eigen::Index>(i) + static_cast<Eigen::Index>(m);
-      r[row] = static_cast<int>(m) < pc.kinematic ? kinematic_scale * (pc.direction[m].dot(vi) - pc.velocity[m])
-                                                  : pc.direction[m].dot(ri);
-    }
-  }
+  equation_rows(cloud, ops, conditions, stress, gradient, gravity, true, kinematic_scale, dt, stride, x, r);
 }
 
 double largest_equation_residual(std::span<const PointConditions> conditions, int stride, int border,
@@ -109,8 +120,6 @@ double largest_equation_residual(std::span<const PointConditions> conditions, in
 void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& ops,
                          std::span<const PointConditions> conditions, std::span<const StressByGradient> stress_by_gradient,
                          double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
-  using Balance = PointConditions::Balance;
-  const auto& rows = Discretisation::gradient_rows;
   const std::size_t n = cloud.size();
   auto velocity = [&](std::size_t k) -> Vector3 { return x.segment<3>(stride * static_cast<Eigen::Index>(k)); };
   std::vector<Tensor> gradient_change(n), stress_change(n);
@@ -121,30 +130,8 @@ void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& o
     for (int a = 0; a < 3; ++a)
       for (int c = 0; c < 3; ++c) stress_change[j](a, c) = dt9[3 * a + c];
   }
-  y = Eigen::VectorXd::Zero(x.size());
-  for (std::size_t i = 0; i < n; ++i) {
-    const PointConditions& pc = conditions[i];
-    const Vector3 xi = velocity(i);
-    Vector3 r = Vector3::Zero();
-    if (pc.balance == Balance::momentum) {
-      const wmls::Stencil& s = ops.stencils[i];
-      Vector3 div = Vector3::Zero();
-      for (int jj = 0; jj < s.size(); ++jj) {
-        const Tensor& dtj = stress_change[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(jj)])];
-        for (int c = 0; c < 3; ++c) div += s.coefficients(rows[static_cast<std::size_t>(c)], jj) * dtj.col(c);
-      }
-      r = cloud.smoothing_length[i] * (cloud.density[i] / dt * xi - div);
-    } else {
-      const Vector3& nrm = pc.normal;
-      r = stress_change[i] * nrm;
-      if (pc.balance == Balance::membrane)
-        r += dt * (cloud.stress[i] + pc.pressure * Tensor::Identity()) * normal_rate(gradient_change[i], nrm);
-    }
-    for (std::size_t m = 0; m < 3; ++m) {
-      const auto row = static_cast<Eigen::Index>(stride * static_cast<Eigen::Index>(i) + static_cast<Eigen::Index>(m));
-      y[row] = static_cast<int>(m) < pc.kinematic ? kinematic_scale * pc.direction[m].dot(xi) : pc.direction[m].dot(r);
-    }
-  }
+  equation_rows(cloud, ops, conditions, stress_change, gradient_change, Vector3::Zero(), false, kinematic_scale, dt, stride, x,
+                y);
 }
 
 }  // namespace mfsoil::scenario
