@@ -521,13 +521,11 @@ class Equations final : public scenario::StepEquations {
   bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) override {
     const auto start = std::chrono::steady_clock::now();
     try {
-      step_.residual(x, trial_, r, nullptr);
+      iterates_.try_trial(x, [&](const Eigen::VectorXd& y, Step::State& state) { step_.residual(y, state, r, nullptr); });
     } catch (const scenario::StepFailure& e) {
       report_.seconds["residual"] += seconds_since(start);
-      trial_x_.resize(0);
       return refuse(e);
     }
-    trial_x_ = x;
     report_.seconds["residual"] += seconds_since(start);
     return true;
   }
@@ -550,17 +548,10 @@ class Equations final : public scenario::StepEquations {
 
   // The state at x: SNES's last iterate, whose residual was the last evaluated.
   const Step::State& at(const Eigen::VectorXd& x) {
-    if (!(it_x_.size() == x.size() && it_x_ == x)) {
-      if (trial_x_.size() == x.size() && trial_x_ == x) {
-        std::swap(it_, trial_);
-        std::swap(it_x_, trial_x_);
-      } else {
-        Eigen::VectorXd r;
-        step_.residual(x, it_, r, nullptr);
-        it_x_ = x;
-      }
-    }
-    return it_;
+    return iterates_.at(x, [&](const Eigen::VectorXd& y, Step::State& state) {
+      Eigen::VectorXd r;
+      step_.residual(y, state, r, nullptr);
+    });
   }
 
  private:
@@ -569,8 +560,7 @@ class Equations final : public scenario::StepEquations {
   solve::LinearSolver& krylov_;
   scenario::StepReport& report_;
   std::vector<scenario::StressByGradient> m_;
-  Step::State it_, trial_;
-  Eigen::VectorXd it_x_, trial_x_;
+  scenario::Iterates<Step::State> iterates_;
 };
 
 // The near-null space of A Q for the iterative solvers: the six rigid-body motions in the unknowns of

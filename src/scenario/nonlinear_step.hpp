@@ -9,6 +9,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "scenario/point_conditions.hpp"
 #include "scenario/scheme.hpp"
@@ -44,6 +45,41 @@ class StepEquations : public solve::NonlinearProblem {
   double worst_ = 0.0;
   wmls::PointIndex worst_point_ = -1, refused_point_ = -1;
   std::string refusal_;
+};
+
+// The states of the iterates SNES evaluates, each computed once: the last residual evaluation's (a
+// trial of the line search, which SNES accepts as the next iterate) and the current iterate's, which
+// the Jacobian and the end of the step use.
+template <typename State>
+class Iterates {
+ public:
+  // The state at x, computed by evaluate(x, state) (which may throw, leaving no trial): a
+  // residual evaluation.
+  template <typename Evaluate>
+  const State& try_trial(const Eigen::VectorXd& x, Evaluate&& evaluate) {
+    trial_x_.resize(0);
+    evaluate(x, trial_);
+    trial_x_ = x;
+    return trial_;
+  }
+  // The current iterate's state, at x: the last trial's if it was at x, else computed anew.
+  template <typename Evaluate>
+  const State& at(const Eigen::VectorXd& x, Evaluate&& evaluate) {
+    if (it_x_.size() == x.size() && it_x_ == x) return it_;
+    if (trial_x_.size() == x.size() && trial_x_ == x) {
+      std::swap(it_, trial_);
+      std::swap(it_x_, trial_x_);
+      return it_;
+    }
+    evaluate(x, it_);
+    it_x_ = x;
+    return it_;
+  }
+  const State& current() const { return it_; }
+
+ private:
+  State it_, trial_;
+  Eigen::VectorXd it_x_, trial_x_;
 };
 
 // Solves the equations from x (overwritten by the converged iterate) and adds the iterations to report;

@@ -287,24 +287,28 @@ class Equations final : public scenario::StepEquations {
     }
   }
 
+  // Step::evaluate with the derivatives the solve needs.
+  auto evaluate() const {
+    return [this](const Eigen::VectorXd& v, Iterate& it) {
+      step_.evaluate(v, matrix_free_ ? Derivatives::gradient : Derivatives::full, it);
+    };
+  }
+
   bool residual(const Eigen::VectorXd& v, Eigen::VectorXd& r) override {
     const auto start = std::chrono::steady_clock::now();
     try {
-      step_.evaluate(v, matrix_free_ ? Derivatives::gradient : Derivatives::full, trial_);
+      r = iterates_.try_trial(v, evaluate()).residual;
     } catch (const scenario::StepFailure& e) {
       report_.seconds["residual"] += seconds_since(start);
-      trial_v_.resize(0);
       return refuse(e);
     }
-    trial_v_ = v;
-    r = trial_.residual;
     report_.seconds["residual"] += seconds_since(start);
     return true;
   }
 
   void linearise(const Eigen::VectorXd& v) override {
     const auto start = std::chrono::steady_clock::now();
-    take(v);
+    iterates_.at(v, evaluate());
     if (!matrix_free_) {
       jacobian_ = step_.jacobian(it_);
       solver_.set_matrix(jacobian_);
@@ -356,24 +360,9 @@ class Equations final : public scenario::StepEquations {
   }
 
   // The iterate at v: SNES's last, whose residual was the last evaluated (the line search's accepted trial).
-  const Iterate& at(const Eigen::VectorXd& v) {
-    take(v);
-    return it_;
-  }
+  const Iterate& at(const Eigen::VectorXd& v) { return iterates_.at(v, evaluate()); }
 
  private:
-  // Makes it_ the iterate at v, evaluated once.
-  void take(const Eigen::VectorXd& v) {
-    if (it_v_.size() == v.size() && it_v_ == v) return;
-    if (trial_v_.size() == v.size() && trial_v_ == v) {
-      std::swap(it_, trial_);
-      std::swap(it_v_, trial_v_);
-      return;
-    }
-    step_.evaluate(v, matrix_free_ ? Derivatives::gradient : Derivatives::full, it_);
-    it_v_ = v;
-  }
-
   // J Q on the velocities' unknowns u = Q^T v.
   solve::LinearOperator action() {
     return [this](const Eigen::VectorXd& u, Eigen::VectorXd& out) {
@@ -460,8 +449,9 @@ class Equations final : public scenario::StepEquations {
   solve::SparseMatrix q_, jacobian_;
   Eigen::MatrixXd centring_;  // the free rigid motions in the unknowns u (columns), if matrix-free
   scenario::BorderedPreconditioner bordered_;
-  Iterate it_, trial_;
-  Eigen::VectorXd it_v_, trial_v_, x_, projected_;
+  scenario::Iterates<Iterate> iterates_;
+  const Iterate& it_ = iterates_.current();  // the current iterate's, for the Jacobian
+  Eigen::VectorXd x_, projected_;
 };
 
 }  // namespace
