@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "../sample_profile.hpp"
@@ -38,23 +39,36 @@ double affine_misfit(const cloud::PointCloud& c) {
   return (v - fit).cwiseAbs().maxCoeff() / largest;
 }
 
-Curve run(const std::string& method, const std::string& jitter, const std::string& seed) {
-  // Dense sand (the example's e0 = 0.67), 50 steps; under the sanitizers 5 steps of 1e-3.
-  const std::string eps1_max = test::plain_or_sanitize<const char*>("0.01", "0.005");
-  const std::string increment = test::plain_or_sanitize<const char*>("2e-4", "1e-3");
+Curve run(const std::string& method, std::vector<std::pair<std::string, std::string>> sets) {
   Curve curve;
   const scenario::RunResult r = test_support::run_example_in_process(
-      method, "triaxial.toml",
-      {{"geometry.jitter", jitter}, {"geometry.seed", seed}, {"loading.eps1_max", eps1_max},
-       {"time.strain_increment", increment}},
-      [&](const scenario::Simulation& s) {
+      method, "triaxial.toml", sets, [&](const scenario::Simulation& s) {
         curve.q.push_back(s.measurement().q);
         curve.eps_v.push_back(s.measurement().eps_v);
         if (s.state().step > 0) curve.deviation = std::max(curve.deviation, affine_misfit(s.cloud()));
       });
-  EXPECT_EQ(r.status, scenario::RunStatus::complete) << method << " jitter " << jitter << " seed " << seed << ": "
-                                                     << r.message;
+  std::string how;
+  for (const auto& [key, value] : sets) how += " " + key + "=" + value;
+  EXPECT_EQ(r.status, scenario::RunStatus::complete) << method << how << ": " << r.message;
   return curve;
+}
+
+Curve run(const std::string& method, const std::string& jitter, const std::string& seed) {
+  // Dense sand (the example's e0 = 0.67), 50 steps; under the sanitizers 5 steps of 1e-3.
+  const std::string eps1_max = test::plain_or_sanitize<const char*>("0.01", "0.005");
+  const std::string increment = test::plain_or_sanitize<const char*>("2e-4", "1e-3");
+  return run(method, {{"geometry.jitter", jitter}, {"geometry.seed", seed}, {"loading.eps1_max", eps1_max},
+                      {"time.strain_increment", increment}});
+}
+
+// Largest relative difference of q and absolute of eps_v between two curves of the same steps.
+std::pair<double, double> apart(const Curve& a, const Curve& b) {
+  double dq = 0, dv = 0;
+  for (std::size_t k = 1; k < a.q.size(); ++k) {
+    dq = std::max(dq, std::abs(a.q[k] / b.q[k] - 1.0));
+    dv = std::max(dv, std::abs(a.eps_v[k] - b.eps_v[k]));
+  }
+  return {dq, dv};
 }
 
 // Measured (plain build, 50 steps of 2e-4 to eps1 = 0.01, seeds 1 and 2, either method): q on the
@@ -71,11 +85,7 @@ void expect_the_regular_clouds_curve(const std::string& method) {
   for (const std::string seed : {"1", "2"}) {
     const Curve jittered = run(method, "0.35", seed);
     ASSERT_EQ(jittered.q.size(), regular.q.size()) << seed;
-    double dq = 0, dv = 0;
-    for (std::size_t k = 1; k < regular.q.size(); ++k) {
-      dq = std::max(dq, std::abs(jittered.q[k] / regular.q[k] - 1.0));
-      dv = std::max(dv, std::abs(jittered.eps_v[k] - regular.eps_v[k]));
-    }
+    const auto [dq, dv] = apart(jittered, regular);
     std::printf("%s, jitter 0.35, seed %s: q within %.2e of the regular cloud's, eps_v within %.2e, velocity off "
                 "its affine field by at most %.2e of the largest\n",
                 method.c_str(), seed.c_str(), dq, dv, jittered.deviation);
@@ -83,6 +93,41 @@ void expect_the_regular_clouds_curve(const std::string& method) {
     EXPECT_LT(dv, 1e-7) << seed;
     EXPECT_LT(jittered.deviation, 1e-4) << seed;
   }
+}
+
+// A cloud with no lattice in it (a Poisson-disk filling, docs/cloud.md), loose sand (no peak before
+// eps1 = 0.12) to eps1 = 0.1 in 100 steps of 1e-3, against the regular cloud of the same spacing on the
+// same steps: the mode that grows from eps1 = 0.02 on clouds jittered by 0.35 (docs/scenarios.md,
+// "Irregular clouds between smooth plates") must not grow here. Measured (plain build): q within 5.4e-10
+// (SPARC) and 2.3e-9 (FPM) of the regular cloud's (228.917 kPa at 0.1, 0.022 % above the element test
+// at this increment), eps_v within 2e-11, the velocity within 2.5e-8 of its affine field (either
+// method; the first step's). The bar on the field, 1e-6, is 40 times that and catches the mode: on
+// this path a lattice jittered by 0.35 (seed 3) passes it at eps1 = 0.025 and stops at 0.075 (SPARC).
+// q within 1e-5 and eps_v within 1e-7 as above.
+// Under the sanitizers 10 steps to 0.01.
+void expect_a_blue_noise_cloud_to_stay_homogeneous(const std::string& method) {
+  const std::string eps1_max = test::plain_or_sanitize<const char*>("0.1", "0.01");
+  const std::vector<std::pair<std::string, std::string>> loose{
+      {"initial.e0", "0.9"}, {"loading.eps1_max", eps1_max}, {"time.strain_increment", "1e-3"}};
+  const Curve regular = run(method, loose);
+  auto sets = loose;
+  sets.emplace_back("geometry.cloud", "\"blue-noise\"");
+  const Curve blue = run(method, sets);
+  ASSERT_EQ(blue.q.size(), regular.q.size());
+  const auto [dq, dv] = apart(blue, regular);
+  std::printf("%s, blue noise, loose sand to eps1 = %s: q within %.2e of the regular cloud's, eps_v within %.2e, "
+              "velocity off its affine field by at most %.2e of the largest\n",
+              method.c_str(), eps1_max.c_str(), dq, dv, blue.deviation);
+  EXPECT_LT(dq, 1e-5);
+  EXPECT_LT(dv, 1e-7);
+  EXPECT_LT(blue.deviation, 1e-6);
+}
+
+TEST(BlueNoiseTriaxial, SparcKeepsTheHomogeneousFieldToEps1OfATenth) {
+  expect_a_blue_noise_cloud_to_stay_homogeneous("sparc");
+}
+TEST(BlueNoiseTriaxial, FpmKeepsTheHomogeneousFieldToEps1OfATenth) {
+  expect_a_blue_noise_cloud_to_stay_homogeneous("fpm");
 }
 
 TEST(JitteredTriaxial, SparcGivesTheRegularCloudsCurveBetweenSmoothPlates) { expect_the_regular_clouds_curve("sparc"); }
