@@ -2,6 +2,8 @@
 
 #include <petscsnes.h>
 
+#include <algorithm>
+#include <cmath>
 #include <exception>
 #include <stdexcept>
 #include <utility>
@@ -15,6 +17,12 @@ using petsc::check;
 using petsc::copy_in;
 using petsc::copy_out;
 using petsc::Options;
+
+double Forcing::next(double norm, double enough) {
+  const double eta = previous_norm_ > 0.0 ? kGamma * std::pow(norm / previous_norm_, kAlpha) : kMax;
+  previous_norm_ = norm;
+  return std::min(std::max(eta, enough), kMax);
+}
 
 struct NewtonSolver::Impl {
   SolverSettings settings;

@@ -42,6 +42,26 @@ struct NewtonReport {
   std::string message;  // the failed linear solve's message, for DIVERGED_LINEAR_SOLVE
 };
 
+// Newton's forcing term: the relative residual asked of each inexact linear solve of one nonlinear
+// solve, by Eisenstat and Walker's second choice (SIAM J. Sci. Comput. 17(1), 1996, eq. 2.6):
+// eta_k = gamma (|F_k| / |F_{k-1}|)^alpha, eta_0 = eta_max. Far from the root the linear model is poor
+// and a tight solve is wasted on it; near it the forcing tightens as fast as Newton converges. (Their
+// safeguard, at least gamma eta_{k-1}^alpha where that exceeds 0.1, never applies with eta_max = 0.1.)
+class Forcing {
+ public:
+  // Eisenstat and Walker's recommended gamma and alpha. Measured on SPARC's benchmark step
+  // (docs/benchmarks.md): 0.4 to 0.6 of the linear iterations of a fixed tight forcing.
+  static constexpr double kMax = 0.1, kGamma = 0.9, kAlpha = 2.0;
+
+  // The forcing term of the linear solve at the next iterate, whose residual's norm is `norm` (the
+  // first call: the nonlinear solve's start), at most kMax and never tighter than `enough` (the
+  // relative residual that already meets Newton's target, asking for more would be wasted).
+  double next(double norm, double enough);
+
+ private:
+  double previous_norm_ = 0.0;  // |F_{k-1}|; 0 before the first call
+};
+
 class NewtonSolver {
  public:
   // settings: the scenario's [solver] table, whose options may hold -snes_* options too.

@@ -346,11 +346,14 @@ class Equations final : public scenario::StepEquations {
     if (!matrix_free_) {
       solved = solver_.solve(b, y);
     } else {
-      // Inexact Newton: the linear residual need only fall to a tenth of the target, since the next
-      // iterate's residual is then that of the linear model up to O(|dv|^2); the last Newton step of a
-      // tight solve otherwise spends most of the iterations (1e-8 asked where 1e-4 sufficed).
-      // The 2-norm bounds the largest row, which the target is stated for.
-      const double forcing = std::min(0.1 * target() / b.norm(), 0.1);
+      // Inexact Newton (solve::Forcing): loose solves while the residual is far from the target; never
+      // tighter than a linear residual of 0.03 of the target, since the next iterate's residual is then
+      // that of the linear model up to O(|dv|^2) (the last Newton step of a tight solve otherwise spends
+      // most of the iterations: 1e-8 asked where 1e-4 sufficed). The 2-norm bounds the largest row, which
+      // the target is stated for. 0.03, not 0.1: with the loose early solves a tenth let the step's
+      // stresses land 2.3e-8 from the direct solve's on the jittered 576-point cloud of the solver tests,
+      // 0.03 gives 8.4e-9, as the former fixed forcing did (SparcSolvers.AutoFallsBackToTheLuWhereGamgDoesNotCarryTheCentredSolve).
+      const double forcing = forcing_.next(b.norm(), 0.03 * target() / b.norm());
       solved = centring_.cols() == 0 ? solve_velocities(b, y, forcing) : solve_centred(b, y, forcing);
     }
     report_.seconds["preconditioner setup"] += solved.setup_seconds;
@@ -446,6 +449,7 @@ class Equations final : public scenario::StepEquations {
   Eigen::Index nv_;
   bool matrix_free_;
   int linearisations_ = 0;
+  solve::Forcing forcing_;
   solve::SparseMatrix q_, jacobian_;
   Eigen::MatrixXd centring_;  // the free rigid motions in the unknowns u (columns), if matrix-free
   scenario::BorderedPreconditioner bordered_;

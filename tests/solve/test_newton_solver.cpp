@@ -4,6 +4,7 @@
 // as its reason (never as a "converged").
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -183,6 +184,30 @@ TEST(NewtonSolver, TheSolverIsReusedForSystemsOfOtherSizes) {
     ASSERT_TRUE(newton.solve(cubic, x).converged);
     EXPECT_LT((x - roots(c)).lpNorm<Eigen::Infinity>(), 1e-12);
   }
+}
+
+}  // namespace
+
+namespace {
+
+// Eisenstat and Walker's second choice as solve::Forcing states it: eta_max at the start, then
+// gamma (|F_k| / |F_{k-1}|)^alpha, the floor `enough` and the cap eta_max. Every expected value is
+// computed from the formula, to rounding.
+TEST(Forcing, FollowsEisenstatWalkersSecondChoice) {
+  using solve::Forcing;
+  Forcing f;
+  EXPECT_EQ(f.next(10.0, 1e-9), Forcing::kMax);  // far from the root: loose
+  // The residual fell 100 times: gamma 0.01^alpha = 9e-5.
+  EXPECT_NEAR(f.next(0.1, 1e-9), Forcing::kGamma * std::pow(0.01, Forcing::kAlpha), 1e-15);
+  // Fell 1e4 times: gamma 1e-4^alpha = 9e-9, below the floor 1e-5, which wins.
+  EXPECT_EQ(f.next(1e-5, 1e-5), 1e-5);
+  // Fell 2 times: gamma 0.5^alpha = 0.225, capped.
+  EXPECT_EQ(f.next(5e-6, 1e-9), Forcing::kMax);
+  // A floor beyond the cap (nearly converged already): the cap.
+  Forcing g;
+  EXPECT_EQ(g.next(1.0, 0.5), Forcing::kMax);
+  // Fell 10 times: gamma 0.1^alpha = 0.009.
+  EXPECT_NEAR(g.next(0.1, 1e-9), Forcing::kGamma * std::pow(0.1, Forcing::kAlpha), 1e-15);
 }
 
 }  // namespace
