@@ -69,11 +69,15 @@ std::vector<OptionsText> option_texts(System system, Role role, const SolverSett
   return texts;
 }
 
-// A copy of a (square) in PETSc's compressed rows (AIJ), with the point's unknowns as a block; on
-// several ranks each rank copies its own rows (petsc::owned_rows) of the whole a it holds.
-Mat to_petsc(MPI_Comm comm, const SparseMatrix& a, int block) {
+// A copy of S a (a square, S = diag(sign)) in PETSc's compressed rows (AIJ), with the point's unknowns
+// as a block; on several ranks each rank copies its own rows (petsc::owned_rows) of the whole a it holds.
+// S is applied to the rows' copy, not as a product of its own: a copy of a less.
+Mat to_petsc(MPI_Comm comm, const SparseMatrix& a, const Eigen::VectorXd& sign, int block) {
   Eigen::SparseMatrix<double, Eigen::RowMajor, PetscInt> rows = a;
   rows.makeCompressed();
+  for (Eigen::Index r = 0; r < rows.rows(); ++r)
+    if (sign[r] < 0.0)
+      for (PetscInt k = rows.outerIndexPtr()[r]; k < rows.outerIndexPtr()[r + 1]; ++k) rows.valuePtr()[k] = -rows.valuePtr()[k];
   const auto n = static_cast<PetscInt>(a.rows());
   const PetscInt local = petsc::owned_rows(comm, n, block);
   PetscInt begin = 0;
@@ -349,7 +353,7 @@ struct Engine {
       sign = p->diagonal().unaryExpr([](double d) { return d < 0.0 ? -1.0 : 1.0; });
       if (sign_vec == nullptr) check(VecDuplicate(rhs, &sign_vec));
       copy_in(sign, sign_vec);
-      pmat = to_petsc(comm(), sign.asDiagonal() * *p, block);
+      pmat = to_petsc(comm(), *p, sign, block);
       empty_line = first_empty_line(*p);
       MatNullSpace space = near_null_space(comm(), modes, petsc::owned_rows(comm(), static_cast<PetscInt>(modes.rows()), block));
       if (space != nullptr) {

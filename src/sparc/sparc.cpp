@@ -133,7 +133,9 @@ class Step {
   // iterative solvers.
   // centred: with the centring's rows and columns (scenario::Centring); the matrix-free solvers work in
   // the velocities alone and project the free rigid motions out instead.
-  solve::SparseMatrix jacobian(const Iterate& it, bool compact = false, bool centred = true) const {
+  // in_directions: the columns in the unknowns u = Q^T v of the iterative solvers (J Q, rotation()),
+  // each block turned as it is assembled (a third of the assembly's time went to the product with Q).
+  solve::SparseMatrix jacobian(const Iterate& it, bool compact = false, bool centred = true, bool in_directions = false) const {
     std::vector<Eigen::Triplet<double, int>> entries;
     // The compact rows touch the point's own neighbours, the exact ones about 8 times as many.
     entries.reserve(offsets_[n_] * 9 * (compact ? 1 : 8));
@@ -199,17 +201,20 @@ class Step {
           continue;
         }
         for (std::size_t b = 0; b < row.columns().size(); ++b) {
-          const Eigen::RowVector3d r = d.transpose() * row.block(b);
+          const std::size_t k = row.columns()[b];
+          const Eigen::RowVector3d r = in_directions ? Eigen::RowVector3d(d.transpose() * row.block(b) * turn(k))
+                                                     : Eigen::RowVector3d(d.transpose() * row.block(b));
           for (int c = 0; c < 3; ++c)
-            if (r[c] != 0.0) entries.emplace_back(row0 + m, static_cast<int>(3 * row.columns()[b]) + c, r[c]);
+            if (r[c] != 0.0) entries.emplace_back(row0 + m, static_cast<int>(3 * k) + c, r[c]);
         }
       }
     }
     for (std::size_t r : kinematic_rows) {
       const std::size_t i = r / 3;
       const Vector3& d = conditions_[i].direction[r % 3];
+      const Eigen::RowVector3d k = in_directions ? Eigen::RowVector3d(d.transpose() * turn(i)) : Eigen::RowVector3d(d.transpose());
       for (int c = 0; c < 3; ++c)
-        if (d[c] != 0.0) entries.emplace_back(static_cast<int>(r), static_cast<int>(3 * i) + c, kinematic_scale_ * d[c]);
+        if (k[c] != 0.0) entries.emplace_back(static_cast<int>(r), static_cast<int>(3 * i) + c, kinematic_scale_ * k[c]);
     }
     const int size = static_cast<int>(3 * n_) + (centred ? centring_.size() : 0);
     if (centred) centring_.add_to_matrix(conditions_, kinematic_scale_, 3, entries);
@@ -254,6 +259,14 @@ class Step {
   std::vector<std::size_t> offsets_;
   double stress_scale_ = 1.0;
   double kinematic_scale_ = 1.0;
+
+  // Point k's block of rotation(): its condition directions as columns.
+  Tensor turn(std::size_t k) const {
+    const auto& d = conditions_[k].direction;
+    Tensor q;
+    q << d[0], d[1], d[2];
+    return q;
+  }
 
   // dT_i/dv_k for neighbour kk of i, from dT_i/dL_i and i's gradient stencil.
   Matrix93 stress_by_neighbour(const Iterate& it, std::size_t i, int kk) const {
@@ -316,11 +329,11 @@ class Equations final : public scenario::StepEquations {
       // The preconditioner is set up once per step, from the first iterate's compact matrix: the
       // Krylov method absorbs a preconditioner a Newton iterate old (the iterations did not change),
       // and the setup is a large part of the step.
-      solver_.set_operator(action(), step_.jacobian(it_, true, false) * q_);
+      solver_.set_operator(action(), step_.jacobian(it_, true, false, true));
     } else if (centring_.cols() == 0) {
       solver_.set_operator(action());
     } else if (linearisations_ == 0) {
-      solver_.set_matrix(step_.jacobian(it_, true, false) * q_);
+      solver_.set_matrix(step_.jacobian(it_, true, false, true));
       // The setup (and M^{-1} B of the border) counts as the linear solve's.
       report_.seconds["assembly"] += seconds_since(start);
       const auto setup_start = std::chrono::steady_clock::now();
