@@ -38,7 +38,6 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 // The preset's PETSc options for a system of `points` points (docs/benchmarks.md: which converge, at
 // what cost, and why these).
 std::string preset_options(System system, std::string_view preset, std::size_t points) {
-  (void)system;
   if (preset == "auto") preset = points <= kDirectPoints ? "direct" : "gamg";
   // SuperLU: on this machine's clouds up to 1e3 points the fastest of PETSc's sparse LUs (MUMPS, UMFPACK,
   // PETSc's own), 1.8 times faster than MUMPS on SPARC's exact Jacobian (docs/benchmarks.md); but
@@ -49,7 +48,12 @@ std::string preset_options(System system, std::string_view preset, std::size_t p
   // GMRES keeps up to 300 vectors: on distorted clouds the compact matrix's preconditioner leaves 100-200
   // iterations, and a shorter restart stagnates (PETSc allocates the vectors only as they are needed).
   const std::string krylov = "-ksp_type gmres -ksp_gmres_restart 300";
-  if (preset == "gamg") return krylov + " -pc_type gamg -pc_gamg_sym_graph true -pc_gamg_agg_nsmooths 0";
+  // One Chebyshev step a level, not two, on SPARC's compact matrix: at 9 984 points 8 % more
+  // iterations, each a quarter cheaper (the V-cycle's products with the matrix, beyond the caches
+  // there, are most of an iteration), the step 10-25 % less CPU time; at 1 140 points the same time.
+  // FPM's velocity-pressure matrix needs both (20 iterations a Newton iteration instead of 12).
+  const std::string smoothing = system == System::velocity ? " -mg_levels_ksp_max_it 1" : "";
+  if (preset == "gamg") return krylov + " -pc_type gamg -pc_gamg_sym_graph true -pc_gamg_agg_nsmooths 0" + smoothing;
   if (preset == "gmres-lu") return krylov + " " + lu;
   throw std::invalid_argument(fmt::format("unknown solver preset '{}'", preset));
 }
