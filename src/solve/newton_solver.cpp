@@ -19,9 +19,10 @@ using petsc::copy_out;
 using petsc::Options;
 
 double Forcing::next(double norm, double enough) {
-  const double eta = previous_norm_ > 0.0 ? kGamma * std::pow(norm / previous_norm_, kAlpha) : kMax;
+  const double ratio = previous_norm_ > 0.0 ? norm / previous_norm_ : 0.0;
   previous_norm_ = norm;
-  return std::min(std::max(eta, enough), kMax);
+  if (ratio == 0.0 || ratio > kSlow) return std::min(enough, kMax);
+  return std::min(std::max(kGamma * std::pow(ratio, kAlpha), enough), kMax);
 }
 
 struct NewtonSolver::Impl {
@@ -204,6 +205,13 @@ NewtonReport NewtonSolver::solve(NonlinearProblem& problem, Eigen::VectorXd& x) 
   s.problem = &problem;
   s.failure = nullptr;
   s.linear_message.clear();
+  // A failed linear solve of an earlier solve (a step retried with a smaller one) stays as the
+  // pass-through's failed reason until reset, and would fail this one at once.
+  KSP ksp = nullptr;
+  PC pc = nullptr;
+  check(SNESGetKSP(s.snes, &ksp));
+  check(KSPGetPC(ksp, &pc));
+  check(PCSetFailedReason(pc, PC_NOERROR));
   copy_in(x, s.x);
   const PetscErrorCode code = SNESSolve(s.snes, nullptr, s.x);
   s.problem = nullptr;

@@ -44,18 +44,22 @@ struct NewtonReport {
 
 // Newton's forcing term: the relative residual asked of each inexact linear solve of one nonlinear
 // solve, by Eisenstat and Walker's second choice (SIAM J. Sci. Comput. 17(1), 1996, eq. 2.6):
-// eta_k = gamma (|F_k| / |F_{k-1}|)^alpha, eta_0 = eta_max. Far from the root the linear model is poor
-// and a tight solve is wasted on it; near it the forcing tightens as fast as Newton converges. (Their
-// safeguard, at least gamma eta_{k-1}^alpha where that exceeds 0.1, never applies with eta_max = 0.1.)
+// eta_k = gamma (|F_k| / |F_{k-1}|)^alpha, at most eta_max. Near the root the forcing tightens as fast
+// as Newton converges, and a solve is not asked for more than the next iterate needs. (Their safeguard,
+// at least gamma eta_{k-1}^alpha where that exceeds 0.1, never applies with eta_max = 0.1.)
+// The first solve, and every solve where Newton has slowed down (the residual fell less than kSlow in
+// the last iteration: a damped line search, the law's nonlinearity), asks for the tight forcing
+// `enough`: measured on a jittered 1 045-point cloud with "auto", SPARC's Newton from a first solve to
+// 0.1 (or 0.01) stalled at 1e-2 for ten iterations even with tight solves after it, where a tight first
+// solve converges in 3 (and tells "auto" at once that the multigrid does not carry the cloud).
 class Forcing {
  public:
-  // Eisenstat and Walker's recommended gamma and alpha. Measured on SPARC's benchmark step
-  // (docs/benchmarks.md): 0.4 to 0.6 of the linear iterations of a fixed tight forcing.
-  static constexpr double kMax = 0.1, kGamma = 0.9, kAlpha = 2.0;
+  // Eisenstat and Walker's recommended gamma and alpha (docs/benchmarks.md: what it saves).
+  static constexpr double kMax = 0.1, kGamma = 0.9, kAlpha = 2.0, kSlow = 0.5;
 
   // The forcing term of the linear solve at the next iterate, whose residual's norm is `norm` (the
   // first call: the nonlinear solve's start), at most kMax and never tighter than `enough` (the
-  // relative residual that already meets Newton's target, asking for more would be wasted).
+  // relative residual that already meets Newton's target: asking for more would be wasted).
   double next(double norm, double enough);
 
  private:

@@ -138,6 +138,20 @@ TEST(NewtonSolver, AFailedLinearSolveStopsWithItsMessage) {
   EXPECT_EQ(report.message, "the test's solver refused");
 }
 
+// A scheme retries a failed step with a smaller one through the same solver: the failure of the first
+// solve must not stay with it (PETSc keeps a preconditioner's failed reason until it is reset).
+TEST(NewtonSolver, ASolveAfterAFailedLinearSolveStartsAfresh) {
+  Cubic cubic(kC);
+  cubic.fail_solve = true;
+  solve::NewtonSolver newton(solve::SolverSettings{}, 50, 10);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(4);
+  ASSERT_EQ(newton.solve(cubic, x).reason, "DIVERGED_LINEAR_SOLVE");
+  cubic.fail_solve = false;
+  x.setZero();
+  const solve::NewtonReport report = newton.solve(cubic, x);
+  EXPECT_TRUE(report.converged) << report.reason << ": " << report.message;
+}
+
 TEST(NewtonSolver, AStateOutsideTheDomainShortensTheStep) {
   // From 0 the first full Newton step reaches x_4 = 30 (the Jacobian there is 1): outside |x| <= 5. The
   // line search takes a shorter step inside, as it would for a residual that grew.
@@ -190,24 +204,30 @@ TEST(NewtonSolver, TheSolverIsReusedForSystemsOfOtherSizes) {
 
 namespace {
 
-// Eisenstat and Walker's second choice as solve::Forcing states it: eta_max at the start, then
-// gamma (|F_k| / |F_{k-1}|)^alpha, the floor `enough` and the cap eta_max. Every expected value is
+// Eisenstat and Walker's second choice as solve::Forcing states it: the tight `enough` at the start,
+// then gamma (|F_k| / |F_{k-1}|)^alpha, the floor `enough`, the cap eta_max, and `enough` itself where
+// the residual fell by less than kSlow. Every expected value is
 // computed from the formula, to rounding.
 TEST(Forcing, FollowsEisenstatWalkersSecondChoice) {
   using solve::Forcing;
   Forcing f;
-  EXPECT_EQ(f.next(10.0, 1e-9), Forcing::kMax);  // far from the root: loose
+  EXPECT_EQ(f.next(10.0, 1e-9), 1e-9);  // the first solve: tight
   // The residual fell 100 times: gamma 0.01^alpha = 9e-5.
   EXPECT_NEAR(f.next(0.1, 1e-9), Forcing::kGamma * std::pow(0.01, Forcing::kAlpha), 1e-15);
   // Fell 1e4 times: gamma 1e-4^alpha = 9e-9, below the floor 1e-5, which wins.
   EXPECT_EQ(f.next(1e-5, 1e-5), 1e-5);
-  // Fell 2 times: gamma 0.5^alpha = 0.225, capped.
-  EXPECT_EQ(f.next(5e-6, 1e-9), Forcing::kMax);
+  // Fell 2.5 times: gamma 0.4^alpha = 0.144, capped.
+  EXPECT_EQ(f.next(4e-6, 1e-9), Forcing::kMax);
   // A floor beyond the cap (nearly converged already): the cap.
   Forcing g;
   EXPECT_EQ(g.next(1.0, 0.5), Forcing::kMax);
+  EXPECT_EQ(g.next(1.0, 0.5), Forcing::kMax);  // and where Newton slowed down
   // Fell 10 times: gamma 0.1^alpha = 0.009.
   EXPECT_NEAR(g.next(0.1, 1e-9), Forcing::kGamma * std::pow(0.1, Forcing::kAlpha), 1e-15);
+  // Fell by less than kSlow (0.6 of the last): Newton has slowed down, the tight forcing `enough`.
+  EXPECT_EQ(g.next(0.06, 1e-7), 1e-7);
+  // Fell 10 times again: back to gamma 0.1^alpha.
+  EXPECT_NEAR(g.next(0.006, 1e-7), Forcing::kGamma * std::pow(0.1, Forcing::kAlpha), 1e-15);
 }
 
 }  // namespace
