@@ -363,10 +363,10 @@ class Equations final : public scenario::StepEquations {
       // allows, none tighter than a linear residual of 0.03 of the target, since the next iterate's
       // residual is then that of the linear model up to O(|dv|^2) (the last Newton step of a tight
       // solve otherwise spends most of the iterations: 1e-8 asked where 1e-4 sufficed). The 2-norm
-      // bounds the largest row, which the target is stated for. 0.03, not 0.1: with loose solves a
-      // tenth let the step's stresses land 2.3e-8 from the direct solve's on the jittered 576-point
-      // cloud of SparcSolvers.AutoFallsBackToTheLuWhereGamgDoesNotCarryTheCentredSolve, 0.03 gives
-      // 8.4e-9, as the former forcing did.
+      // bounds the largest row, which the target is stated for. 0.03, not 0.1: with a loose first solve
+      // too, a tenth let the step's stresses land 2.3e-8 from the direct solve's on the jittered
+      // 576-point cloud of SparcSolvers.AutoFallsBackToTheLuWhereGamgDoesNotCarryTheCentredSolve (0.03:
+      // 8.4e-9, the former forcing 8.3e-9); with the tight first solve both are within that bound.
       const double forcing = forcing_.next(b.norm(), 0.03 * target() / b.norm());
       solved = centring_.cols() == 0 ? solve_velocities(b, y, forcing) : solve_centred(b, y, forcing);
     }
