@@ -38,7 +38,6 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 // The preset's PETSc options for a system of `points` points (docs/benchmarks.md: which converge, at
 // what cost, and why these).
 std::string preset_options(System system, std::string_view preset, std::size_t points) {
-  (void)system;
   if (preset == "auto") preset = points <= kDirectPoints ? "direct" : "gamg";
   // SuperLU: on this machine's clouds up to 1e3 points the fastest of PETSc's sparse LUs (MUMPS, UMFPACK,
   // PETSc's own), 1.8 times faster than MUMPS on SPARC's exact Jacobian (docs/benchmarks.md); but
@@ -49,7 +48,12 @@ std::string preset_options(System system, std::string_view preset, std::size_t p
   // GMRES keeps up to 300 vectors: on distorted clouds the compact matrix's preconditioner leaves 100-200
   // iterations, and a shorter restart stagnates (PETSc allocates the vectors only as they are needed).
   const std::string krylov = "-ksp_type gmres -ksp_gmres_restart 300";
-  if (preset == "gamg") return krylov + " -pc_type gamg -pc_gamg_sym_graph true -pc_gamg_agg_nsmooths 0";
+  // One Chebyshev step a level, not two, on SPARC's compact matrix: at 9 984 points 8 % more
+  // iterations, each a quarter cheaper (the V-cycle's products with the matrix, beyond the caches
+  // there, are most of an iteration), the step 10-25 % less CPU time; at 1 140 points the same time.
+  // FPM's velocity-pressure matrix needs both (20 iterations a Newton iteration instead of 12).
+  const std::string smoothing = system == System::velocity ? " -mg_levels_ksp_max_it 1" : "";
+  if (preset == "gamg") return krylov + " -pc_type gamg -pc_gamg_sym_graph true -pc_gamg_agg_nsmooths 0" + smoothing;
   if (preset == "gmres-lu") return krylov + " " + lu;
   throw std::invalid_argument(fmt::format("unknown solver preset '{}'", preset));
 }
@@ -69,11 +73,15 @@ std::vector<OptionsText> option_texts(System system, Role role, const SolverSett
   return texts;
 }
 
-// A copy of a (square) in PETSc's compressed rows (AIJ), with the point's unknowns as a block; on
-// several ranks each rank copies its own rows (petsc::owned_rows) of the whole a it holds.
-Mat to_petsc(MPI_Comm comm, const SparseMatrix& a, int block) {
+// A copy of S a (a square, S = diag(sign)) in PETSc's compressed rows (AIJ), with the point's unknowns
+// as a block; on several ranks each rank copies its own rows (petsc::owned_rows) of the whole a it holds.
+// S is applied to the rows' copy, not as a product of its own: a copy of a less.
+Mat to_petsc(MPI_Comm comm, const SparseMatrix& a, const Eigen::VectorXd& sign, int block) {
   Eigen::SparseMatrix<double, Eigen::RowMajor, PetscInt> rows = a;
   rows.makeCompressed();
+  for (Eigen::Index r = 0; r < rows.rows(); ++r)
+    if (sign[r] < 0.0)
+      for (PetscInt k = rows.outerIndexPtr()[r]; k < rows.outerIndexPtr()[r + 1]; ++k) rows.valuePtr()[k] = -rows.valuePtr()[k];
   const auto n = static_cast<PetscInt>(a.rows());
   const PetscInt local = petsc::owned_rows(comm, n, block);
   PetscInt begin = 0;
@@ -349,7 +357,7 @@ struct Engine {
       sign = p->diagonal().unaryExpr([](double d) { return d < 0.0 ? -1.0 : 1.0; });
       if (sign_vec == nullptr) check(VecDuplicate(rhs, &sign_vec));
       copy_in(sign, sign_vec);
-      pmat = to_petsc(comm(), sign.asDiagonal() * *p, block);
+      pmat = to_petsc(comm(), *p, sign, block);
       empty_line = first_empty_line(*p);
       MatNullSpace space = near_null_space(comm(), modes, petsc::owned_rows(comm(), static_cast<PetscInt>(modes.rows()), block));
       if (space != nullptr) {
