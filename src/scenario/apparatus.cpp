@@ -133,10 +133,15 @@ void lagrangian_update(cloud::PointCloud& c, const Apparatus& a, double dt, doub
   }
 }
 
-void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation& operators,
-                                     const AdmissibleState& admissible) {
-  namespace sf = cloud::surface;
-  const auto on_plate = [&](std::size_t i) { return (c.surfaces[i] & (sf::top | sf::bottom)) != 0; };
+namespace {
+bool on_a_plate(const cloud::PointCloud& c, std::size_t i) {
+  return (c.surfaces[i] & (cloud::surface::top | cloud::surface::bottom)) != 0;
+}
+}  // namespace
+
+std::vector<bool> extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation& operators,
+                                                  const AdmissibleState& admissible) {
+  const auto on_plate = [&](std::size_t i) { return on_a_plate(c, i); };
   // Degree 1 at most: the plate point lies outside its neighbours off the plate, and a quadratic
   // extrapolated there made both methods fail within six steps (docs/wmls.md, Sect. 7).
   wmls::StencilBuilder fit = operators.fit.builder({wmls::DifferentialOperator::value()}, 1);
@@ -145,6 +150,7 @@ void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation&
   std::vector<wmls::PointIndex> off_plate;
   std::vector<Tensor> stress = c.stress;
   std::vector<double> e = c.void_ratio;
+  std::vector<bool> fell_back(c.size(), false);
   wmls::Stencil s;
   const auto extend = [&](wmls::StencilBuilder& builder, std::size_t i, double radius) {
     try {
@@ -172,7 +178,10 @@ void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation&
       }
     // 1.5 x the farthest: every neighbour keeps a weight well above the Gaussian's cut-off.
     extend(fit, i, 1.5 * reach);
-    if (admissible && !admissible(i, stress[i], e[i])) extend(mean, i, 1.5 * reach);
+    if (admissible && !admissible(i, stress[i], e[i])) {
+      extend(mean, i, 1.5 * reach);
+      fell_back[i] = true;
+    }
   }
   for (std::size_t i = 0; i < c.size(); ++i) {
     if (!on_plate(i)) continue;
@@ -181,6 +190,29 @@ void extend_interior_to_rough_plates(cloud::PointCloud& c, const Discretisation&
   }
   c.stress = std::move(stress);
   c.void_ratio = std::move(e);
+  return fell_back;
+}
+
+RoughPlateStress::RoughPlateStress(cloud::PointCloud& c, double dt, const AdmissibleState& admissible)
+    : dt_(dt), shift_(c.size(), Tensor::Zero()) {
+  const auto rate = c.tensor_fields.find(kPlateRateCorrection);
+  if (rate == c.tensor_fields.end()) return;  // the first step: no rate yet
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (!on_a_plate(c, i)) continue;
+    const Tensor t = c.stress[i] + dt * rate->second[i];
+    if (admissible && !admissible(i, t, c.void_ratio[i])) continue;
+    shift_[i] = dt * rate->second[i];
+    c.stress[i] = t;
+  }
+}
+
+void RoughPlateStress::extend(cloud::PointCloud& c, const Discretisation& operators, const AdmissibleState& admissible) const {
+  const std::vector<Tensor> own = c.stress;
+  const std::vector<bool> fell_back = extend_interior_to_rough_plates(c, operators, admissible);
+  if (!c.tensor_fields.count(kPlateRateCorrection)) c.add_tensor_field(kPlateRateCorrection);
+  std::vector<Tensor>& rate = c.tensor_fields.at(kPlateRateCorrection);
+  for (std::size_t i = 0; i < c.size(); ++i)
+    rate[i] = on_a_plate(c, i) && !fell_back[i] ? Tensor((c.stress[i] - own[i] + shift_[i]) / dt_) : Tensor::Zero();
 }
 
 }  // namespace mfsoil::scenario

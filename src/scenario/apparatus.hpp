@@ -79,10 +79,43 @@ void lagrangian_update(cloud::PointCloud& cloud, const Apparatus& apparatus, dou
 // sample). Where `admissible` (if given) refuses the fit's state, the point takes the fit of degree 0
 // instead, a weighted mean of its neighbours' states with positive weights: admissible whenever theirs
 // are and the law's admissible states are a convex set, as compressive stresses and positive void ratios
-// are. Throws StepFailure naming a point without enough neighbours off the plates for the fit.
+// are. Throws StepFailure naming a point without enough neighbours off the plates for the fit. Returns
+// whether each point took the fit of degree 0.
 using AdmissibleState = std::function<bool(std::size_t point, const Tensor& stress, double void_ratio)>;
-void extend_interior_to_rough_plates(cloud::PointCloud& cloud, const Discretisation& operators,
-                                     const AdmissibleState& admissible = {});
+std::vector<bool> extend_interior_to_rough_plates(cloud::PointCloud& cloud, const Discretisation& operators,
+                                                  const AdmissibleState& admissible = {});
+
+// The rate c of every rough plate point, a tensor field of the cloud: the rate of its extended stress
+// over the last step less the rate of its own update in that step.
+inline constexpr const char* kPlateRateCorrection = "plate_rate_correction";
+
+// The stress of the rough plate points through a step. The step's equations give a plate point its own
+// update T^n + dt H(L_p), from its one-sided stretching, and its neighbours' momentum balance is in
+// equilibrium with that; after the step the framework replaces it by the interior's extension
+// (extend_interior_to_rough_plates). The two differ by dt (rate of the extension - H), a lag of one
+// step's difference of two rates in the stress the interior next to the plate balances: an error of the
+// first order in the step, whose constant grew as the cloud was refined (at the rims above all, where the
+// one-sided stretching and the extension part most), so that the study of docs/refinement.md could not
+// converge at a fixed step. So the step starts each plate point from T^n + dt c, c the last step's rate
+// of that difference: the stress in the step's equations is then the extension's to the first order in
+// the step (the error is dt times the change of c from one step to the next), and the plate point keeps
+// the stiffness of its own update (the Jacobian is unchanged). The extension within the step instead
+// (T_p = the extension of the interior's T^{n+1}) gave the same limit but took the plate points'
+// stiffness away, and the runs lost robustness (docs/refinement.md).
+class RoughPlateStress {
+ public:
+  // Before the scheme's step of length dt: T_p += dt c at every plate point where the law admits the
+  // result (elsewhere T_p as it is).
+  RoughPlateStress(cloud::PointCloud& cloud, double dt, const AdmissibleState& admissible);
+  // After the step and the move: extend_interior_to_rough_plates, and c = (extension - own update + the
+  // shift dt c taken at the start) / dt, 0 where the extension fell back to degree 0 (a change of the fit,
+  // not a rate).
+  void extend(cloud::PointCloud& cloud, const Discretisation& operators, const AdmissibleState& admissible) const;
+
+ private:
+  double dt_;
+  std::vector<Tensor> shift_;  // dt c where taken, zero elsewhere
+};
 
 // n^{n+1} = normalise(n + dt (-L^T n + (n . L n) n)): one explicit step of the rate of the unit normal
 // of a material surface under the velocity gradient L.

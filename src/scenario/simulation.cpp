@@ -27,6 +27,13 @@ std::string point_description(const cloud::PointCloud& c, wmls::PointIndex p) {
                      x[0], x[1], x[2]);
 }
 
+// Whether the law admits a stress and void ratio at a point, with the point's state variables in states.
+AdmissibleState admitted_by(const Material& material, const MaterialStates& states) {
+  return [&material, &states](std::size_t i, const Tensor& stress, double void_ratio) {
+    return !material.inadmissible(stress, void_ratio, states.at(i, 0.0).variables);
+  };
+}
+
 std::string signal_name(int signal) {
   return signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : fmt::format("signal {}", signal);
 }
@@ -160,15 +167,18 @@ Measurement Simulation::step_once(const Discretisation& ops, double dt, double p
   bc.confining_pressure = apparatus_.sigma_c;
   bc.gravity = Vector3(-apparatus_.gravity, 0, 0);
   material_->set_time(analysis_time(state_));
+  std::optional<RoughPlateStress> plates;
+  if (bc.plates == Plates::rough) {
+    const MaterialStates states(*material_, cloud_);
+    plates.emplace(cloud_, dt, admitted_by(*material_, states));
+  }
   report = scheme_->step(cloud_, ops, bc, dt);
   check_state(cloud_, *material_, fmt::format("after the {} step", scheme_->name()));
   state_.top += dt * plate_velocity;
   lagrangian_update(cloud_, apparatus_, dt, state_.top, ops);
-  if (bc.plates == Plates::rough) {
+  if (plates) {
     const MaterialStates states(*material_, cloud_);
-    extend_interior_to_rough_plates(cloud_, ops, [&](std::size_t i, const Tensor& stress, double void_ratio) {
-      return !material_->inadmissible(stress, void_ratio, states.at(i, 0.0).variables);
-    });
+    plates->extend(cloud_, ops, admitted_by(*material_, states));
   }
   check_state(cloud_, *material_, "after the move");
   if (!(state_.top > 0)) throw StepFailure(-1, "the top plate has reached the bottom plate");
