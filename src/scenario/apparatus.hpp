@@ -101,7 +101,9 @@ inline constexpr const char* kPlateRateCorrection = "plate_rate_correction";
 // the step (the error is dt times the change of c from one step to the next), and the plate point keeps
 // the stiffness of its own update (the Jacobian is unchanged). The extension within the step instead
 // (T_p = the extension of the interior's T^{n+1}) gave the same limit but took the plate points'
-// stiffness away, and the runs lost robustness (docs/refinement.md).
+// stiffness away. Used where loading.rough_plate_stress = "extension", not by default: without the
+// lag a membrane point next to the rim falls into tension before the peak on the finer clouds (at
+// eps1 = 0.032 on 1140 points, where the lagged run goes on past 0.04; docs/refinement.md).
 class RoughPlateStress {
  public:
   // Before the scheme's step of length dt: T_p += dt c at every plate point where the law admits the

@@ -186,6 +186,7 @@ Json scenario_json(const Scenario& s) {
   if (!oedometer) {
     loading["sigma_c"] = s.loading.sigma_c;
     loading["plates"] = s.loading.plates == Plates::smooth ? "smooth" : "rough";
+    loading["rough_plate_stress"] = s.loading.rough_plate_extension_rate ? "extension" : "own";
   }
   o["loading"] = loading;
   o["time"] = {{"dt", s.time.dt},

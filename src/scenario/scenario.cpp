@@ -146,6 +146,11 @@ void read_loading(const io::Config& root, Scenario& s) {
       x.plates = Plates::rough;
     else
       l->fail("plates", "must be \"smooth\" or \"rough\"");
+    const std::string stress = l->string("rough_plate_stress", "own");
+    if (stress == "extension")
+      x.rough_plate_extension_rate = true;
+    else if (stress != "own")
+      l->fail("rough_plate_stress", "must be \"own\" or \"extension\"");
     x.phases.push_back(phase_to(LoadingPhase::Target::axial_strain, eps1_max, velocity));
     return;
   }

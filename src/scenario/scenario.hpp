@@ -74,6 +74,9 @@ struct Loading {
   std::vector<LoadingPhase> phases;
   double sigma_c = 100.0;          // triaxial cell pressure, kPa
   Plates plates = Plates::smooth;  // triaxial end plates (the oedometer's always slip)
+  // Rough plates: each step starts the plate points from the last step's rate of their extended stress
+  // (scenario::RoughPlateStress) where true; their own update alone where false.
+  bool rough_plate_extension_rate = false;
 };
 
 struct TimeStepping {

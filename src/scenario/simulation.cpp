@@ -168,7 +168,7 @@ Measurement Simulation::step_once(const Discretisation& ops, double dt, double p
   bc.gravity = Vector3(-apparatus_.gravity, 0, 0);
   material_->set_time(analysis_time(state_));
   std::optional<RoughPlateStress> plates;
-  if (bc.plates == Plates::rough) {
+  if (bc.plates == Plates::rough && scenario_.loading.rough_plate_extension_rate) {
     const MaterialStates states(*material_, cloud_);
     plates.emplace(cloud_, dt, admitted_by(*material_, states));
   }
@@ -176,9 +176,12 @@ Measurement Simulation::step_once(const Discretisation& ops, double dt, double p
   check_state(cloud_, *material_, fmt::format("after the {} step", scheme_->name()));
   state_.top += dt * plate_velocity;
   lagrangian_update(cloud_, apparatus_, dt, state_.top, ops);
-  if (plates) {
+  if (bc.plates == Plates::rough) {
     const MaterialStates states(*material_, cloud_);
-    plates->extend(cloud_, ops, admitted_by(*material_, states));
+    if (plates)
+      plates->extend(cloud_, ops, admitted_by(*material_, states));
+    else
+      extend_interior_to_rough_plates(cloud_, ops, admitted_by(*material_, states));
   }
   check_state(cloud_, *material_, "after the move");
   if (!(state_.top > 0)) throw StepFailure(-1, "the top plate has reached the bottom plate");

@@ -168,8 +168,8 @@ TEST(SparcRoughPlates, TheVolumeStrainIsTheVoidRatiosAndAMismatchWithTheSurfaceI
 }
 
 // q from the virial (the plate force from the field) at the end of the 100-point run of kConfig to
-// eps1_max at strain_increment per step.
-double q_virial_at(double eps1_max, double strain_increment) {
+// eps1_max at strain_increment per step, with loading.rough_plate_stress = "extension" if extension_rate.
+double q_virial_at(double eps1_max, double strain_increment, bool extension_rate) {
   std::string config = kConfig;
   const auto set = [&](const std::string& key, double value) {
     const auto at = config.find(key + " = ");
@@ -178,12 +178,13 @@ double q_virial_at(double eps1_max, double strain_increment) {
   };
   set("eps1_max", eps1_max);
   set("strain_increment", strain_increment);
+  if (extension_rate) config.replace(config.find("plates = \"rough\""), 16, "plates = \"rough\"\nrough_plate_stress = \"extension\"");
   const io::Config cfg = io::Config::parse(config, "rough.toml");
   Scenario s = read_scenario(cfg);
   auto material = s.make_material();
   auto scheme = std::make_unique<sparc::Sparc>(*material);
   Simulation sim(RunInput{"rough.toml", config, {}}, s, std::move(material), std::move(scheme),
-                 test::scratch(fmt::format("sparc-rough-step-{}", strain_increment)));
+                 test::scratch(fmt::format("sparc-rough-step-{}-{}", strain_increment, extension_rate)));
   RunOptions options;
   options.quiet = true;
   const RunResult r = sim.run(options);
@@ -192,18 +193,18 @@ double q_virial_at(double eps1_max, double strain_increment) {
   return sim.measurement().sigma1_virial - sim.measurement().sigma3;
 }
 
-// The step's error between rough plates: halving the strain increment changes q by little. A rough
-// plate point has no equation of its own; the stress its neighbours' momentum balance sees in the step
-// is its own update, the interior's extension replaces it after the step (scenario::predict_rough_plate_stress
-// corrects the first towards the second by the rate of their difference in the step before). Without
-// that correction the balance next to the plate lagged by a step's difference of the two rates, an
-// error of the first order in the step with a constant that grew with refinement (docs/refinement.md):
-// here q_virial at eps1 = 0.02 changed by 2.2 % from 4e-4 to 2e-4 per step (371.55 to 363.64 kPa),
-// with it by 0.46 % (357.15 to 355.52 kPa). Under the sanitizers to eps1 = 0.012: 1.8 % without, 0.61 %
+// The step's error between rough plates with loading.rough_plate_stress = "extension": halving the
+// strain increment changes q by little. A rough plate point has no equation of its own; the stress its
+// neighbours' momentum balance sees in the step is its own update, the interior's extension replaces it
+// after the step (scenario::RoughPlateStress corrects the first towards the second by the rate of their
+// difference in the step before). Without that correction ("own") the balance next to the plate lags
+// by a step's difference of the two rates, an error of the first order in the step with a constant that
+// grew with refinement (docs/refinement.md): here q_virial at eps1 = 0.02 changed by 2.2 % from 4e-4 to
+// 2e-4 per step (371.55 to 363.64 kPa), with it by 0.46 % (357.15 to 355.52 kPa). Under the sanitizers to eps1 = 0.012: 1.8 % without, 0.61 %
 // with. 1 % (1.2 %): twice the corrected error, half the uncorrected.
-TEST(SparcRoughPlates, HalvingTheStepChangesQByLittle) {
+TEST(SparcRoughPlates, WithTheExtensionsRateHalvingTheStepChangesQByLittle) {
   const double eps1 = test::plain_or_sanitize(0.02, 0.012);
-  const double coarse = q_virial_at(eps1, 4e-4), fine = q_virial_at(eps1, 2e-4);
+  const double coarse = q_virial_at(eps1, 4e-4, true), fine = q_virial_at(eps1, 2e-4, true);
   std::printf("rough plates, 100 points, q_virial at eps1 = %.3f: %.2f kPa at 4e-4 per step, %.2f at 2e-4\n", eps1,
               coarse, fine);
   EXPECT_LT(std::abs(coarse / fine - 1), test::plain_or_sanitize(0.01, 0.012));
