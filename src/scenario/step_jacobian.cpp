@@ -77,17 +77,22 @@ Eigen::VectorXd step_start(const cloud::PointCloud& cloud, std::span<const Point
   return x;
 }
 
+Tensor rotation_block(const PointConditions& pc) {
+  Tensor q;
+  for (int m = 0; m < 3; ++m) q.col(m) = pc.direction[static_cast<std::size_t>(m)];
+  return q;
+}
+
 Eigen::SparseMatrix<double, Eigen::ColMajor, int> condition_rotation(std::span<const PointConditions> conditions,
                                                                      int stride) {
   std::vector<Eigen::Triplet<double, int>> entries;
   entries.reserve(static_cast<std::size_t>(stride + 6) * conditions.size());
   for (std::size_t i = 0; i < conditions.size(); ++i) {
     const int base = stride * static_cast<int>(i);
+    const Tensor block = rotation_block(conditions[i]);
     for (int m = 0; m < 3; ++m)
-      for (int c = 0; c < 3; ++c) {
-        const double q = conditions[i].direction[static_cast<std::size_t>(m)][c];
-        if (q != 0.0) entries.emplace_back(base + c, base + m, q);
-      }
+      for (int c = 0; c < 3; ++c)
+        if (block(c, m) != 0.0) entries.emplace_back(base + c, base + m, block(c, m));
     for (int extra = 3; extra < stride; ++extra) entries.emplace_back(base + extra, base + extra, 1.0);
   }
   const int size = stride * static_cast<int>(conditions.size());

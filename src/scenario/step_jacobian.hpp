@@ -37,6 +37,9 @@ using StressByGradient = Eigen::Matrix<double, 9, 9>;
 Eigen::VectorXd step_start(const cloud::PointCloud& cloud, std::span<const PointConditions> conditions,
                            const Centring& centring, const BoundaryConditions& bc, int stride, Eigen::Index unknowns);
 
+// A point's velocity block of condition_rotation: its condition directions as the columns.
+Tensor rotation_block(const PointConditions& pc);
+
 // Q, block diagonal with each point's condition directions as the columns of its velocity block (and 1
 // for every further unknown of the point): in the unknowns u = Q^T v a prescribed component's row is
 // kinematic_scale u_m and an equation's diagonal entry is that of its own direction, so that the

@@ -202,8 +202,8 @@ class Step {
         }
         for (std::size_t b = 0; b < row.columns().size(); ++b) {
           const std::size_t k = row.columns()[b];
-          const Eigen::RowVector3d r = in_directions ? Eigen::RowVector3d(d.transpose() * row.block(b) * turn(k))
-                                                     : Eigen::RowVector3d(d.transpose() * row.block(b));
+          Eigen::RowVector3d r = d.transpose() * row.block(b);
+          if (in_directions) r = r * scenario::rotation_block(conditions_[k]);
           for (int c = 0; c < 3; ++c)
             if (r[c] != 0.0) entries.emplace_back(row0 + m, static_cast<int>(3 * k) + c, r[c]);
         }
@@ -212,7 +212,8 @@ class Step {
     for (std::size_t r : kinematic_rows) {
       const std::size_t i = r / 3;
       const Vector3& d = conditions_[i].direction[r % 3];
-      const Eigen::RowVector3d k = in_directions ? Eigen::RowVector3d(d.transpose() * turn(i)) : Eigen::RowVector3d(d.transpose());
+      Eigen::RowVector3d k = d.transpose();
+      if (in_directions) k = k * scenario::rotation_block(conditions_[i]);
       for (int c = 0; c < 3; ++c)
         if (k[c] != 0.0) entries.emplace_back(static_cast<int>(r), static_cast<int>(3 * i) + c, kinematic_scale_ * k[c]);
     }
@@ -259,14 +260,6 @@ class Step {
   std::vector<std::size_t> offsets_;
   double stress_scale_ = 1.0;
   double kinematic_scale_ = 1.0;
-
-  // Point k's block of rotation(): its condition directions as columns.
-  Tensor turn(std::size_t k) const {
-    const auto& d = conditions_[k].direction;
-    Tensor q;
-    q << d[0], d[1], d[2];
-    return q;
-  }
 
   // dT_i/dv_k for neighbour kk of i, from dT_i/dL_i and i's gradient stencil.
   Matrix93 stress_by_neighbour(const Iterate& it, std::size_t i, int kk) const {
