@@ -28,6 +28,9 @@ struct Combination {
   const char* preset;   // of solve::solver_presets()
   const char* options;  // PETSc options after the preset's
   bool near_null_space = true;  // the rigid-body motions given as the near-null space
+  // SPARC: solve with the compact matrix P as the operator too, a system SPARC does not solve: it tells
+  // the preconditioner's own growth with the cloud from that of the exact Jacobian's composed stencils.
+  bool compact_operator = false;
 };
 
 // hypre's BoomerAMG with nodal coarsening and the near-null space as interpolation vectors.
@@ -51,6 +54,7 @@ const std::vector<Combination>& sparc_combinations() {
        "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_type multiplicative -fieldsplit_i_ksp_type preonly "
        "-fieldsplit_i_pc_type gamg -fieldsplit_b_ksp_type preonly -fieldsplit_b_pc_type lu "
        "-fieldsplit_b_pc_factor_mat_solver_type superlu"},
+      {"GMRES + GAMG, smoothed aggregation, on P itself", "gamg", "-pc_gamg_agg_nsmooths 1", true, true},
   };
   return c;
 }
@@ -177,7 +181,9 @@ void run(benchmark::State& state, Scheme scheme) {
                                settings);
     if (c.near_null_space) solver.set_near_null_space(s.modes);
     solver.set_fields(s.fields);
-    if (scheme == Scheme::sparc) solver.set_operator(s.op, s.a);
+    const solve::LinearOperator compact = [&s](const Eigen::VectorXd& u, Eigen::VectorXd& y) { y = s.a * u; };
+    const solve::LinearOperator& op = c.compact_operator ? compact : s.op;
+    if (scheme == Scheme::sparc) solver.set_operator(op, s.a);
     else solver.set_matrix(s.a);
     solver.set_tolerance(1e-8);
     solver.set_max_iterations(1000);
@@ -193,12 +199,12 @@ void run(benchmark::State& state, Scheme scheme) {
     report = solver.solve(s.b, x);
     solve_time = seconds(t1);
     Eigen::VectorXd ax;
-    s.op(x, ax);
+    op(x, ax);
     true_residual = (ax - s.b).norm() / s.b.norm();
   }
   state.counters["points"] = static_cast<double>(s.cloud.size());
   state.counters["unit_ms"] = 1e3 * s.unit;
-  state.counters["op_units"] = s.op_product / s.unit;
+  state.counters["op_units"] = c.compact_operator ? 1.0 : s.op_product / s.unit;
   state.counters["setup_units"] = setup / s.unit;
   state.counters["solve_units"] = solve_time / s.unit;
   state.counters["its"] = report.iterations;
