@@ -11,3 +11,7 @@ foreach(src ${bench_sources})
 endforeach()
 mfsoil_build_paths(bench_material)
 add_dependencies(bench_material test_umats)
+# Not a benchmark: the linear stability of SPARC's step on a run's own cloud (docs/scenarios.md, "The
+# spectrum of the step"), a program for developers beside the measurements.
+add_executable(step_spectrum step_spectrum.cpp)
+target_link_libraries(step_spectrum PRIVATE mfsoil_all fmt::fmt mfsoil_warnings)

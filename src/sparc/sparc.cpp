@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/LU>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -494,6 +496,85 @@ StepSystem step_system(const Material& material, const SparcSettings& settings, 
   system.residual = it->residual.head(3 * static_cast<Eigen::Index>(cloud.size()));
   system.action = [step, it](const Eigen::VectorXd& x, Eigen::VectorXd& y) { step->apply_jacobian(*it, x, y); };
   return system;
+}
+
+Eigen::MatrixXd step_amplification(const Material& material, const SparcSettings& settings,
+                                   const cloud::PointCloud& cloud, const scenario::Discretisation& operators,
+                                   const scenario::BoundaryConditions& bc, double dt, const Eigen::VectorXd& velocity,
+                                   double perturbation) {
+  const std::size_t n = cloud.size();
+  const auto points = static_cast<Eigen::Index>(n);
+  const Eigen::Index states = kStateEntries * points;
+  const Step step(material, settings, cloud, operators, bc, dt);
+  // The converged velocities with the reactions at 0: their share of the residual is scale * lambda,
+  // which a perturbation of the state changes only through the kinematic scale, by 1e-7 kPa times that.
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(step.unknowns());
+  x.head(3 * points) = velocity.head(3 * points);
+  Iterate it;
+  step.evaluate(x, Derivatives::full, it);
+  const Eigen::MatrixXd jacobian(step.jacobian(it));
+  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(jacobian);
+
+  // The end state's dependence on the velocities: sym T^{n+1}_j on v_k through dT_j/dL_j and j's
+  // gradient stencil, e^{n+1}_j = e_j + dt (1 + e_j) tr L_j.
+  Eigen::MatrixXd by_velocity = Eigen::MatrixXd::Zero(states, 3 * points);
+  const auto& rows = scenario::Discretisation::gradient_rows;
+  for (std::size_t j = 0; j < n; ++j) {
+    const wmls::Stencil& s = operators.stencils[j];
+    const Matrix99& m = it.stress_by_gradient[j];
+    const auto r = kStateEntries * static_cast<Eigen::Index>(j);
+    for (int kk = 0; kk < s.size(); ++kk) {
+      const auto c = 3 * static_cast<Eigen::Index>(s.neighbours[static_cast<std::size_t>(kk)]);
+      for (int b = 0; b < 3; ++b)
+        for (int q = 0; q < 3; ++q) {
+          const double w = s.coefficients(rows[static_cast<std::size_t>(q)], kk);
+          for (int k = 0; k < 6; ++k) {
+            const auto [a, cc] = kSymIndex[static_cast<std::size_t>(k)];
+            by_velocity(r + k, c + b) += 0.5 * (m(3 * a + cc, 3 * b + q) + m(3 * cc + a, 3 * b + q)) * w;
+          }
+          if (b == q) by_velocity(r + 6, c + b) += dt * (1.0 + cloud.void_ratio[j]) * w;
+        }
+    }
+  }
+
+  // Columns of the state: the residual's and the end state's change at the converged velocity.
+  Eigen::MatrixXd residual_by_state(step.unknowns(), states), held(states, states);
+  cloud::PointCloud moved = cloud;
+  Iterate trial;
+  const auto end_state = [&](const cloud::PointCloud& c, Eigen::VectorXd& r, Eigen::VectorXd& end) {
+    const Step perturbed(material, settings, c, operators, bc, dt);
+    perturbed.evaluate(x, Derivatives::none, trial);
+    r = trial.residual;
+    end.resize(states);
+    for (std::size_t j = 0; j < n; ++j) {
+      const auto at = kStateEntries * static_cast<Eigen::Index>(j);
+      end.segment<6>(at) = to_components(0.5 * (trial.stress[j] + trial.stress[j].transpose()));
+      end(at + 6) = c.void_ratio[j] + dt * (1.0 + c.void_ratio[j]) * trial.velocity_gradient[j].trace();
+    }
+  };
+  const double stress_step = perturbation * step.stress_scale();
+  Eigen::VectorXd r_plus, r_minus, end_plus, end_minus;
+  for (std::size_t p = 0; p < n; ++p) {
+    for (int k = 0; k < kStateEntries; ++k) {
+      const double h = k < 6 ? stress_step : perturbation;
+      const auto shift = [&](double by) {
+        if (k < 6)
+          moved.stress[p] = cloud.stress[p] + by * unit_component(k);
+        else
+          moved.void_ratio[p] = cloud.void_ratio[p] + by;
+      };
+      shift(h);
+      end_state(moved, r_plus, end_plus);
+      shift(-h);
+      end_state(moved, r_minus, end_minus);
+      shift(0.0);
+      const Eigen::Index col = kStateEntries * static_cast<Eigen::Index>(p) + k;
+      residual_by_state.col(col) = (r_plus - r_minus) / (2.0 * h);
+      held.col(col) = (end_plus - end_minus) / (2.0 * h);
+    }
+  }
+  const Eigen::MatrixXd velocity_by_state = -lu.solve(residual_by_state).topRows(3 * points);
+  return held + by_velocity * velocity_by_state;
 }
 
 Sparc::Sparc(const Material& material, SparcSettings settings)

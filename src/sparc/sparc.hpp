@@ -65,6 +65,23 @@ StepSystem step_system(const Material& material, const SparcSettings& settings, 
                        const scenario::Discretisation& operators, const scenario::BoundaryConditions& bc, double dt,
                        const Eigen::VectorXd& velocity, bool exact_jacobian = true);
 
+// The linearisation of a converged step about the state at its start (docs/scenarios.md, "The spectrum
+// of the step"): how a perturbation of the stress and the void ratio at the step's start carries into
+// their values at its end, with the velocity re-solved from the step's own equations (the exact
+// Jacobian with the centring's border, at the converged velocity). The state has kStateEntries entries
+// per point, point after point: the six stress components (to_components of the symmetric part, which
+// the step keeps) and e. The positions, the normals, the density and v^n are held: the framework's move
+// of the points is not part of the step, and v^n enters through the inertia alone (1e-6 of the
+// stiffness, quasi-static). The columns are central differences of the residual and of T^{n+1} at the
+// converged velocity, with each stress component moved by perturbation times the stress scale and e by
+// perturbation; the velocity's response then comes from one solve with the Jacobian, exactly as
+// Newton's last step would find it.
+inline constexpr int kStateEntries = 7;
+Eigen::MatrixXd step_amplification(const Material& material, const SparcSettings& settings,
+                                   const cloud::PointCloud& cloud, const scenario::Discretisation& operators,
+                                   const scenario::BoundaryConditions& bc, double dt, const Eigen::VectorXd& velocity,
+                                   double perturbation = 1e-6);
+
 class Sparc final : public scenario::Scheme {
  public:
   // The material must outlive the scheme.

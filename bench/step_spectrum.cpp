@@ -1,0 +1,155 @@
+// step_spectrum CONFIG [--set KEY=VALUE]... [--at EPS1,EPS1,...] [--every STEPS] [--mode PREFIX]
+//
+// The linear stability of SPARC's step on a run's own cloud (docs/scenarios.md, "The spectrum of the
+// step"): runs the scenario as `mfsoil run` would (without outputs; the [sparc] table's defaults) and,
+// at the first step starting at or past each eps1 of --at, prints the leading eigenvalues of the step's
+// amplification of a perturbation of the stress and void ratio (sparc::step_amplification), the growth
+// of its leading mode per unit axial strain, that of the homogeneous perturbation (the element test's
+// as the cloud takes it) and the element test's from the law alone. Every --every steps (default 10)
+// it prints the velocity's misfit against its affine field (relative to the largest velocity), the
+// quantity whose growth the runs measure. --mode PREFIX writes the leading mode of each analysis to
+// PREFIX_<eps1>.csv (x, y, z, the six stress components, e; largest entry 1).
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+
+#include "io/config.hpp"
+#include "scenario/scenario.hpp"
+#include "scenario/simulation.hpp"
+#include "sparc/step_spectrum.hpp"
+
+namespace {
+
+using namespace mfsoil;
+
+[[noreturn]] void usage(const std::string& why) {
+  std::fprintf(stderr, "step_spectrum: %s\nusage: step_spectrum CONFIG [--set KEY=VALUE]... [--at EPS1,...] "
+               "[--every STEPS] [--mode PREFIX]\n", why.c_str());
+  std::exit(2);
+}
+
+double number(const std::string& text, const std::string& what) {
+  std::size_t used = 0;
+  double x = 0;
+  try {
+    x = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !(x >= 0)) usage(fmt::format("{} '{}' is not a number >= 0", what, text));
+  return x;
+}
+
+// The velocity's misfit against its least-squares affine field, relative to the largest velocity.
+double affine_misfit(const cloud::PointCloud& c) {
+  const auto n = static_cast<Eigen::Index>(c.size());
+  Eigen::MatrixXd a(n, 4), v(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    a.row(i) << c.position[static_cast<std::size_t>(i)].transpose(), 1.0;
+    v.row(i) = c.velocity[static_cast<std::size_t>(i)].transpose();
+  }
+  const double largest = v.cwiseAbs().maxCoeff();
+  if (!(largest > 0)) return 0;
+  const Eigen::MatrixXd fit = a * a.colPivHouseholderQr().solve(v);
+  return (v - fit).cwiseAbs().maxCoeff() / largest;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty()) usage("no CONFIG");
+  const std::string config = args[0];
+  std::vector<std::pair<std::string, std::string>> sets{
+      {"output.field_interval", "0"}, {"output.checkpoint_interval", "0"}, {"output.progress", "false"}};
+  std::vector<double> at;
+  long every = 10;
+  std::string mode_prefix;
+  for (std::size_t k = 1; k < args.size(); ++k) {
+    if (k + 1 >= args.size()) usage(args[k] + " without its value");
+    const std::string& value = args[++k];
+    if (args[k - 1] == "--set") {
+      const auto eq = value.find('=');
+      if (eq == std::string::npos) usage("--set " + value + ": not KEY=VALUE");
+      sets.emplace_back(value.substr(0, eq), value.substr(eq + 1));
+    } else if (args[k - 1] == "--at") {
+      std::stringstream list(value);
+      for (std::string item; std::getline(list, item, ',');) at.push_back(number(item, "--at"));
+      std::sort(at.begin(), at.end());
+    } else if (args[k - 1] == "--every") {
+      every = static_cast<long>(number(value, "--every"));
+    } else if (args[k - 1] == "--mode") {
+      mode_prefix = value;
+    } else {
+      usage("unknown option " + args[k - 1]);
+    }
+  }
+  std::ifstream in(config);
+  if (!in) usage("cannot read " + config);
+  std::stringstream text;
+  text << in.rdbuf();
+  try {
+    io::Config cfg = io::Config::parse(text.str(), config);
+    for (const auto& [key, value] : sets) cfg.set(key, value);
+    scenario::Scenario s = scenario::read_scenario(cfg, std::filesystem::path(config).parent_path());
+    cfg.skip("sparc");
+    cfg.skip("solver");
+    cfg.check_all_keys_used();
+    auto material = s.make_material();
+    sparc::SparcSettings settings;
+    settings.jaumann = s.jaumann;
+    const Material& law = *material;
+    auto probe = std::make_unique<sparc::SpectrumProbe>(
+        law, settings, at, [&](const sparc::StepSpectrum& spectrum, const cloud::PointCloud& before) {
+          std::printf("spectrum at eps1 %.4f (increment %.2e):", spectrum.eps1, spectrum.strain_increment);
+          for (const auto& l : spectrum.eigenvalues) std::printf(" %.6f%+.6fi", l.real(), l.imag());
+          const double element = sparc::element_growth(law, before.stress[0],
+                                                       before.tensor_fields.at("stretching")[0], before.void_ratio[0]);
+          std::printf("\n  growth of the leading mode %.1f per unit strain; homogeneous perturbation %.2f "
+                      "(leaves it by %.1e); element test from the law %.2f\n",
+                      spectrum.growth, spectrum.homogeneous_growth, spectrum.homogeneous_leak, element);
+          if (mode_prefix.empty()) return;
+          std::ofstream out(fmt::format("{}_{:.4f}.csv", mode_prefix, spectrum.eps1));
+          out << "x,y,z,T11,T22,T33,T12,T13,T23,e\n";
+          for (std::size_t i = 0; i < before.size(); ++i) {
+            const Vector3& x = before.position[i];
+            out << fmt::format("{:.6g},{:.6g},{:.6g}", x.x(), x.y(), x.z());
+            for (int k = 0; k < sparc::kStateEntries; ++k)
+              out << fmt::format(",{:.6g}", spectrum.mode(sparc::kStateEntries * static_cast<Eigen::Index>(i) + k));
+            out << "\n";
+          }
+        });
+    const auto dir = std::filesystem::temp_directory_path() / fmt::format("mfsoil-step-spectrum-{}", getpid());
+    std::filesystem::remove_all(dir);
+    scenario::Simulation sim(scenario::RunInput{config, text.str(), sets}, s, std::move(material), std::move(probe),
+                             dir);
+    scenario::RunOptions options;
+    options.quiet = true;
+    options.on_step = [&](const scenario::Simulation& run) {
+      if (every > 0 && run.state().step % every == 0)
+        std::printf("step %ld eps1 %.4f misfit %.3e\n", run.state().step, run.measurement().eps1,
+                    affine_misfit(run.cloud()));
+      std::fflush(stdout);
+    };
+    const scenario::RunResult r = sim.run(options);
+    std::filesystem::remove_all(dir);
+    std::printf("run %s after %ld steps%s%s\n", std::string(scenario::to_string(r.status)).c_str(), r.steps,
+                r.message.empty() ? "" : ": ", r.message.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "step_spectrum: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
