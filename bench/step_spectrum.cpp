@@ -112,14 +112,16 @@ int main(int argc, char** argv) {
     settings.jaumann = s.jaumann;
     const Material& law = *material;
     auto probe = std::make_unique<sparc::SpectrumProbe>(
-        law, settings, at, [&](const sparc::StepSpectrum& spectrum, const cloud::PointCloud& before) {
+        std::make_unique<sparc::Sparc>(law, settings), at, [&](const sparc::StepSpectrum& spectrum, const cloud::PointCloud& before) {
           std::printf("spectrum at eps1 %.4f (increment %.2e):", spectrum.eps1, spectrum.strain_increment);
           for (const auto& l : spectrum.eigenvalues) std::printf(" %.6f%+.6fi", l.real(), l.imag());
-          const double element = sparc::element_growth(law, before.stress[0],
-                                                       before.tensor_fields.at("stretching")[0], before.void_ratio[0]);
-          std::printf("\n  growth of the leading mode %.1f per unit strain; homogeneous perturbation %.2f "
+          // Per unit eps1 = dh / h0, as the spectrum's.
+          const double element = sparc::element_growth(law, before.stress[0], before.tensor_fields.at("stretching")[0],
+                                                       before.void_ratio[0]) /
+                                 (1.0 - spectrum.eps1);
+          std::printf("\n  growth of the leading mode %.1f per unit strain (%.1f with e held); homogeneous perturbation %.2f "
                       "(leaves it by %.1e); element test from the law %.2f\n",
-                      spectrum.growth, spectrum.homogeneous_growth, spectrum.homogeneous_leak, element);
+                      spectrum.growth, spectrum.growth_without_void_ratio, spectrum.homogeneous_growth, spectrum.homogeneous_leak, element);
           if (mode_prefix.empty()) return;
           std::ofstream out(fmt::format("{}_{:.4f}.csv", mode_prefix, spectrum.eps1));
           out << "x,y,z,T11,T22,T33,T12,T13,T23,e\n";

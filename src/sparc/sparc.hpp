@@ -88,6 +88,7 @@ class Sparc final : public scenario::Scheme {
   Sparc(const Material& material, SparcSettings settings = {});
   std::string_view name() const override { return "sparc"; }
   const SparcSettings& settings() const { return settings_; }
+  const Material& material() const { return material_; }
   std::string linear_solver(std::size_t points) const override { return solver_->describe(points); }
   double step_memory(double points) const override;
 

@@ -21,18 +21,31 @@ double height(const cloud::PointCloud& c) {
   return hi - lo;
 }
 
+
+// The eigenvalues of m, largest modulus first.
+std::vector<std::complex<double>> eigenvalues(const Eigen::MatrixXd& m) {
+  const Eigen::EigenSolver<Eigen::MatrixXd> solver(m, false);
+  std::vector<std::complex<double>> all(solver.eigenvalues().begin(), solver.eigenvalues().end());
+  std::sort(all.begin(), all.end(), [](auto a, auto b) { return std::abs(a) > std::abs(b); });
+  return all;
+}
+
 }  // namespace
 
 StepSpectrum step_spectrum(const Eigen::MatrixXd& amplification, double strain_increment, int leading) {
   StepSpectrum s;
   s.strain_increment = strain_increment;
   const Eigen::Index size = amplification.rows();
-  const Eigen::EigenSolver<Eigen::MatrixXd> solver(amplification, false);
-  std::vector<std::complex<double>> all(solver.eigenvalues().begin(), solver.eigenvalues().end());
-  std::sort(all.begin(), all.end(), [](auto a, auto b) { return std::abs(a) > std::abs(b); });
+  std::vector<std::complex<double>> all = eigenvalues(amplification);
   all.resize(std::min(all.size(), static_cast<std::size_t>(leading)));
   s.eigenvalues = all;
   s.growth = std::log(std::abs(all.front())) / strain_increment;
+
+  std::vector<Eigen::Index> stress_entries;
+  for (Eigen::Index i = 0; i < size; ++i)
+    if (i % kStateEntries < 6) stress_entries.push_back(i);
+  const Eigen::MatrixXd stress_only = amplification(stress_entries, stress_entries);
+  s.growth_without_void_ratio = std::log(std::abs(eigenvalues(stress_only).front())) / strain_increment;
 
   // The leading mode by inverse iteration, shifted a little off the eigenvalue so that the factors stay
   // finite: a few iterations settle it, the other eigenvalues being 1e9 times farther.
@@ -88,8 +101,8 @@ double element_growth(const Material& material, const Tensor& stress, const Tens
   return std::max(mus(0).real(), mus(1).real()) / std::abs(stretching(0, 0));
 }
 
-SpectrumProbe::SpectrumProbe(const Material& material, SparcSettings settings, std::vector<double> at, Report report)
-    : material_(material), sparc_(material, std::move(settings)), at_(std::move(at)), report_(std::move(report)) {}
+SpectrumProbe::SpectrumProbe(std::unique_ptr<Sparc> sparc, std::vector<double> at, Report report)
+    : sparc_(std::move(sparc)), at_(std::move(at)), report_(std::move(report)) {}
 
 scenario::StepReport SpectrumProbe::step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
                                          const scenario::BoundaryConditions& bc, double dt) {
@@ -97,11 +110,11 @@ scenario::StepReport SpectrumProbe::step(cloud::PointCloud& cloud, const scenari
   const double eps1 = 1.0 - height(cloud) / height0_;
   std::optional<cloud::PointCloud> before;
   if (next_ < at_.size() && eps1 >= at_[next_]) before = cloud;
-  const scenario::StepReport report = sparc_.step(cloud, operators, bc, dt);
+  const scenario::StepReport report = sparc_->step(cloud, operators, bc, dt);
   if (!before) return report;
   Eigen::VectorXd v(3 * static_cast<Eigen::Index>(cloud.size()));
   for (std::size_t i = 0; i < cloud.size(); ++i) v.segment<3>(3 * static_cast<Eigen::Index>(i)) = cloud.velocity[i];
-  const Eigen::MatrixXd m = step_amplification(material_, sparc_.settings(), *before, operators, bc, dt, v);
+  const Eigen::MatrixXd m = step_amplification(sparc_->material(), sparc_->settings(), *before, operators, bc, dt, v);
   StepSpectrum s = step_spectrum(m, std::abs(bc.plate_velocity) * dt / height0_);
   s.eps1 = eps1;
   while (next_ < at_.size() && eps1 >= at_[next_]) ++next_;

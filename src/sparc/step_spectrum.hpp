@@ -22,9 +22,11 @@ struct StepSpectrum {
   double strain_increment = 0;  // the step's increment of eps1
   // The leading eigenvalues of the amplification, largest modulus first.
   std::vector<std::complex<double>> eigenvalues;
-  // ln |lambda| / strain_increment of the leading eigenvalue: the growth per unit axial strain of the
+  // ln |lambda| / strain_increment of the leading eigenvalue: the growth per unit eps1 = dh / h0 of the
   // fastest mode of the discrete step (a mode that decays has a negative growth).
   double growth = 0;
+  // The same with the void ratio held (the stress's rows and columns alone): what the mode owes to e.
+  double growth_without_void_ratio = 0;
   // The same of the amplification restricted to the homogeneous perturbations (T11 and e alike at every
   // point, which every cloud's stencils keep homogeneous): the element test's growth as the cloud takes it.
   double homogeneous_growth = 0;
@@ -39,7 +41,8 @@ struct StepSpectrum {
 // strain_increment; `leading` eigenvalues kept.
 StepSpectrum step_spectrum(const Eigen::MatrixXd& amplification, double strain_increment, int leading = 8);
 
-// The element test's growth per unit axial strain under triaxial control: the axial stretching D11 < 0
+// The element test's growth per unit logarithmic axial strain (|D11| t; per unit eps1 = dh/h0 it is
+// this over 1 - eps1) under triaxial control: the axial stretching D11 < 0
 // prescribed, the lateral and the shear stresses held, the state (T11, e) perturbed; the largest real
 // part of the eigenvalues of d(T11', e')/d(T11, e) over |D11|, at the stress T, stretching D and void
 // ratio e (laws without state variables of their own). From the law alone.
@@ -51,17 +54,15 @@ double element_growth(const Material& material, const Tensor& stress, const Tens
 class SpectrumProbe final : public scenario::Scheme {
  public:
   using Report = std::function<void(const StepSpectrum&, const cloud::PointCloud& before)>;
-  // The material must outlive the probe.
-  SpectrumProbe(const Material& material, SparcSettings settings, std::vector<double> at, Report report);
-  std::string_view name() const override { return sparc_.name(); }
-  std::string linear_solver(std::size_t points) const override { return sparc_.linear_solver(points); }
-  double step_memory(double points) const override { return sparc_.step_memory(points); }
+  SpectrumProbe(std::unique_ptr<Sparc> sparc, std::vector<double> at, Report report);
+  std::string_view name() const override { return sparc_->name(); }
+  std::string linear_solver(std::size_t points) const override { return sparc_->linear_solver(points); }
+  double step_memory(double points) const override { return sparc_->step_memory(points); }
   scenario::StepReport step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
                             const scenario::BoundaryConditions& bc, double dt) override;
 
  private:
-  const Material& material_;
-  Sparc sparc_;
+  std::unique_ptr<Sparc> sparc_;
   std::vector<double> at_;
   std::size_t next_ = 0;
   double height0_ = 0;
