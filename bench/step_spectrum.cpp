@@ -66,6 +66,45 @@ double affine_misfit(const cloud::PointCloud& c) {
   return (v - fit).cwiseAbs().maxCoeff() / largest;
 }
 
+// How far the interior's gradient stencils are from a summation-by-parts pair: with volumes V, the
+// divergence of the momentum rows (the same stencils) is the negative V-weighted adjoint of the gradient
+// where V_i g_ik = -V_k g_ki for every pair of interior points i, k (g_ik the weights of k in i's
+// stencil). The volumes that come nearest are found, not assumed: the smallest generalised eigenvalue of
+// sum over pairs |V_i g_ik + V_k g_ki|^2 against sum |V_i g_ik|^2 + |V_k g_ki|^2; its square root is the
+// defect (0: an exact pair; 1: no relation), with the spread max V / min V of the volumes found.
+std::pair<double, double> adjoint_defect(const cloud::PointCloud& c, const scenario::Discretisation& ops) {
+  std::vector<int> slot(c.size(), -1);
+  int m = 0;
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (c.tag[i] == cloud::BoundaryTag::interior) slot[i] = m++;
+  Eigen::MatrixXd num = Eigen::MatrixXd::Zero(m, m), den = Eigen::MatrixXd::Zero(m, m);
+  const auto weight = [&](std::size_t i, std::size_t k) -> Vector3 {
+    const wmls::Stencil& s = ops.stencils[i];
+    for (int kk = 0; kk < s.size(); ++kk)
+      if (static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(kk)]) == k)
+        return {s.coefficients(0, kk), s.coefficients(1, kk), s.coefficients(2, kk)};
+    return Vector3::Zero();
+  };
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (slot[i] < 0) continue;
+    for (const auto kp : ops.stencils[i].neighbours) {
+      const auto k = static_cast<std::size_t>(kp);
+      if (k == i || slot[k] < 0 || (k < i && weight(k, i) != Vector3::Zero())) continue;  // each pair once
+      const Vector3 a = weight(i, k), b = weight(k, i);
+      const int p = slot[i], q = slot[k];
+      num(p, p) += a.squaredNorm();
+      num(q, q) += b.squaredNorm();
+      num(p, q) += a.dot(b);
+      num(q, p) += a.dot(b);
+      den(p, p) += a.squaredNorm();
+      den(q, q) += b.squaredNorm();
+    }
+  }
+  const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> solver(num, den);
+  const Eigen::VectorXd v = solver.eigenvectors().col(0).cwiseAbs();
+  return {std::sqrt(std::max(solver.eigenvalues()(0), 0.0)), v.maxCoeff() / v.minCoeff()};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -112,7 +151,8 @@ int main(int argc, char** argv) {
     settings.jaumann = s.jaumann;
     const Material& law = *material;
     auto probe = std::make_unique<sparc::SpectrumProbe>(
-        std::make_unique<sparc::Sparc>(law, settings), at, [&](const sparc::StepSpectrum& spectrum, const cloud::PointCloud& before) {
+        std::make_unique<sparc::Sparc>(law, settings), at,
+        [&](const sparc::StepSpectrum& spectrum, const cloud::PointCloud& before, const scenario::Discretisation& ops) {
           std::printf("spectrum at eps1 %.4f (increment %.2e):", spectrum.eps1, spectrum.strain_increment);
           for (const auto& l : spectrum.eigenvalues) std::printf(" %.6f%+.6fi", l.real(), l.imag());
           // Per unit eps1 = dh / h0, as the spectrum's.
@@ -122,6 +162,9 @@ int main(int argc, char** argv) {
           std::printf("\n  growth of the leading mode %.1f per unit strain (%.1f with e held); homogeneous perturbation %.2f "
                       "(leaves it by %.1e); element test from the law %.2f\n",
                       spectrum.growth, spectrum.growth_without_void_ratio, spectrum.homogeneous_growth, spectrum.homogeneous_leak, element);
+          const auto [defect, spread] = adjoint_defect(before, ops);
+          std::printf("  interior stencils off a summation-by-parts pair by %.3f (volumes found spread %.2f)\n", defect,
+                      spread);
           if (mode_prefix.empty()) return;
           std::ofstream out(fmt::format("{}_{:.4f}.csv", mode_prefix, spectrum.eps1));
           out << "x,y,z,T11,T22,T33,T12,T13,T23,e\n";

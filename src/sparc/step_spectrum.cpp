@@ -118,7 +118,7 @@ scenario::StepReport SpectrumProbe::step(cloud::PointCloud& cloud, const scenari
   StepSpectrum s = step_spectrum(m, std::abs(bc.plate_velocity) * dt / height0_);
   s.eps1 = eps1;
   while (next_ < at_.size() && eps1 >= at_[next_]) ++next_;
-  report_(s, *before);
+  report_(s, *before, operators);
   return report;
 }
 

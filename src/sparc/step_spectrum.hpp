@@ -53,7 +53,8 @@ double element_growth(const Material& material, const Tensor& stress, const Tens
 // eps1 is read from the cloud's height (its extent along e1), against the first step's.
 class SpectrumProbe final : public scenario::Scheme {
  public:
-  using Report = std::function<void(const StepSpectrum&, const cloud::PointCloud& before)>;
+  using Report = std::function<void(const StepSpectrum&, const cloud::PointCloud& before,
+                                     const scenario::Discretisation& operators)>;
   SpectrumProbe(std::unique_ptr<Sparc> sparc, std::vector<double> at, Report report);
   std::string_view name() const override { return sparc_->name(); }
   std::string linear_solver(std::size_t points) const override { return sparc_->linear_solver(points); }

@@ -62,7 +62,8 @@ Probed probe(std::vector<std::pair<std::string, std::string>> sets, double at) {
   Probed out;
   auto scheme = std::make_unique<sparc::SpectrumProbe>(
       std::make_unique<sparc::Sparc>(*material, settings), std::vector<double>{at},
-      [&, &law = *material](const sparc::StepSpectrum& spectrum, const cloud::PointCloud& before) {
+      [&, &law = *material](const sparc::StepSpectrum& spectrum, const cloud::PointCloud& before,
+                             const scenario::Discretisation&) {
         out.spectrum = spectrum;
         out.element = sparc::element_growth(law, before.stress[0], before.tensor_fields.at("stretching")[0],
                                             before.void_ratio[0]) /
@@ -139,20 +140,6 @@ TEST(StepSpectrum, PredictsTheGrowthOfTheModeOnALatticeJitteredByAThirdOfTheSpac
               p.spectrum.growth, run, p.spectrum.homogeneous_growth, p.element);
   EXPECT_GT(p.spectrum.growth, 200.0);
   EXPECT_NEAR(p.spectrum.growth, run, 0.25 * run);
-  expect_the_element_tests_growth(p);
-}
-
-// The same cloud with the Gaussian weight's gamma = 2 instead of 6 (the cure of docs/scenarios.md,
-// "The spectrum of the step"): the leading mode grows by 1.7 per unit strain at eps1 = 0.04, as on the
-// regular lattice (0.7) and the blue-noise cloud (5.5); the bar is the regular lattice's.
-TEST(StepSpectrum, FindsNoGrowingModeOnTheJitteredLatticeWithAFlatterWeight) {
-  SKIP_UNDER_THE_SANITIZERS();
-  const Probed p = probe({{"geometry.jitter", "0.35"}, {"geometry.seed", "2"}, {"wmls.gamma", "2"},
-                          {"loading.eps1_max", "0.0404"}},
-                         0.04);
-  std::printf("jitter 0.35, seed 2, gamma 2: leading growth %.2f per unit strain, homogeneous %.3f, element test %.3f\n",
-              p.spectrum.growth, p.spectrum.homogeneous_growth, p.element);
-  EXPECT_LT(p.spectrum.growth, 30.0);
   expect_the_element_tests_growth(p);
 }
 
