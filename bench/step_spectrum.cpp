@@ -52,20 +52,6 @@ double number(const std::string& text, const std::string& what) {
   return x;
 }
 
-// The velocity's misfit against its least-squares affine field, relative to the largest velocity.
-double affine_misfit(const cloud::PointCloud& c) {
-  const auto n = static_cast<Eigen::Index>(c.size());
-  Eigen::MatrixXd a(n, 4), v(n, 3);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    a.row(i) << c.position[static_cast<std::size_t>(i)].transpose(), 1.0;
-    v.row(i) = c.velocity[static_cast<std::size_t>(i)].transpose();
-  }
-  const double largest = v.cwiseAbs().maxCoeff();
-  if (!(largest > 0)) return 0;
-  const Eigen::MatrixXd fit = a * a.colPivHouseholderQr().solve(v);
-  return (v - fit).cwiseAbs().maxCoeff() / largest;
-}
-
 // How far the interior's gradient stencils are from a summation-by-parts pair: with volumes V, the
 // divergence of the momentum rows (the same stencils) is the negative V-weighted adjoint of the gradient
 // where V_i g_ik = -V_k g_ki for every pair of interior points i, k (g_ik the weights of k in i's
@@ -185,7 +171,7 @@ int main(int argc, char** argv) {
     options.on_step = [&](const scenario::Simulation& run) {
       if (every > 0 && run.state().step % every == 0)
         std::printf("step %ld eps1 %.4f misfit %.3e\n", run.state().step, run.measurement().eps1,
-                    affine_misfit(run.cloud()));
+                    sparc::affine_misfit(run.cloud()));
       std::fflush(stdout);
     };
     const scenario::RunResult r = sim.run(options);

@@ -1,6 +1,7 @@
 #include "sparc/step_spectrum.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <Eigen/LU>
 
 #include <algorithm>
@@ -99,6 +100,19 @@ double element_growth(const Material& material, const Tensor& stress, const Tens
   rate(1, 1) += stretching.trace();
   const Eigen::Vector2cd mus = rate.eigenvalues();
   return std::max(mus(0).real(), mus(1).real()) / std::abs(stretching(0, 0));
+}
+
+double affine_misfit(const cloud::PointCloud& c) {
+  const auto n = static_cast<Eigen::Index>(c.size());
+  Eigen::MatrixXd a(n, 4), v(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    a.row(i) << c.position[static_cast<std::size_t>(i)].transpose(), 1.0;
+    v.row(i) = c.velocity[static_cast<std::size_t>(i)].transpose();
+  }
+  const double largest = v.cwiseAbs().maxCoeff();
+  if (!(largest > 0)) return 0;
+  const Eigen::MatrixXd fit = a * a.colPivHouseholderQr().solve(v);
+  return (v - fit).cwiseAbs().maxCoeff() / largest;
 }
 
 SpectrumProbe::SpectrumProbe(std::unique_ptr<Sparc> sparc, std::vector<double> at, Report report)

@@ -48,6 +48,11 @@ StepSpectrum step_spectrum(const Eigen::MatrixXd& amplification, double strain_i
 // ratio e (laws without state variables of their own). From the law alone.
 double element_growth(const Material& material, const Tensor& stress, const Tensor& stretching, double e);
 
+// The velocity's misfit against its least-squares affine field, relative to the largest velocity (0
+// for a cloud at rest): how far a run's field has left the homogeneous one, whose growth over the
+// strain is what the spectrum predicts.
+double affine_misfit(const cloud::PointCloud& cloud);
+
 // A scheme that takes SPARC's steps and, at the first step starting at or past each of `at` (eps1,
 // ascending), also analyses it: report gets the spectrum of that step, at its converged velocity.
 // eps1 is read from the cloud's height (its extent along e1), against the first step's.

@@ -26,19 +26,6 @@
 namespace mfsoil {
 namespace {
 
-// The velocity's misfit against its least-squares affine field, relative to the largest velocity.
-double affine_misfit(const cloud::PointCloud& c) {
-  const auto n = static_cast<Eigen::Index>(c.size());
-  Eigen::MatrixXd a(n, 4), v(n, 3);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    a.row(i) << c.position[static_cast<std::size_t>(i)].transpose(), 1.0;
-    v.row(i) = c.velocity[static_cast<std::size_t>(i)].transpose();
-  }
-  const double largest = v.cwiseAbs().maxCoeff();
-  const Eigen::MatrixXd fit = a * a.colPivHouseholderQr().solve(v);
-  return (v - fit).cwiseAbs().maxCoeff() / largest;
-}
-
 struct Probed {
   sparc::StepSpectrum spectrum;
   double element = 0;                   // element_growth at the analysed step's start
@@ -77,7 +64,7 @@ Probed probe(std::vector<std::pair<std::string, std::string>> sets, double at) {
   options.quiet = true;
   options.on_step = [&](const scenario::Simulation& run) {
     out.eps1.push_back(run.measurement().eps1);
-    out.misfit.push_back(run.state().step > 0 ? affine_misfit(run.cloud()) : 0.0);
+    out.misfit.push_back(run.state().step > 0 ? sparc::affine_misfit(run.cloud()) : 0.0);
   };
   const scenario::RunResult r = sim.run(options);
   std::filesystem::remove_all(dir);
