@@ -149,8 +149,15 @@ int main(int argc, char** argv) {
                       "(leaves it by %.1e); element test from the law %.2f\n",
                       spectrum.growth, spectrum.growth_without_void_ratio, spectrum.homogeneous_growth, spectrum.homogeneous_leak, element);
           const auto [defect, spread] = adjoint_defect(before, ops);
-          std::printf("  interior stencils off a summation-by-parts pair by %.3f (volumes found spread %.2f)\n", defect,
-                      spread);
+          double neighbours = 0, h = 0;
+          for (std::size_t i = 0; i < before.size(); ++i) {
+            neighbours += static_cast<double>(ops.stencils[i].size());
+            h += before.smoothing_length[i];
+          }
+          const auto n = static_cast<double>(before.size());
+          std::printf("  interior stencils off a summation-by-parts pair by %.3f (volumes found spread %.2f); mean "
+                      "stencil %.2f points, mean h %.5f m\n",
+                      defect, spread, neighbours / n, h / n);
           if (mode_prefix.empty()) return;
           std::ofstream out(fmt::format("{}_{:.4f}.csv", mode_prefix, spectrum.eps1));
           out << "x,y,z,T11,T22,T33,T12,T13,T23,e\n";
