@@ -1,4 +1,5 @@
 // step_spectrum CONFIG [--set KEY=VALUE]... [--at EPS1,EPS1,...] [--every STEPS] [--mode PREFIX]
+//               [--perturbation H]
 //
 // The linear stability of SPARC's step on a run's own cloud (docs/scenarios.md, "The spectrum of the
 // step"): runs the scenario as `mfsoil run` would (without outputs; the [sparc] table's defaults) and,
@@ -8,7 +9,8 @@
 // as the cloud takes it) and the element test's from the law alone. Every --every steps (default 10)
 // it prints the velocity's misfit against its affine field (relative to the largest velocity), the
 // quantity whose growth the runs measure. --mode PREFIX writes the leading mode of each analysis to
-// PREFIX_<eps1>.csv (x, y, z, the six stress components, e; largest entry 1).
+// PREFIX_<eps1>.csv (x, y, z, the six stress components, e; largest entry 1). --perturbation: the
+// central differences' step, relative (sparc::step_amplification; default 1e-6).
 #include <unistd.h>
 
 #include <algorithm>
@@ -36,7 +38,7 @@ using namespace mfsoil;
 
 [[noreturn]] void usage(const std::string& why) {
   std::fprintf(stderr, "step_spectrum: %s\nusage: step_spectrum CONFIG [--set KEY=VALUE]... [--at EPS1,...] "
-               "[--every STEPS] [--mode PREFIX]\n", why.c_str());
+               "[--every STEPS] [--mode PREFIX] [--perturbation H]\n", why.c_str());
   std::exit(2);
 }
 
@@ -102,6 +104,7 @@ int main(int argc, char** argv) {
   std::vector<double> at;
   long every = 10;
   std::string mode_prefix;
+  double perturbation = 1e-6;
   for (std::size_t k = 1; k < args.size(); ++k) {
     if (k + 1 >= args.size()) usage(args[k] + " without its value");
     const std::string& value = args[++k];
@@ -115,6 +118,9 @@ int main(int argc, char** argv) {
       std::sort(at.begin(), at.end());
     } else if (args[k - 1] == "--every") {
       every = static_cast<long>(number(value, "--every"));
+    } else if (args[k - 1] == "--perturbation") {
+      perturbation = number(value, "--perturbation");
+      if (!(perturbation > 0)) usage("--perturbation must be positive");
     } else if (args[k - 1] == "--mode") {
       mode_prefix = value;
     } else {
@@ -145,9 +151,10 @@ int main(int argc, char** argv) {
           const double element = sparc::element_growth(law, before.stress[0], before.tensor_fields.at("stretching")[0],
                                                        before.void_ratio[0]) /
                                  (1.0 - spectrum.eps1);
-          std::printf("\n  growth of the leading mode %.1f per unit strain (%.1f with e held); homogeneous perturbation %.2f "
-                      "(leaves it by %.1e); element test from the law %.2f\n",
-                      spectrum.growth, spectrum.growth_without_void_ratio, spectrum.homogeneous_growth, spectrum.homogeneous_leak, element);
+          std::printf("\n  growth of the leading mode %.1f per unit strain (%.1f with e held); homogeneous "
+                      "perturbation %.2f (leaves it by %.1e); element test from the law %.2f\n",
+                      spectrum.growth, spectrum.growth_without_void_ratio, spectrum.homogeneous_growth,
+                      spectrum.homogeneous_leak, element);
           const auto [defect, spread] = adjoint_defect(before, ops);
           double neighbours = 0, h = 0;
           for (std::size_t i = 0; i < before.size(); ++i) {
@@ -168,7 +175,8 @@ int main(int argc, char** argv) {
               out << fmt::format(",{:.6g}", spectrum.mode(sparc::kStateEntries * static_cast<Eigen::Index>(i) + k));
             out << "\n";
           }
-        });
+        },
+        perturbation);
     const auto dir = std::filesystem::temp_directory_path() / fmt::format("mfsoil-step-spectrum-{}", getpid());
     std::filesystem::remove_all(dir);
     scenario::Simulation sim(scenario::RunInput{config, text.str(), sets}, s, std::move(material), std::move(probe),

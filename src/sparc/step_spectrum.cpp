@@ -1,8 +1,8 @@
 #include "sparc/step_spectrum.hpp"
 
 #include <Eigen/Eigenvalues>
-#include <Eigen/QR>
 #include <Eigen/LU>
+#include <Eigen/QR>
 
 #include <algorithm>
 #include <cmath>
@@ -21,7 +21,6 @@ double height(const cloud::PointCloud& c) {
   }
   return hi - lo;
 }
-
 
 // The eigenvalues of m, largest modulus first.
 std::vector<std::complex<double>> eigenvalues(const Eigen::MatrixXd& m) {
@@ -115,8 +114,8 @@ double affine_misfit(const cloud::PointCloud& c) {
   return (v - fit).cwiseAbs().maxCoeff() / largest;
 }
 
-SpectrumProbe::SpectrumProbe(std::unique_ptr<Sparc> sparc, std::vector<double> at, Report report)
-    : sparc_(std::move(sparc)), at_(std::move(at)), report_(std::move(report)) {}
+SpectrumProbe::SpectrumProbe(std::unique_ptr<Sparc> sparc, std::vector<double> at, Report report, double perturbation)
+    : sparc_(std::move(sparc)), at_(std::move(at)), report_(std::move(report)), perturbation_(perturbation) {}
 
 scenario::StepReport SpectrumProbe::step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
                                          const scenario::BoundaryConditions& bc, double dt) {
@@ -128,7 +127,8 @@ scenario::StepReport SpectrumProbe::step(cloud::PointCloud& cloud, const scenari
   if (!before) return report;
   Eigen::VectorXd v(3 * static_cast<Eigen::Index>(cloud.size()));
   for (std::size_t i = 0; i < cloud.size(); ++i) v.segment<3>(3 * static_cast<Eigen::Index>(i)) = cloud.velocity[i];
-  const Eigen::MatrixXd m = step_amplification(sparc_->material(), sparc_->settings(), *before, operators, bc, dt, v);
+  const Eigen::MatrixXd m = step_amplification(sparc_->material(), sparc_->settings(), *before, operators, bc, dt, v,
+                                              perturbation_);
   StepSpectrum s = step_spectrum(m, std::abs(bc.plate_velocity) * dt / height0_);
   s.eps1 = eps1;
   while (next_ < at_.size() && eps1 >= at_[next_]) ++next_;

@@ -60,7 +60,8 @@ class SpectrumProbe final : public scenario::Scheme {
  public:
   using Report = std::function<void(const StepSpectrum&, const cloud::PointCloud& before,
                                      const scenario::Discretisation& operators)>;
-  SpectrumProbe(std::unique_ptr<Sparc> sparc, std::vector<double> at, Report report);
+  // perturbation: step_amplification's.
+  SpectrumProbe(std::unique_ptr<Sparc> sparc, std::vector<double> at, Report report, double perturbation = 1e-6);
   std::string_view name() const override { return sparc_->name(); }
   std::string linear_solver(std::size_t points) const override { return sparc_->linear_solver(points); }
   double step_memory(double points) const override { return sparc_->step_memory(points); }
@@ -73,6 +74,7 @@ class SpectrumProbe final : public scenario::Scheme {
   std::size_t next_ = 0;
   double height0_ = 0;
   Report report_;
+  double perturbation_;
 };
 
 }  // namespace mfsoil::sparc
