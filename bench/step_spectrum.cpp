@@ -163,8 +163,8 @@ int main(int argc, char** argv) {
           }
           const auto n = static_cast<double>(before.size());
           std::printf("  interior stencils off a summation-by-parts pair by %.3f (volumes found spread %.2f); mean "
-                      "stencil %.2f points, mean h %.5f m\n",
-                      defect, spread, neighbours / n, h / n);
+                      "stencil %.2f points, mean h %.5f m; the Jacobian's singular values from %.2e of the largest\n",
+                      defect, spread, neighbours / n, h / n, spectrum.jacobian_singular_ratio);
           if (mode_prefix.empty()) return;
           std::ofstream out(fmt::format("{}_{:.4f}.csv", mode_prefix, spectrum.eps1));
           out << "x,y,z,T11,T22,T33,T12,T13,T23,e\n";

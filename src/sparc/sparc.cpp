@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <Eigen/LU>
+#include <Eigen/SVD>
 
 #include <algorithm>
 #include <chrono>
@@ -498,7 +499,7 @@ StepSystem step_system(const Material& material, const SparcSettings& settings, 
   return system;
 }
 
-Eigen::MatrixXd step_amplification(const Material& material, const SparcSettings& settings,
+StepLinearisation step_amplification(const Material& material, const SparcSettings& settings,
                                    const cloud::PointCloud& cloud, const scenario::Discretisation& operators,
                                    const scenario::BoundaryConditions& bc, double dt, const Eigen::VectorXd& velocity,
                                    double perturbation) {
@@ -574,7 +575,11 @@ Eigen::MatrixXd step_amplification(const Material& material, const SparcSettings
     }
   }
   const Eigen::MatrixXd velocity_by_state = -lu.solve(residual_by_state).topRows(3 * points);
-  return held + by_velocity * velocity_by_state;
+  StepLinearisation out;
+  out.amplification = held + by_velocity * velocity_by_state;
+  const Eigen::VectorXd sigma = Eigen::BDCSVD<Eigen::MatrixXd>(jacobian).singularValues();
+  out.jacobian_singular_ratio = sigma.minCoeff() / sigma.maxCoeff();
+  return out;
 }
 
 Sparc::Sparc(const Material& material, SparcSettings settings)

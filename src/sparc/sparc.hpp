@@ -77,7 +77,13 @@ StepSystem step_system(const Material& material, const SparcSettings& settings, 
 // perturbation; the velocity's response then comes from one solve with the Jacobian, exactly as
 // Newton's last step would find it.
 inline constexpr int kStateEntries = 7;
-Eigen::MatrixXd step_amplification(const Material& material, const SparcSettings& settings,
+struct StepLinearisation {
+  Eigen::MatrixXd amplification;  // d(state at the end) / d(state at the start)
+  // The smallest singular value of the step's Jacobian (with the border) over its largest: how near the
+  // velocity's response to a perturbation is to unbounded.
+  double jacobian_singular_ratio = 0;
+};
+StepLinearisation step_amplification(const Material& material, const SparcSettings& settings,
                                    const cloud::PointCloud& cloud, const scenario::Discretisation& operators,
                                    const scenario::BoundaryConditions& bc, double dt, const Eigen::VectorXd& velocity,
                                    double perturbation = 1e-6);

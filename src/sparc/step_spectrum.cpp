@@ -127,9 +127,10 @@ scenario::StepReport SpectrumProbe::step(cloud::PointCloud& cloud, const scenari
   if (!before) return report;
   Eigen::VectorXd v(3 * static_cast<Eigen::Index>(cloud.size()));
   for (std::size_t i = 0; i < cloud.size(); ++i) v.segment<3>(3 * static_cast<Eigen::Index>(i)) = cloud.velocity[i];
-  const Eigen::MatrixXd m = step_amplification(sparc_->material(), sparc_->settings(), *before, operators, bc, dt, v,
-                                              perturbation_);
-  StepSpectrum s = step_spectrum(m, std::abs(bc.plate_velocity) * dt / height0_);
+  const StepLinearisation linear = step_amplification(sparc_->material(), sparc_->settings(), *before, operators, bc,
+                                                      dt, v, perturbation_);
+  StepSpectrum s = step_spectrum(linear.amplification, std::abs(bc.plate_velocity) * dt / height0_);
+  s.jacobian_singular_ratio = linear.jacobian_singular_ratio;
   s.eps1 = eps1;
   while (next_ < at_.size() && eps1 >= at_[next_]) ++next_;
   report_(s, *before, operators);

@@ -33,6 +33,8 @@ struct StepSpectrum {
   // How far the amplification takes a homogeneous perturbation out of the homogeneous ones (relative):
   // rounding where the stencils reproduce linear fields.
   double homogeneous_leak = 0;
+  // StepLinearisation's: the step's Jacobian's smallest singular value over its largest.
+  double jacobian_singular_ratio = 0;
   // The leading mode's stress and void ratio (kStateEntries per point, the real part, unit largest entry).
   Eigen::VectorXd mode;
 };
