@@ -116,8 +116,8 @@ TEST(StepSpectrum, FindsNoGrowingModeOnTheRegularLattice) {
 // Jittered by 0.35, seed 2, eps1 = 0.04: the spectrum's leading mode grows by 321 per unit strain (the
 // element test's decays, -7.7), and the run's misfit grows by 362 per unit strain between eps1 = 0.035
 // and 0.045 (from about 2e-9 to 6e-8, far above rounding and far below the percent level where the field
-// is no longer homogeneous). The prediction holds the positions, which the run moves: that is the 11 %
-// between them (0 to 15 % over eps1 = 0.03 to 0.06, docs/scenarios.md). Bars: the prediction within
+// is no longer homogeneous). The prediction holds the positions, which the run moves, the likely share
+// of the 11 % between them (docs/scenarios.md, "The spectrum of the step"). Bars: the prediction within
 // 25 % of the run's growth, and above 200 (the regular lattice's is 0.75).
 TEST(StepSpectrum, PredictsTheGrowthOfTheModeOnALatticeJitteredByAThirdOfTheSpacing) {
   SKIP_UNDER_THE_SANITIZERS();
