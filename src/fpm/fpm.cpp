@@ -68,13 +68,17 @@ std::pair<double, double> tangent_moduli(const Jacobian6& dh_dd) {
 
 class Step {
  public:
+  // whole: every rank computes every row (A assembled for a direct solve, checked and factored whole,
+  // and the defect corrections' residuals); otherwise the rows it owns (owned()).
   Step(const Material& material, const FpmSettings& settings, const cloud::PointCloud& cloud,
-       const scenario::Discretisation& ops, const scenario::BoundaryConditions& bc, double dt)
+       const scenario::Discretisation& ops, const scenario::BoundaryConditions& bc, double dt, bool whole)
       : material_(material), settings_(settings), cloud_(cloud), ops_(ops), bc_(bc), dt_(dt), n_(cloud.size()),
         states_(material, cloud) {
     conditions_.reserve(n_);
     for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
     centring_ = scenario::Centring(cloud, conditions_);
+    owned_ = scenario::owned_points(ops, 4, centring_.size(), {}, whole);
+    all_ = scenario::owned_points(ops, 4, centring_.size(), {}, true);
     const auto field = cloud.tensor_fields.find(kVelocityGradient);
     if (field != cloud.tensor_fields.end()) previous_gradient_ = &field->second;
     // Start-up: a checking deformation from the prescribed plate kinematics, D = diag(v_p / H, 0, 0)
@@ -109,12 +113,17 @@ class Step {
   const std::vector<PointConditions>& conditions() const { return conditions_; }
   int border() const { return centring_.size(); }
   const scenario::MaterialStates& material_states() const { return states_; }
+  // The rows this rank computes in the Newton steps and in A's assembly, and every row (the defect
+  // corrections, which take norms of the whole residual).
+  const scenario::OwnedPoints& owned() const { return owned_; }
+  const scenario::OwnedPoints& all() const { return all_; }
 
   // Q of the unknowns u = Q^T x, 1 for eps (scenario::condition_rotation).
   solve::SparseMatrix rotation() const { return scenario::condition_rotation(conditions_, 4); }
 
-  // The sparse system A x = b in the unknowns (v_i, eps_i), four per point; rows: per point its three
-  // velocity conditions (in the point_conditions directions) and its pressure condition. in_directions:
+  // The sparse system A x = b in the unknowns (v_i, eps_i), four per point, at the rows of owned() (the
+  // others empty); rows: per point its three velocity conditions (in the point_conditions directions)
+  // and its pressure condition. in_directions:
   // A Q, the columns in the unknowns u = Q^T x of the iterative solves (rotation()), each block turned
   // as it is assembled, and without the centring's border (its blocks: Centring::border_blocks): the
   // preconditioner's matrix, built without a product or a block copy of a matrix of the step's size,
@@ -140,7 +149,7 @@ class Step {
   template <class Put>
   void assemble_rows(Eigen::VectorXd& b, bool in_directions, Put&& put) const {
     scenario::BlockRow<Block> row(n_);
-    for (std::size_t i = 0; i < n_; ++i) {
+    for (const std::size_t i : owned_.equations) {
       row.clear();
       auto at = [&](std::size_t k) -> Block& { return row.at(k); };
       const PointConditions& pc = conditions_[i];
@@ -190,11 +199,14 @@ class Step {
     std::vector<Tensor> gradient, stress;
     std::vector<double> void_ratio;
   };
-  double residual(const Eigen::VectorXd& x, State& out, Eigen::VectorXd& r, wmls::PointIndex* where) const {
+  // At the rows of `rows` (owned() or all()), the state at its points' states; the largest residual of
+  // those rows.
+  double residual(const Eigen::VectorXd& x, const scenario::OwnedPoints& rows, State& out, Eigen::VectorXd& r,
+                  wmls::PointIndex* where) const {
     out.gradient.resize(n_);
     out.stress.resize(n_);
     out.void_ratio.resize(n_);
-    for (std::size_t i = 0; i < n_; ++i) {
+    for (const std::size_t i : rows.states) {
       const Tensor l = scenario::velocity_gradient(ops_.stencils[i], [&](std::size_t k) -> Vector3 {
         return x.segment<3>(4 * static_cast<Eigen::Index>(k));
       });
@@ -216,7 +228,8 @@ class Step {
       out.gradient[i] = l;
       out.void_ratio[i] = e;
     }
-    scenario::step_residual(cloud_, ops_, conditions_, out.stress, out.gradient, bc_.gravity, kinematic_scale_, dt_, 4, x, r);
+    scenario::step_residual(cloud_, ops_, conditions_, out.stress, out.gradient, bc_.gravity, kinematic_scale_, dt_, 4, rows, x,
+                            r);
     centring_.add_to_residual(x, conditions_, kinematic_scale_, 4, r);
     return scenario::largest_equation_residual(conditions_, 4, centring_.size(), r, where);
   }
@@ -224,9 +237,10 @@ class Step {
   // dT_j/dL_j of (5.11) at a state: dt d(W T^n - T^n W + H(T^n, D, e^{n+1}))/dL with the law's tangent
   // at the state's D and e^{n+1}. Left out: the change of e^{n+1} with tr D, a term of order dt in H, so
   // that Newton with it is an inexact Newton (it converges linearly at a fast rate, within the line search).
+  // At the points of owned().states.
   std::vector<scenario::StressByGradient> stress_by_gradient(const State& s) const {
     std::vector<scenario::StressByGradient> m(n_);
-    for (std::size_t i = 0; i < n_; ++i) {
+    for (const std::size_t i : owned_.states) {
       const Jacobian6 dh_dd =
           material_.stress_rate_tangent(cloud_.stress[i], stretching(s.gradient[i]),
                                         states_.law_void_ratio(i, s.void_ratio[i]), states_.at(i, dt_));
@@ -235,9 +249,9 @@ class Step {
     return m;
   }
 
-  // y = J x for the rows of residual(), J from stress_by_gradient (scenario/step_jacobian.hpp, SPARC's).
+  // y = J x at the rows of owned(), J from stress_by_gradient (scenario/step_jacobian.hpp, SPARC's).
   void apply_jacobian(std::span<const scenario::StressByGradient> m, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-    scenario::apply_step_jacobian(cloud_, ops_, conditions_, m, kinematic_scale_, dt_, 4, x, y);
+    scenario::apply_step_jacobian(cloud_, ops_, conditions_, m, kinematic_scale_, dt_, 4, owned_, x, y);
     centring_.add_to_residual(x, conditions_, kinematic_scale_, 4, y);
   }
 
@@ -419,6 +433,7 @@ class Step {
   scenario::MaterialStates states_;  // the law's state variables of every point at the step's start
   std::vector<PointConditions> conditions_;
   scenario::Centring centring_;
+  scenario::OwnedPoints owned_, all_;
   std::vector<Linearisation> linearisation_;
   const std::vector<Tensor>* previous_gradient_ = nullptr;
   Tensor startup_;
@@ -437,7 +452,7 @@ class Corrections {
   Corrections(const Step& step, Solve solve, double target, Eigen::VectorXd x)
       : step_(step), solve_(std::move(solve)), target_(target), x_(std::move(x)) {
     const auto start = std::chrono::steady_clock::now();
-    worst_ = step_.residual(x_, state_, r_, &worst_point_);
+    worst_ = step_.residual(x_, step_.all(), state_, r_, &worst_point_);
     residual_seconds_ += seconds_since(start);
   }
 
@@ -510,7 +525,7 @@ class Corrections {
     double worst = 0.0;
     const auto start = std::chrono::steady_clock::now();
     try {
-      worst = step_.residual(candidate, trial_state_, trial_r_, &point);
+      worst = step_.residual(candidate, step_.all(), trial_state_, trial_r_, &point);
     } catch (const scenario::StepFailure&) {
       residual_seconds_ += seconds_since(start);
       return false;
@@ -552,7 +567,9 @@ class Equations final : public scenario::StepEquations {
   bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) override {
     const auto start = std::chrono::steady_clock::now();
     try {
-      iterates_.try_trial(x, [&](const Eigen::VectorXd& y, Step::State& state) { step_.residual(y, state, r, nullptr); });
+      iterates_.try_trial(x, [&](const Eigen::VectorXd& y, Step::State& state) {
+        step_.residual(y, step_.owned(), state, r, nullptr);
+      });
     } catch (const scenario::StepFailure& e) {
       report_.seconds["residual"] += seconds_since(start);
       return refuse(e);
@@ -581,7 +598,7 @@ class Equations final : public scenario::StepEquations {
   const Step::State& at(const Eigen::VectorXd& x) {
     return iterates_.at(x, [&](const Eigen::VectorXd& y, Step::State& state) {
       Eigen::VectorXd r;
-      step_.residual(y, state, r, nullptr);
+      step_.residual(y, step_.owned(), state, r, nullptr);
     });
   }
 
@@ -611,7 +628,7 @@ Eigen::MatrixXd near_null_space(const cloud::PointCloud& cloud, const scenario::
 
 FpmSystem step_system(const Material& material, const FpmSettings& settings, const cloud::PointCloud& cloud,
                       const scenario::Discretisation& operators, const scenario::BoundaryConditions& bc, double dt) {
-  const Step step(material, settings, cloud, operators, bc, dt);
+  const Step step(material, settings, cloud, operators, bc, dt, true);
   FpmSystem system;
   solve::SparseMatrix bordered;
   Eigen::VectorXd rhs;
@@ -655,8 +672,8 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   scenario::StepReport report;
 
   auto start = clock::now();
-  const Step step(material_, settings_, cloud, operators, bc, dt);
   const bool direct = solver_->direct(n);
+  const Step step(material_, settings_, cloud, operators, bc, dt, direct);
   if (!direct && (settings_.max_corrections == 0 || settings_.max_newton_iterations == 0)) {
     throw scenario::StepFailure(-1, fmt::format("FPM: an iterative solve ({} points) works through the Newton-Krylov "
                                                 "corrections: fpm.max_corrections and fpm.max_newton_iterations must "
@@ -768,18 +785,24 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   refactor_ = report.iterations > settings_.refactor_after;
 
   start = clock::now();
-  step.material_states().advance(cloud, state->gradient, dt, settings_.jaumann);
+  // The state of every point, each rank's own sent to all.
+  std::vector<Tensor> gradient = state->gradient, stress = state->stress;
+  std::vector<double> void_ratio = state->void_ratio;
+  scenario::gather_points(gradient, step.owned());
+  scenario::gather_points(stress, step.owned());
+  scenario::gather_points(void_ratio, step.owned());
+  step.material_states().advance(cloud, gradient, dt, settings_.jaumann);
   auto& gradient_field = cloud.add_tensor_field(kVelocityGradient);
   auto& mu_field = cloud.add_scalar_field("shear_modulus");
   auto& c_field = cloud.add_scalar_field("compression_modulus");
   auto& eps_field = cloud.add_scalar_field("correction_pressure");
   for (std::size_t i = 0; i < n; ++i) {
     cloud.velocity[i] = x.segment<3>(4 * static_cast<Eigen::Index>(i));
-    cloud.stress[i] = state->stress[i];
+    cloud.stress[i] = stress[i];
     // mass balance, consistent with e: rho (1 + e) constant, rho^{n+1} = rho^n (1 - dt tr D)
-    cloud.density[i] *= (1.0 + cloud.void_ratio[i]) / (1.0 + state->void_ratio[i]);
-    cloud.void_ratio[i] = state->void_ratio[i];
-    gradient_field[i] = state->gradient[i];
+    cloud.density[i] *= (1.0 + cloud.void_ratio[i]) / (1.0 + void_ratio[i]);
+    cloud.void_ratio[i] = void_ratio[i];
+    gradient_field[i] = gradient[i];
     mu_field[i] = step.linearisation()[i].mu;
     c_field[i] = step.linearisation()[i].c;
     eps_field[i] = x[4 * static_cast<Eigen::Index>(i) + 3];

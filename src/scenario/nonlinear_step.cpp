@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "scenario/step_jacobian.hpp"
+#include "solve/petsc.hpp"
 
 namespace mfsoil::scenario {
 
@@ -31,10 +32,15 @@ void solve_step_equations(solve::NewtonSolver& solver, StepEquations& equations,
                       fmt::format("{}: Newton did not converge in {} iterations ({})", method, newton.iterations, where));
   if (newton.reason == "DIVERGED_LINEAR_SOLVE")
     throw StepFailure(-1, fmt::format("{}: Newton iteration {}: {}", method, iteration, newton.message));
-  if (newton.reason == "DIVERGED_FUNCTION_DOMAIN")
-    throw StepFailure(equations.refused_point(),
+  if (newton.reason == "DIVERGED_FUNCTION_DOMAIN") {
+    // Met at the rows of one rank perhaps (each computes its own): told by the first that met it.
+    std::string refusal = equations.refusal();
+    long point = equations.refused_point();
+    solve::first_told_of_ranks(refusal, point);
+    throw StepFailure(static_cast<wmls::PointIndex>(point),
                       fmt::format("{}: Newton iteration {} reached a state the law cannot take: {}", method, iteration,
-                                  equations.refusal()));
+                                  refusal));
+  }
   if (newton.reason == "DIVERGED_LINE_SEARCH")
     throw StepFailure(equations.worst_point(),
                       fmt::format("{}: line search failed in Newton iteration {}: no step along it reduces the "

@@ -25,6 +25,7 @@ class StepEquations : public solve::NonlinearProblem {
       : conditions_(conditions), stride_(stride), border_(border), target_(target) {}
 
   bool converged(const Eigen::VectorXd& r) final;
+  int unknowns_per_point() const final { return stride_; }
 
   double target() const { return target_; }
   // Of the last iterate SNES tested.

@@ -22,11 +22,12 @@ Eigen::Matrix<double, 9, 1> components(const Tensor& t) {
 // prescribed velocities); otherwise the same rows' linear part, the Jacobian's action for T = dT, L = dL.
 void equation_rows(const cloud::PointCloud& cloud, const Discretisation& ops, std::span<const PointConditions> conditions,
                    std::span<const Tensor> stress, std::span<const Tensor> gradient, const Vector3& gravity, bool affine,
-                   double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& r) {
+                   double kinematic_scale, double dt, int stride, const OwnedPoints& owned, const Eigen::VectorXd& x,
+                   Eigen::VectorXd& r) {
   using Balance = PointConditions::Balance;
   const auto& rows = Discretisation::gradient_rows;
   r = Eigen::VectorXd::Zero(x.size());
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
+  for (const std::size_t i : owned.equations) {
     const PointConditions& pc = conditions[i];
     const Vector3 vi = x.segment<3>(stride * static_cast<Eigen::Index>(i));
     Vector3 ri = Vector3::Zero();
@@ -103,8 +104,9 @@ Eigen::SparseMatrix<double, Eigen::RowMajor, int> condition_rotation(std::span<c
 
 void step_residual(const cloud::PointCloud& cloud, const Discretisation& ops, std::span<const PointConditions> conditions,
                    std::span<const Tensor> stress, std::span<const Tensor> gradient, const Vector3& gravity,
-                   double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& r) {
-  equation_rows(cloud, ops, conditions, stress, gradient, gravity, true, kinematic_scale, dt, stride, x, r);
+                   double kinematic_scale, double dt, int stride, const OwnedPoints& owned, const Eigen::VectorXd& x,
+                   Eigen::VectorXd& r) {
+  equation_rows(cloud, ops, conditions, stress, gradient, gravity, true, kinematic_scale, dt, stride, owned, x, r);
 }
 
 double largest_equation_residual(std::span<const PointConditions> conditions, int stride, int border,
@@ -124,19 +126,45 @@ double largest_equation_residual(std::span<const PointConditions> conditions, in
 
 void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& ops,
                          std::span<const PointConditions> conditions, std::span<const StressByGradient> stress_by_gradient,
-                         double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
+                         double kinematic_scale, double dt, int stride, const OwnedPoints& owned,
+                         const Eigen::VectorXd& x, Eigen::VectorXd& y) {
   const std::size_t n = cloud.size();
   auto velocity = [&](std::size_t k) -> Vector3 { return x.segment<3>(stride * static_cast<Eigen::Index>(k)); };
   std::vector<Tensor> gradient_change(n), stress_change(n);
-  for (std::size_t j = 0; j < n; ++j) {
+  for (const std::size_t j : owned.states) {
     const Tensor dl = velocity_gradient(ops.stencils[j], velocity);
     gradient_change[j] = dl;
     const Eigen::Matrix<double, 9, 1> dt9 = stress_by_gradient[j] * components(dl);
     for (int a = 0; a < 3; ++a)
       for (int c = 0; c < 3; ++c) stress_change[j](a, c) = dt9[3 * a + c];
   }
-  equation_rows(cloud, ops, conditions, stress_change, gradient_change, Vector3::Zero(), false, kinematic_scale, dt, stride, x,
-                y);
+  equation_rows(cloud, ops, conditions, stress_change, gradient_change, Vector3::Zero(), false, kinematic_scale, dt, stride,
+                owned, x, y);
+}
+
+OwnedPoints owned_points(const Discretisation& ops, int stride, int border, std::span<const std::size_t> also, bool whole) {
+  const std::size_t n = ops.stencils.size();
+  const auto point_rows = stride * static_cast<Eigen::Index>(n);
+  // The points of rows [begin, end): the last rank's end may lie in the border.
+  const auto points_of = [&](solve::Rows rows) {
+    return solve::Rows{rows.begin / stride, (std::min(rows.end, point_rows) + stride - 1) / stride};
+  };
+  OwnedPoints owned;
+  owned.own = points_of(solve::owned_rows(point_rows + border, stride));
+  const solve::Rows linear = points_of(solve::owned_rows(point_rows, stride));
+  std::vector<char> equation(n, whole ? 1 : 0), state(n, 0);
+  for (const solve::Rows range : {owned.own, linear})
+    for (Eigen::Index i = range.begin; i < range.end; ++i) equation[static_cast<std::size_t>(i)] = 1;
+  for (const std::size_t i : also) equation[i] = 1;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (equation[i] == 0) continue;
+    owned.equations.push_back(i);
+    state[i] = 1;
+    for (const wmls::PointIndex k : ops.stencils[i].neighbours) state[static_cast<std::size_t>(k)] = 1;
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (state[i] != 0) owned.states.push_back(i);
+  return owned;
 }
 
 }  // namespace mfsoil::scenario

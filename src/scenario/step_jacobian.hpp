@@ -22,13 +22,40 @@
 #include "scenario/centring.hpp"
 #include "scenario/point_conditions.hpp"
 #include "scenario/scheme.hpp"
+#include "solve/petsc.hpp"
 
 namespace mfsoil::scenario {
 
 using StressByGradient = Eigen::Matrix<double, 9, 9>;
 
+// The points whose rows this rank computes in a step's residuals, actions and assembled matrices, and
+// the points whose state (stress, velocity gradient and their derivatives) those rows read: on several
+// ranks each rank computes the rows it owns (solve::owned_rows) and no other. On one rank every point.
+struct OwnedPoints {
+  // The points of this rank's rows of the step's nonlinear system: the ranks' ranges one after another,
+  // covering the cloud (solve::gather_on_all_ranks of per-point results).
+  solve::Rows own;
+  std::vector<std::size_t> equations;  // ascending: own, those of the linear systems' rows, and `also`
+  std::vector<std::size_t> states;     // ascending: the equations' points and their stencils' neighbours
+};
+// For a step of `stride` unknowns per point and `border` rows after the points' (scenario::Centring): the
+// points of this rank's rows of its systems with and without the border (whose blocks may split the
+// points one apart), and `also`, points whose rows every rank needs. whole: every point on every rank
+// (an assembled matrix checked or factored whole), `own` as above.
+OwnedPoints owned_points(const Discretisation& ops, int stride, int border, std::span<const std::size_t> also = {},
+                         bool whole = false);
+// Per-point results of a step computed at the points of `owned.own` (each a `per_point` doubles in
+// values), sent to every rank: afterwards every rank holds all. Nothing on one rank.
+template <typename T>
+void gather_points(std::vector<T>& values, const OwnedPoints& owned) {
+  static_assert(sizeof(T) % sizeof(double) == 0);
+  constexpr int per_point = static_cast<int>(sizeof(T) / sizeof(double));
+  solve::gather_on_all_ranks(std::span<double>(reinterpret_cast<double*>(values.data()), values.size() * per_point),
+                             per_point, owned.own);
+}
+
 // y = J x. stride: unknowns per point in x and y (3: v; 4: v and FPM's eps, which no row depends on and
-// whose rows y gets 0 in). conditions[i] and stress_by_gradient[i] for every point of the cloud.
+// whose rows y gets 0 in). conditions[i] for every point of the cloud.
 // The iteration's start: v^n with the prescribed components of v^{n+1} imposed and the free rigid motions
 // removed (Centring::remove_modes), every other unknown (a pressure, the reactions) 0; `unknowns` in all.
 // From rest (v^n = 0 everywhere: the first step of a run) the start is instead the axial velocity that
@@ -48,12 +75,14 @@ Tensor rotation_block(const PointConditions& pc);
 Eigen::SparseMatrix<double, Eigen::RowMajor, int> condition_rotation(std::span<const PointConditions> conditions,
                                                                      int stride);
 
-// r = R(x) for stress[j] = T^{n+1}_j and gradient[j] = L_j at every point (the scheme's, from the velocity
-// part of x). stride: unknowns per point (3: v; 4: v and FPM's eps, whose rows r gets 0 in); r has x's
-// size, rows beyond the points' (a border) 0.
+// r = R(x) at the rows of owned.equations (0 elsewhere) for stress[j] = T^{n+1}_j and gradient[j] = L_j
+// at the points of owned.states (the scheme's, from the velocity part of x). stride: unknowns per point
+// (3: v; 4: v and FPM's eps, whose rows r gets 0 in); r has x's size, rows beyond the points' (a
+// border) 0.
 void step_residual(const cloud::PointCloud& cloud, const Discretisation& ops, std::span<const PointConditions> conditions,
                    std::span<const Tensor> stress, std::span<const Tensor> gradient, const Vector3& gravity,
-                   double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& r);
+                   double kinematic_scale, double dt, int stride, const OwnedPoints& owned, const Eigen::VectorXd& x,
+                   Eigen::VectorXd& r);
 
 // The largest equation row of r in kPa (not the prescribed rows, satisfied exactly from the start, nor
 // rows beyond the first three of a point), and its point; the `border` rows after the points' count as
@@ -61,8 +90,10 @@ void step_residual(const cloud::PointCloud& cloud, const Discretisation& ops, st
 double largest_equation_residual(std::span<const PointConditions> conditions, int stride, int border,
                                  const Eigen::VectorXd& r, wmls::PointIndex* where = nullptr);
 
+// y = J x at the rows of owned.equations (0 elsewhere), stress_by_gradient given at owned.states.
 void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& ops,
                          std::span<const PointConditions> conditions, std::span<const StressByGradient> stress_by_gradient,
-                         double kinematic_scale, double dt, int stride, const Eigen::VectorXd& x, Eigen::VectorXd& y);
+                         double kinematic_scale, double dt, int stride, const OwnedPoints& owned,
+                         const Eigen::VectorXd& x, Eigen::VectorXd& y);
 
 }  // namespace mfsoil::scenario

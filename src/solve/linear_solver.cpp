@@ -76,7 +76,7 @@ std::vector<OptionsText> option_texts(System system, Role role, const SolverSett
 
 // A copy of S a (a square, S = diag(sign), sign a PETSc vector of a's rows) in PETSc's compressed rows
 // (AIJ), with the point's unknowns as a block; on several ranks each rank copies its own rows
-// (petsc::owned_rows) of the whole a it holds. PETSc's copy is the only one: a's rows are PETSc's
+// (petsc::owned_rows) of the a it holds (whose other rows it may have left empty). PETSc's copy is the only one: a's rows are PETSc's
 // layout, and S is applied to PETSc's copy in place.
 Mat to_petsc(MPI_Comm comm, const SparseMatrix& a, Vec sign, int block) {
   static_assert(std::is_same_v<PetscInt, SparseMatrix::StorageIndex>, "PETSc's indices are the matrices' own");
@@ -149,14 +149,27 @@ int unknowns_per_point(System system) { return system == System::velocity ? 3 : 
 
 namespace {
 
-// "row r" or "column c" for the first row or column of a without entries, or empty.
-std::string first_empty_line(const SparseMatrix& a) {
-  std::vector<int> row_entries(static_cast<std::size_t>(a.rows()), 0), column_entries(static_cast<std::size_t>(a.cols()), 0);
-  for (Eigen::Index k = 0; k < a.outerSize(); ++k)
+// "row r" or "column c" for the first row or column of a without entries, or empty; the same on every
+// rank of comm, each of which holds (and reads) the rows it owns (petsc::owned_rows).
+std::string first_empty_line(MPI_Comm comm, const SparseMatrix& a, int block) {
+  const auto n = static_cast<PetscInt>(a.rows());
+  PetscInt begin = 0;
+  const PetscInt local = petsc::owned_rows(comm, n, block);
+  MPI_Exscan(&local, &begin, 1, MPIU_INT, MPI_SUM, comm);
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  if (rank == 0) begin = 0;  // MPI_Exscan leaves the first rank's undefined
+  PetscInt empty_row = n;
+  std::vector<int> column_entries(static_cast<std::size_t>(a.cols()), 0);
+  for (PetscInt k = begin; k < begin + local; ++k) {
+    int entries = 0;
     for (SparseMatrix::InnerIterator e(a, k); e; ++e)
-      if (e.value() != 0.0) ++row_entries[static_cast<std::size_t>(e.row())], ++column_entries[static_cast<std::size_t>(e.col())];
-  for (std::size_t i = 0; i < row_entries.size(); ++i)
-    if (row_entries[i] == 0) return fmt::format("row {}", i);
+      if (e.value() != 0.0) ++entries, ++column_entries[static_cast<std::size_t>(e.col())];
+    if (entries == 0) empty_row = std::min(empty_row, k);
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &empty_row, 1, MPIU_INT, MPI_MIN, comm);
+  if (empty_row < n) return fmt::format("row {}", empty_row);
+  MPI_Allreduce(MPI_IN_PLACE, column_entries.data(), static_cast<int>(column_entries.size()), MPI_INT, MPI_SUM, comm);
   for (std::size_t i = 0; i < column_entries.size(); ++i)
     if (column_entries[i] == 0) return fmt::format("column {}", i);
   return {};
@@ -240,8 +253,9 @@ struct Engine {
     return self->call(self->precondition, x, y, false);
   }
   // The operators are the program's functions of whole vectors: every rank gathers x whole, computes
-  // the whole y (the same on every rank) and keeps its own rows. timed: an action (-log_view's
-  // ProgramAction), not a preconditioner (whose solves PETSc times itself).
+  // y (an action: the rows it owns; a preconditioner: whole, the same on every rank) and keeps its own
+  // rows. timed: an action (-log_view's ProgramAction), not a preconditioner (whose solves PETSc times
+  // itself).
   PetscErrorCode call(const LinearOperator& f, Vec x, Vec y, bool timed) {
     try {
       copy_out(x, in);
@@ -360,7 +374,7 @@ struct Engine {
       if (sign_vec == nullptr) check(VecDuplicate(rhs, &sign_vec));
       copy_in(sign, sign_vec);
       pmat = to_petsc(comm(), *p, sign_vec, block);
-      empty_line = first_empty_line(*p);
+      empty_line = first_empty_line(comm(), *p, block);
       MatNullSpace space = near_null_space(comm(), modes, petsc::owned_rows(comm(), static_cast<PetscInt>(modes.rows()), block));
       if (space != nullptr) {
         MatSetNearNullSpace(pmat, space);

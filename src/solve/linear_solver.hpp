@@ -2,9 +2,10 @@
 // direct factorisation) per system, configured by a named preset, the scenario's [solver] options and
 // the command line's PETSc options, in that order. Matrices keep the point's unknowns as a block;
 // a matrix known only by its action is a MATSHELL with an assembled preconditioner's matrix beside it.
-// Under mpirun every solver is shared by all ranks, each owning a contiguous range of whole blocks,
-// while the caller's matrices, vectors and operators stay whole on every rank (every rank calls every
-// member alike). PETSc's types stay inside src/solve/.
+// Under mpirun every solver is shared by all ranks, each owning a contiguous range of whole blocks
+// (solve::owned_rows), while the caller's matrices, vectors and operators stay whole on every rank
+// (every rank calls every member alike); of a matrix and of an operator's result each rank reads only
+// the rows it owns. PETSc's types stay inside src/solve/.
 #pragma once
 
 #include <Eigen/Core>
@@ -24,7 +25,9 @@ namespace mfsoil::solve {
 using SparseMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
 
 // y = A x, for a matrix known only by its action (SPARC's exact Jacobian, whose assembled form couples
-// the neighbours of the neighbours).
+// the neighbours of the neighbours). As the operator of a solve on several ranks, x is whole and only
+// the rows of y this rank owns (owned_rows(x.size(), the system's block)) are read; as a
+// preconditioner (set_operator(a, preconditioner, rows)), y is read whole.
 using LinearOperator = std::function<void(const Eigen::VectorXd& x, Eigen::VectorXd& y)>;
 
 struct SolveReport {

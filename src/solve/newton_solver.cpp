@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "solve/petsc.hpp"
 #include "solve/petsc_calls.hpp"
 
 namespace mfsoil::solve {
@@ -33,6 +34,7 @@ struct NewtonSolver::Impl {
   Mat jacobian = nullptr;  // a MATSHELL: the problem's J u
   Vec x = nullptr, f = nullptr;
   Eigen::Index rows = 0;
+  int block = 1;
 
   // During a solve.
   NonlinearProblem* problem = nullptr;
@@ -67,15 +69,16 @@ struct NewtonSolver::Impl {
 
   static Impl& of(void* context) { return *static_cast<Impl*>(context); }
 
-  // On several ranks SNES's vectors are distributed and the problem's are whole: every callback gathers
-  // its input whole on every rank (petsc::copy_out), the problem computes the whole result on every
-  // rank alike, and each rank keeps its own rows (petsc::copy_in).
+  // On several ranks SNES's vectors are distributed (in the problem's blocks: owned_rows) and the
+  // problem's are whole: every callback gathers its input whole on every rank (petsc::copy_out), the
+  // problem computes the rows this rank owns, and each rank keeps those (petsc::copy_in).
 
   static PetscErrorCode function(SNES snes, Vec x, Vec f, void* context) {
     Impl& self = of(context);
     return self.guarded([&] {
       copy_out(x, self.in);
-      if (!self.problem->residual(self.in, self.out)) {
+      // Outside the domain at one rank's rows is outside for all: SNES's domain error is not shared.
+      if (largest_of_ranks(self.problem->residual(self.in, self.out) ? 0 : 1) == 1) {
         check(SNESSetFunctionDomainError(snes));
         return;
       }
@@ -139,9 +142,10 @@ struct NewtonSolver::Impl {
     });
   }
 
-  // The SNES of a system of n unknowns, from the defaults, the scenario's options and the command line.
-  void prepare(Eigen::Index n) {
-    if (snes != nullptr && n == rows) return;
+  // The SNES of a system of n unknowns in blocks of `unknowns` (a point's), from the defaults, the
+  // scenario's options and the command line.
+  void prepare(Eigen::Index n, int unknowns) {
+    if (snes != nullptr && n == rows && unknowns == block) return;
     release();
     // Backtracking (Armijo with a cubic model of |R|^2): the Jacobian of a rate-independent law jumps
     // where a point's stretching turns, so that a full Newton step can overshoot.
@@ -150,11 +154,10 @@ struct NewtonSolver::Impl {
     options = std::make_unique<Options>(texts);
     const Options::Scope scope(*options);
     rows = n;
+    block = unknowns;
     const auto size = static_cast<PetscInt>(n);
-    // The problem does not say its block: PETSc splits the rows evenly. (Only SNES's vector operations and
-    // norms use this layout; the linear solves have their own, in whole blocks.)
     check(VecCreate(PETSC_COMM_WORLD, &x));
-    check(VecSetSizes(x, PETSC_DECIDE, size));
+    check(VecSetSizes(x, petsc::owned_rows(PETSC_COMM_WORLD, size, block), size));
     check(VecSetType(x, VECSTANDARD));
     check(VecDuplicate(x, &f));
     PetscInt local = 0;
@@ -200,7 +203,7 @@ NewtonSolver::~NewtonSolver() = default;
 
 NewtonReport NewtonSolver::solve(NonlinearProblem& problem, Eigen::VectorXd& x) {
   Impl& s = *impl_;
-  s.prepare(x.size());
+  s.prepare(x.size(), problem.unknowns_per_point());
   const Options::Scope scope(*s.options);
   s.problem = &problem;
   s.failure = nullptr;

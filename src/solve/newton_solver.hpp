@@ -16,19 +16,24 @@
 
 namespace mfsoil::solve {
 
-// R(x) = 0, as a scheme poses it for one step.
+// R(x) = 0, as a scheme poses it for one step. On several ranks x is whole on every rank, and of r = R(x)
+// and y = J u each rank needs only the rows it owns, owned_rows(x.size(), unknowns_per_point()): the
+// others may be anything (0), which lets each rank compute its share alone.
 class NonlinearProblem {
  public:
   virtual ~NonlinearProblem() = default;
-  // r = R(x). False where x lies outside the equations' domain (a state the law cannot take, a
-  // non-finite value): the solve stops there (SNES's function domain error).
+  // The unknowns of a point, the block of the rows' ownership.
+  virtual int unknowns_per_point() const { return 1; }
+  // r = R(x) (the rows this rank owns). False where x lies outside the equations' domain (a state the law
+  // cannot take, a non-finite value) at those rows: the solve stops there on every rank (SNES's function
+  // domain error).
   virtual bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) = 0;
   // Whether the residual r (of the current iterate) meets the problem's own criterion; SNES's norms
   // are not used for that.
   virtual bool converged(const Eigen::VectorXd& r) = 0;
   // The Jacobian at the iterate x, for the products and solves until the next call.
   virtual void linearise(const Eigen::VectorXd& x) = 0;
-  // y = J u.
+  // y = J u (the rows this rank owns).
   virtual void apply_jacobian(const Eigen::VectorXd& u, Eigen::VectorXd& y) = 0;
   // y ~ J^{-1} b (b is the current residual: SNES steps to x - lambda y), to the problem's own forcing
   // term; the report says how it went (a failed solve stops the nonlinear one).

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cstdio>
 #include <cstdlib>
@@ -65,6 +66,13 @@ PetscErrorCode record_error(MPI_Comm, int, const char* function, const char*, Pe
     session().error = fmt::format("{} (in {})", text, function);
   }
   return code;
+}
+
+// solve::owned_rows of rank r of `size`.
+Rows rows_of_rank(int r, int size, Eigen::Index rows, int block) {
+  const Eigen::Index blocks = (rows + block - 1) / block, share = blocks / size, extra = blocks % size;
+  const Eigen::Index first = r * share + std::min<Eigen::Index>(r, extra), count = share + (r < extra ? 1 : 0);
+  return {std::min(block * first, rows), std::min(block * (first + count), rows)};
 }
 
 bool is_option(const char* word) {
@@ -169,6 +177,35 @@ void on_first_rank(const std::function<void()>& f) {
   if (thrown) std::rethrow_exception(thrown);
   if (kind == 1) throw std::invalid_argument(message);
   throw std::runtime_error(message);
+}
+
+Rows owned_rows(Eigen::Index rows, int block) { return rows_of_rank(rank(), ranks(), rows, block); }
+
+void gather_on_all_ranks(std::span<double> values, int per_item, Rows mine) {
+  if (ranks() == 1) return;
+  const long long range[2] = {static_cast<long long>(mine.begin) * per_item,
+                              static_cast<long long>(mine.end - mine.begin) * per_item};
+  std::vector<long long> all(2 * static_cast<std::size_t>(ranks()));
+  MPI_Allgather(range, 2, MPI_LONG_LONG, all.data(), 2, MPI_LONG_LONG, PETSC_COMM_WORLD);
+  std::vector<int> displacements, counts;
+  for (std::size_t r = 0; r < all.size(); r += 2) {
+    displacements.push_back(static_cast<int>(all[r]));
+    counts.push_back(static_cast<int>(all[r + 1]));
+  }
+  MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, values.data(), counts.data(), displacements.data(), MPI_DOUBLE,
+                 PETSC_COMM_WORLD);
+}
+
+void first_told_of_ranks(std::string& text, long& number) {
+  if (ranks() == 1) return;
+  int teller = text.empty() ? ranks() : rank();
+  MPI_Allreduce(MPI_IN_PLACE, &teller, 1, MPI_INT, MPI_MIN, PETSC_COMM_WORLD);
+  if (teller == ranks()) return;
+  int length = static_cast<int>(text.size());
+  MPI_Bcast(&length, 1, MPI_INT, teller, PETSC_COMM_WORLD);
+  text.resize(static_cast<std::size_t>(length));
+  MPI_Bcast(text.data(), length, MPI_CHAR, teller, PETSC_COMM_WORLD);
+  MPI_Bcast(&number, 1, MPI_LONG, teller, PETSC_COMM_WORLD);
 }
 
 int largest_of_ranks(int value) {
@@ -301,8 +338,8 @@ PetscInt owned_rows(MPI_Comm comm, PetscInt rows, int block) {
   int size = 1, r = 0;
   MPI_Comm_size(comm, &size);
   MPI_Comm_rank(comm, &r);
-  const PetscInt blocks = rows / block, share = blocks / size, extra = blocks % size;
-  return block * (share + (r < extra ? 1 : 0));
+  const Rows owned = rows_of_rank(r, size, rows, block);
+  return static_cast<PetscInt>(owned.end - owned.begin);
 }
 
 Vec new_vector(MPI_Comm comm, PetscInt rows, int block) {

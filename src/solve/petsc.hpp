@@ -4,7 +4,10 @@
 // program, and the options nobody used reported at the end.
 #pragma once
 
+#include <Eigen/Core>
+
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -29,11 +32,32 @@ bool under_mpirun();
 void start_petsc_under_mpirun();
 
 // This process's rank and the number of ranks: 0 and 1 without mpirun. Under mpirun every rank holds
-// the whole problem (cloud, stencils, law, residuals) and the solves are distributed over the ranks
-// (README, "Running on several ranks"); the first rank alone writes files and prints.
+// the whole problem (cloud, stencils, law), the solves are distributed over the ranks and each rank
+// computes the rows of the program's residuals and actions that it owns (owned_rows; README, "Running
+// on several ranks"); the first rank alone writes files and prints.
 int rank();
 int ranks();
 inline bool first_rank() { return rank() == 0; }
+
+// Rows [begin, end) of a system.
+struct Rows {
+  Eigen::Index begin = 0, end = 0;
+};
+// The rows this rank owns of a system of `rows` unknowns in blocks of `block` (a point's unknowns), the
+// same in every object of the solves (PETSc's vectors and matrices, the rows a residual or an action
+// of the program must give: the others are never read): the blocks split evenly, the first ranks
+// taking one more where they do not divide, so that a last incomplete block (a border of constraints)
+// is the last rank's. [0, rows) on one rank.
+Rows owned_rows(Eigen::Index rows, int block);
+
+// Items of `per_item` doubles each, this rank's [mine.begin, mine.end) of them right in `values` (the
+// ranks' ranges one after another, covering all): afterwards every rank holds all of them (MPI's
+// all-gather). Collective; nothing on one rank.
+void gather_on_all_ranks(std::span<double> values, int per_item, Rows mine);
+
+// The first rank's text (and number) of those whose text is not empty, on every rank: what one rank
+// alone met (a state the law refuses at one of its points) told alike by all. Collective.
+void first_told_of_ranks(std::string& text, long& number);
 
 // Runs f on the first rank only (writing a file, taking the output folder) and throws what it threw on
 // every rank (std::invalid_argument as itself, any other std::exception as std::runtime_error, the

@@ -45,8 +45,8 @@ PetscInt owned_rows(MPI_Comm comm, PetscInt rows, int block);
 Vec new_vector(MPI_Comm comm, PetscInt rows, int block);
 
 // The program's vectors are whole on every rank. copy_in: a whole Eigen vector into a PETSc vector of
-// its size, each rank its own rows; copy_out: a PETSc vector gathered whole on every rank (to takes
-// its size).
+// its size, each rank its own rows (the only ones of `from` read); copy_out: a PETSc vector gathered
+// whole on every rank (to takes its size).
 void copy_in(const Eigen::VectorXd& from, Vec to);
 void copy_out(Vec from, Eigen::VectorXd& to);
 

@@ -43,7 +43,8 @@ Matrix99 stress_derivative(const Jacobian6& dh_dd, const Tensor& t, double dt, b
 // (the assembled exact Jacobian, O(N x neighbours) 9 x 3 blocks).
 enum class Derivatives { none, gradient, full };
 
-// Everything one Newton iterate needs, for all points.
+// Everything one Newton iterate needs, at the points of Step::owned() (their states; the residual's
+// rows of its equations).
 struct Iterate {
   std::vector<Tensor> velocity_gradient;  // L_i = grad v at v
   std::vector<Tensor> stress;             // T_i^{n+1}(v)
@@ -54,13 +55,17 @@ struct Iterate {
 
 class Step {
  public:
+  // whole: every rank computes every row (the assembled exact Jacobian of a direct solve, checked and
+  // factored whole); otherwise the rows it owns and the rows of the centring's points, whose sums
+  // (the projections of Equations::solve_centred) every rank takes.
   Step(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
-       const scenario::Discretisation& ops, const scenario::BoundaryConditions& bc, double dt)
+       const scenario::Discretisation& ops, const scenario::BoundaryConditions& bc, double dt, bool whole)
       : material_(material), settings_(settings), cloud_(cloud), ops_(ops), bc_(bc), dt_(dt), n_(cloud.size()),
         states_(material, cloud) {
     conditions_.reserve(n_);
     for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
     centring_ = scenario::Centring(cloud, conditions_);
+    owned_ = scenario::owned_points(ops, 3, centring_.size(), centring_.points(), whole);
     offsets_.assign(n_ + 1, 0);
     for (std::size_t i = 0; i < n_; ++i) offsets_[i + 1] = offsets_[i] + ops.stencils[i].neighbours.size();
     stress_scale_ = scenario::stress_scale(cloud, bc);
@@ -85,19 +90,20 @@ class Step {
   // Newton's unknowns: the velocities (3 per point), then the centring reactions (scenario::Centring).
   Eigen::Index unknowns() const { return 3 * static_cast<Eigen::Index>(n_) + centring_.size(); }
   const scenario::MaterialStates& material_states() const { return states_; }
+  const scenario::OwnedPoints& owned() const { return owned_; }
 
   // Newton's start (scenario::step_start).
   Eigen::VectorXd initial_guess() const { return scenario::step_start(cloud_, conditions_, centring_, bc_, 3, unknowns()); }
 
-  // L, T^{n+1} and the residual at v, with the derivatives asked for. Throws StepFailure at the first
-  // point whose state is not finite.
+  // L, T^{n+1} and the residual at v, with the derivatives asked for, at the points of owned(). Throws
+  // StepFailure at the first point whose state is not finite.
   void evaluate(const Eigen::VectorXd& v, Derivatives derivatives, Iterate& it) const {
     it.velocity_gradient.resize(n_);
     it.stress.resize(n_);
     if (derivatives != Derivatives::none) it.stress_by_gradient.resize(n_);
     if (derivatives == Derivatives::full) it.stress_by_velocity.resize(offsets_[n_]);
     const auto& rows = scenario::Discretisation::gradient_rows;
-    for (std::size_t j = 0; j < n_; ++j) {
+    for (const std::size_t j : owned_.states) {
       const wmls::Stencil& s = ops_.stencils[j];
       const Tensor l = scenario::velocity_gradient(
           s, [&](std::size_t k) -> Vector3 { return v.segment<3>(3 * static_cast<Eigen::Index>(k)); });
@@ -161,7 +167,7 @@ class Step {
   template <class Put>
   void jacobian_rows(const Iterate& it, bool compact, bool in_directions, Put&& put) const {
     scenario::BlockRow<Tensor> row(n_);  // d(vector residual at i)/dv_k, before projection on the directions
-    for (std::size_t i = 0; i < n_; ++i) {
+    for (const std::size_t i : owned_.equations) {
       const PointConditions& pc = conditions_[i];
       const wmls::Stencil& si = ops_.stencils[i];
       row.clear();
@@ -242,7 +248,7 @@ class Step {
   // neighbours) time and O(N) memory, where the assembled rows reach the neighbours' neighbours.
   // x and y: velocities only, or with the centring's reactions and rows after them (the bordered system).
   void apply_jacobian(const Iterate& it, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-    scenario::apply_step_jacobian(cloud_, ops_, conditions_, it.stress_by_gradient, kinematic_scale_, dt_, 3, x, y);
+    scenario::apply_step_jacobian(cloud_, ops_, conditions_, it.stress_by_gradient, kinematic_scale_, dt_, 3, owned_, x, y);
     if (x.size() == unknowns()) centring_.add_to_residual(x, conditions_, kinematic_scale_, 3, y);
   }
 
@@ -255,7 +261,7 @@ class Step {
  private:
   void residual(const Eigen::VectorXd& v, Iterate& it) const {
     scenario::step_residual(cloud_, ops_, conditions_, it.stress, it.velocity_gradient, bc_.gravity, kinematic_scale_, dt_, 3,
-                            v, it.residual);
+                            owned_, v, it.residual);
     centring_.add_to_residual(v, conditions_, kinematic_scale_, 3, it.residual);
   }
 
@@ -269,6 +275,7 @@ class Step {
   scenario::MaterialStates states_;  // the law's state variables of every point at the step's start
   std::vector<PointConditions> conditions_;
   scenario::Centring centring_;
+  scenario::OwnedPoints owned_;
   std::vector<std::size_t> offsets_;
   double stress_scale_ = 1.0;
   double kinematic_scale_ = 1.0;
@@ -482,7 +489,7 @@ class Equations final : public scenario::StepEquations {
 StepSystem step_system(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
                        const scenario::Discretisation& operators, const scenario::BoundaryConditions& bc, double dt,
                        const Eigen::VectorXd& velocity, bool exact_jacobian) {
-  const auto step = std::make_shared<const Step>(material, settings, cloud, operators, bc, dt);
+  const auto step = std::make_shared<const Step>(material, settings, cloud, operators, bc, dt, true);
   const auto it = std::make_shared<Iterate>();
   Eigen::VectorXd unknowns = Eigen::VectorXd::Zero(step->unknowns());  // velocities, then reactions 0
   unknowns.head(std::min(unknowns.size(), velocity.size())) = velocity.head(std::min(unknowns.size(), velocity.size()));
@@ -517,23 +524,27 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
   if (!(dt > 0.0)) throw std::invalid_argument("SPARC: the time step must be positive");
   if (operators.stencils.size() != cloud.size()) throw std::logic_error("SPARC: stencils do not match the cloud");
   scenario::StepReport report;
-  const Step step(material_, settings_, cloud, operators, bc, dt);
+  const Step step(material_, settings_, cloud, operators, bc, dt, solver_->direct(cloud.size()));
   Equations equations(step, settings_.tolerance * step.stress_scale(), *solver_, *centred_, report);
   Eigen::VectorXd v = step.initial_guess();
   scenario::solve_step_equations(*newton_, equations, v, "SPARC", report);
+  // L and T^{n+1} of every point, each rank's own sent to all.
   const Iterate& it = equations.at(v);
+  std::vector<Tensor> gradient = it.velocity_gradient, stress = it.stress;
+  scenario::gather_points(gradient, step.owned());
+  scenario::gather_points(stress, step.owned());
 
   // x is moved by the framework; the law's state variables, v, T, e and rho here, with div v^{n+1} = tr L^{n+1}
   // (Sect. 6.1).
-  step.material_states().advance(cloud, it.velocity_gradient, dt, settings_.jaumann);
+  step.material_states().advance(cloud, gradient, dt, settings_.jaumann);
   auto& stretching_field = cloud.add_tensor_field("stretching");
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const double div_v = it.velocity_gradient[i].trace();
+    const double div_v = gradient[i].trace();
     cloud.velocity[i] = v.segment<3>(3 * static_cast<Eigen::Index>(i));
-    cloud.stress[i] = 0.5 * (it.stress[i] + it.stress[i].transpose());
+    cloud.stress[i] = 0.5 * (stress[i] + stress[i].transpose());
     cloud.void_ratio[i] += dt * (1.0 + cloud.void_ratio[i]) * div_v;
     cloud.density[i] -= dt * cloud.density[i] * div_v;
-    stretching_field[i] = stretching(it.velocity_gradient[i]);
+    stretching_field[i] = stretching(gradient[i]);
   }
   return report;
 }
