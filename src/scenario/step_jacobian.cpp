@@ -145,9 +145,10 @@ void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& o
 OwnedPoints owned_points(const Discretisation& ops, int stride, int border, std::span<const std::size_t> also, bool whole) {
   const std::size_t n = ops.stencils.size();
   const auto point_rows = stride * static_cast<Eigen::Index>(n);
-  // The points of rows [begin, end): the last rank's end may lie in the border.
+  // The points of rows [begin, end), which may lie in the border (the last rank's end; all of them
+  // where the ranks are more than the points' blocks).
   const auto points_of = [&](solve::Rows rows) {
-    return solve::Rows{rows.begin / stride, (std::min(rows.end, point_rows) + stride - 1) / stride};
+    return solve::Rows{std::min(rows.begin, point_rows) / stride, (std::min(rows.end, point_rows) + stride - 1) / stride};
   };
   OwnedPoints owned;
   owned.own = points_of(solve::owned_rows(point_rows + border, stride));

@@ -19,7 +19,7 @@ void start();
 bool running();
 
 // -log_view's event "ProgramAction": the program's matrix-free actions (a LinearOperator as the
-// operator of a solve, the Jacobian's action of a nonlinear one), each computed whole on every rank;
+// operator of a solve, the Jacobian's action of a nonlinear one), each rank computing the rows it owns;
 // the gathers of its input are VecScatter's events.
 PetscLogEvent program_action_event();
 struct ProgramAction {

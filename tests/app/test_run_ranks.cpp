@@ -77,8 +77,10 @@ std::set<std::string> run_files(const fs::path& out) {
 // isotropic start is 1e-13 kPa, rounding; a relative bar on it would mean nothing). Why 1e-6: the two
 // runs differ only in the order of the sums of the distributed solves (dot products, the preconditioner's
 // and the factorisation's arithmetic), so each step's equations are solved to the same tolerance on
-// another path; measured (relative to each value) 1.3e-12 (gamg), 2e-15 (direct) and 6e-10 (FPM, whose
-// Newton solves are Krylov solves to 1e-8) on these cases. 1e-6 is far above that and far below what a wrong row, owner or
+// another path (the rows of the residuals and actions each rank computes of its own are one rank's to
+// the bit: the same terms in the same order); measured (relative to each value) 1.3e-12 (gamg), 2e-15 (direct) and 6e-10 (FPM, whose
+// Newton solves are Krylov solves to 1e-8) on these cases; with the rows shared out (24 December 2026,
+// relative to sigma1) 7.7e-12 (SPARC, gamg), 4.5e-12 (FPM, gamg), 3.3e-10 (FPM, direct). 1e-6 is far above that and far below what a wrong row, owner or
 // gather does (a change of the result in the first digits, or a failed step).
 void expect_same_curves(const fs::path& one, const fs::path& two) {
   const test::Csv a = read_csv(one), b = read_csv(two);
@@ -137,18 +139,21 @@ TEST_P(RunOnTwoRanks, GivesTheOneRankCurvesWithOneSetOfOutputsAndOneLineOfEach) 
   EXPECT_EQ(running, 1) << two.err;
   EXPECT_GE(progress, 1) << two.err;
   // The run on two ranks says which solver it shares out.
-  const std::string solver = c.name == "sparc_gamg" ? "gmres + gamg" : c.name == "sparc_direct" ? "preonly + lu (mumps)" : "";
+  const bool gamg = c.name.ends_with("_gamg");
+  const std::string solver = gamg ? "gmres + gamg" : c.name == "sparc_direct" ? "preonly + lu (mumps)" : "";
   EXPECT_NE(two.err.find("linear solver " + solver), std::string::npos) << two.err;
   fs::remove_all(dir);
 }
 
-// The 273-point example (a direct solve, MUMPS on two ranks), FPM on it (its Newton steps' Krylov
-// solves), and 1045 points (beyond kDirectPoints: GMRES with GAMG). Every run prints the progress line
-// of its last step, however short.
+// The 273-point example (a direct solve, MUMPS on two ranks, every rank computing every row), FPM on it
+// (its Newton steps' Krylov solves), and 1045 points (beyond kDirectPoints: GMRES with GAMG, each rank
+// computing the rows it owns of the residuals, actions and assembled matrices) with both methods. Every
+// run prints the progress line of its last step, however short.
 INSTANTIATE_TEST_SUITE_P(Cases, RunOnTwoRanks,
                          testing::Values(RanksCase{"sparc_direct", "--stop-after-steps 5"},
                                          RanksCase{"fpm", "--method fpm --stop-after-steps 5"},
-                                         RanksCase{"sparc_gamg", "--set geometry.spacing=0.0098 --stop-after-steps 3"}),
+                                         RanksCase{"sparc_gamg", "--set geometry.spacing=0.0098 --stop-after-steps 3"},
+                                         RanksCase{"fpm_gamg", "--method fpm --set geometry.spacing=0.0098 --stop-after-steps 2"}),
                          [](const testing::TestParamInfo<RanksCase>& p) { return p.param.name; });
 
 TEST(RunOnTwoRanks, ACheckpointOfOneRankContinuesOnTwo) {
