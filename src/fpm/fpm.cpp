@@ -123,11 +123,10 @@ class Step {
 
   // The sparse system A x = b in the unknowns (v_i, eps_i), four per point, at the rows of owned() (the
   // others empty); rows: per point its three velocity conditions (in the point_conditions directions)
-  // and its pressure condition. in_directions:
-  // A Q, the columns in the unknowns u = Q^T x of the iterative solves (rotation()), each block turned
-  // as it is assembled, and without the centring's border (its blocks: Centring::border_blocks): the
-  // preconditioner's matrix, built without a product or a block copy of a matrix of the step's size,
-  // row by row (solve::RowFill).
+  // and its pressure condition. in_directions: A Q, the columns in the unknowns u = Q^T x of the
+  // iterative solves (rotation()), each block turned as it is assembled, and without the centring's
+  // border (its blocks: Centring::border_blocks): the preconditioner's matrix, built without a product
+  // or a block copy of a matrix of the step's size, row by row (solve::RowFill).
   void assemble(solve::SparseMatrix& a, Eigen::VectorXd& b, bool in_directions = false) const {
     const Eigen::Index size = unknowns();
     b = Eigen::VectorXd::Zero(size);

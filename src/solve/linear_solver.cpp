@@ -76,8 +76,8 @@ std::vector<OptionsText> option_texts(System system, Role role, const SolverSett
 
 // A copy of S a (a square, S = diag(sign), sign a PETSc vector of a's rows) in PETSc's compressed rows
 // (AIJ), with the point's unknowns as a block; on several ranks each rank copies its own rows
-// (petsc::owned_rows) of the a it holds (whose other rows it may have left empty). PETSc's copy is the only one: a's rows are PETSc's
-// layout, and S is applied to PETSc's copy in place.
+// (petsc::owned_rows) of the a it holds (whose other rows it may have left empty). PETSc's copy is the
+// only one: a's rows are PETSc's layout, and S is applied to PETSc's copy in place.
 Mat to_petsc(MPI_Comm comm, const SparseMatrix& a, Vec sign, int block) {
   static_assert(std::is_same_v<PetscInt, SparseMatrix::StorageIndex>, "PETSc's indices are the matrices' own");
   SparseMatrix compressed;
