@@ -77,8 +77,8 @@ class Step {
     conditions_.reserve(n_);
     for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
     centring_ = scenario::Centring(cloud, conditions_);
-    owned_ = scenario::owned_points(ops, 4, centring_.size(), {}, whole);
-    all_ = scenario::owned_points(ops, 4, centring_.size(), {}, true);
+    owned_ = scenario::owned_points(ops, 4, centring_.size(), whole);
+    all_ = scenario::owned_points(ops, 4, centring_.size(), true);
     const auto field = cloud.tensor_fields.find(kVelocityGradient);
     if (field != cloud.tensor_fields.end()) previous_gradient_ = &field->second;
     // Start-up: a checking deformation from the prescribed plate kinematics, D = diag(v_p / H, 0, 0)

@@ -142,7 +142,7 @@ void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& o
                 owned, x, y);
 }
 
-OwnedPoints owned_points(const Discretisation& ops, int stride, int border, std::span<const std::size_t> also, bool whole) {
+OwnedPoints owned_points(const Discretisation& ops, int stride, int border, bool whole) {
   const std::size_t n = ops.stencils.size();
   const auto point_rows = stride * static_cast<Eigen::Index>(n);
   // The points of rows [begin, end), which may lie in the border (the last rank's end; all of them
@@ -156,7 +156,6 @@ OwnedPoints owned_points(const Discretisation& ops, int stride, int border, std:
   std::vector<char> equation(n, whole ? 1 : 0), state(n, 0);
   for (const solve::Rows range : {owned.own, linear})
     for (Eigen::Index i = range.begin; i < range.end; ++i) equation[static_cast<std::size_t>(i)] = 1;
-  for (const std::size_t i : also) equation[i] = 1;
   for (std::size_t i = 0; i < n; ++i) {
     if (equation[i] == 0) continue;
     owned.equations.push_back(i);

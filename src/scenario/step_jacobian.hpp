@@ -35,15 +35,14 @@ struct OwnedPoints {
   // The points of this rank's rows of the step's nonlinear system: the ranks' ranges one after another,
   // covering the cloud (solve::gather_on_all_ranks of per-point results).
   solve::Rows own;
-  std::vector<std::size_t> equations;  // ascending: own, those of the linear systems' rows, and `also`
+  std::vector<std::size_t> equations;  // ascending: own and those of the linear systems' rows
   std::vector<std::size_t> states;     // ascending: the equations' points and their stencils' neighbours
 };
 // For a step of `stride` unknowns per point and `border` rows after the points' (scenario::Centring): the
 // points of this rank's rows of its systems with and without the border (whose blocks may split the
-// points one apart), and `also`, points whose rows every rank needs. whole: every point on every rank
-// (an assembled matrix checked or factored whole), `own` as above.
-OwnedPoints owned_points(const Discretisation& ops, int stride, int border, std::span<const std::size_t> also = {},
-                         bool whole = false);
+// points one apart). whole: every point on every rank (an assembled matrix checked or factored
+// whole), `own` as above.
+OwnedPoints owned_points(const Discretisation& ops, int stride, int border, bool whole = false);
 // Per-point results of a step computed at the points of `owned.own` (each a `per_point` doubles in
 // values), sent to every rank: afterwards every rank holds all. Nothing on one rank.
 template <typename T>

@@ -196,6 +196,11 @@ void gather_on_all_ranks(std::span<double> values, int per_item, Rows mine) {
                  PETSC_COMM_WORLD);
 }
 
+void sum_over_ranks(Eigen::VectorXd& values) {
+  if (ranks() == 1) return;
+  MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+}
+
 void first_told_of_ranks(std::string& text, long& number) {
   if (ranks() == 1) return;
   int teller = text.empty() ? ranks() : rank();

@@ -55,6 +55,10 @@ Rows owned_rows(Eigen::Index rows, int block);
 // all-gather). Collective; nothing on one rank.
 void gather_on_all_ranks(std::span<double> values, int per_item, Rows mine);
 
+// The sum over the ranks of each rank's values, on every rank (MPI's all-reduce). Collective; nothing
+// on one rank.
+void sum_over_ranks(Eigen::VectorXd& values);
+
 // The first rank's text (and number) of those whose text is not empty, on every rank: what one rank
 // alone met (a state the law refuses at one of its points) told alike by all. Collective.
 void first_told_of_ranks(std::string& text, long& number);

@@ -56,8 +56,7 @@ struct Iterate {
 class Step {
  public:
   // whole: every rank computes every row (the assembled exact Jacobian of a direct solve, checked and
-  // factored whole); otherwise the rows it owns and the rows of the centring's points, whose sums
-  // (the projections of Equations::solve_centred) every rank takes.
+  // factored whole); otherwise the rows it owns.
   Step(const Material& material, const SparcSettings& settings, const cloud::PointCloud& cloud,
        const scenario::Discretisation& ops, const scenario::BoundaryConditions& bc, double dt, bool whole)
       : material_(material), settings_(settings), cloud_(cloud), ops_(ops), bc_(bc), dt_(dt), n_(cloud.size()),
@@ -65,7 +64,7 @@ class Step {
     conditions_.reserve(n_);
     for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
     centring_ = scenario::Centring(cloud, conditions_);
-    owned_ = scenario::owned_points(ops, 3, centring_.size(), centring_.points(), whole);
+    owned_ = scenario::owned_points(ops, 3, centring_.size(), whole);
     offsets_.assign(n_ + 1, 0);
     for (std::size_t i = 0; i < n_; ++i) offsets_[i + 1] = offsets_[i] + ops.stencils[i].neighbours.size();
     stress_scale_ = scenario::stress_scale(cloud, bc);
@@ -422,7 +421,7 @@ class Equations final : public scenario::StepEquations {
       project(projected_);
       x_.noalias() = q_ * projected_;
       step_.apply_jacobian(it_, x_, out);
-      project(out);
+      out.noalias() -= centring_ * modes_of(out);
       out.noalias() += centring_ * (centring_.transpose() * u);
     };
     const solve::LinearOperator precondition = [&](const Eigen::VectorXd& w, Eigen::VectorXd& z) {
@@ -455,8 +454,19 @@ class Equations final : public scenario::StepEquations {
     y.head(nv_).noalias() = q_ * u;
     Eigen::VectorXd ju(nv_);
     step_.apply_jacobian(it_, y.head(nv_), ju);
-    y.tail(centring_.cols()) = centring_.transpose() * (b.head(nv_) - ju) / step_.kinematic_scale();
+    const Eigen::VectorXd defect = b.head(nv_) - ju;
+    y.tail(centring_.cols()) = modes_of(defect) / step_.kinematic_scale();
     return solved;
+  }
+
+  // B^T w for a result w of the Jacobian's action, of which this rank computed only the rows it owns of
+  // the velocities' system (solve::owned_rows): the ranks' sums of their own rows, added up.
+  Eigen::VectorXd modes_of(const Eigen::VectorXd& w) const {
+    const solve::Rows mine = solve::owned_rows(nv_, 3);
+    const Eigen::Index rows = mine.end - mine.begin;
+    Eigen::VectorXd sum = centring_.middleRows(mine.begin, rows).transpose() * w.segment(mine.begin, rows);
+    solve::sum_over_ranks(sum);
+    return sum;
   }
 
   void set_up_bordered() {
