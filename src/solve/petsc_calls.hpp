@@ -19,7 +19,7 @@ void start();
 bool running();
 
 // -log_view's event "ProgramAction": the program's matrix-free actions (a LinearOperator as the
-// operator of a solve, the Jacobian's action of a nonlinear one), each computed whole on every rank;
+// operator of a solve, the Jacobian's action of a nonlinear one), each rank computing the rows it owns;
 // the gathers of its input are VecScatter's events.
 PetscLogEvent program_action_event();
 struct ProgramAction {
@@ -45,8 +45,8 @@ PetscInt owned_rows(MPI_Comm comm, PetscInt rows, int block);
 Vec new_vector(MPI_Comm comm, PetscInt rows, int block);
 
 // The program's vectors are whole on every rank. copy_in: a whole Eigen vector into a PETSc vector of
-// its size, each rank its own rows; copy_out: a PETSc vector gathered whole on every rank (to takes
-// its size).
+// its size, each rank its own rows (the only ones of `from` read); copy_out: a PETSc vector gathered
+// whole on every rank (to takes its size).
 void copy_in(const Eigen::VectorXd& from, Vec to);
 void copy_out(Vec from, Eigen::VectorXd& to);
 
