@@ -523,7 +523,7 @@ StepLinearisation step_amplification(const Material& material, const SparcSettin
   const std::size_t n = cloud.size();
   const auto points = static_cast<Eigen::Index>(n);
   const Eigen::Index states = kStateEntries * points;
-  const Step step(material, settings, cloud, operators, bc, dt);
+  const Step step(material, settings, cloud, operators, bc, dt, true);
   // The converged velocities with the reactions at 0: their share of the residual is scale * lambda,
   // which a perturbation of the state changes only through the kinematic scale, by 1e-7 kPa times that.
   Eigen::VectorXd x = Eigen::VectorXd::Zero(step.unknowns());
@@ -560,7 +560,7 @@ StepLinearisation step_amplification(const Material& material, const SparcSettin
   cloud::PointCloud moved = cloud;
   Iterate trial;
   const auto end_state = [&](const cloud::PointCloud& c, Eigen::VectorXd& r, Eigen::VectorXd& end) {
-    const Step perturbed(material, settings, c, operators, bc, dt);
+    const Step perturbed(material, settings, c, operators, bc, dt, true);
     perturbed.evaluate(x, Derivatives::none, trial);
     r = trial.residual;
     end.resize(states);
