@@ -16,6 +16,7 @@
 
 #include "../sample_profile.hpp"
 #include "../sanitizer_scale.hpp"
+#include "sparc/step_spectrum.hpp"
 
 namespace mfsoil {
 namespace {
@@ -25,27 +26,13 @@ struct Curve {
   double deviation = 0;  // largest |v - affine fit of v| over the points and the steps, over max |v|
 };
 
-// The velocity's misfit against its least-squares affine field, relative to the largest velocity.
-double affine_misfit(const cloud::PointCloud& c) {
-  const auto n = static_cast<Eigen::Index>(c.size());
-  Eigen::MatrixXd a(n, 4), v(n, 3);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    a.row(i) << c.position[static_cast<std::size_t>(i)].transpose(), 1.0;
-    v.row(i) = c.velocity[static_cast<std::size_t>(i)].transpose();
-  }
-  const double largest = v.cwiseAbs().maxCoeff();
-  if (!(largest > 0)) return 0;
-  const Eigen::MatrixXd fit = a * a.colPivHouseholderQr().solve(v);
-  return (v - fit).cwiseAbs().maxCoeff() / largest;
-}
-
 Curve run(const std::string& method, std::vector<std::pair<std::string, std::string>> sets) {
   Curve curve;
   const scenario::RunResult r = test_support::run_example_in_process(
       method, "triaxial.toml", sets, [&](const scenario::Simulation& s) {
         curve.q.push_back(s.measurement().q);
         curve.eps_v.push_back(s.measurement().eps_v);
-        if (s.state().step > 0) curve.deviation = std::max(curve.deviation, affine_misfit(s.cloud()));
+        if (s.state().step > 0) curve.deviation = std::max(curve.deviation, sparc::affine_misfit(s.cloud()));
       });
   std::string how;
   for (const auto& [key, value] : sets) how += " " + key + "=" + value;
