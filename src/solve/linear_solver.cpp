@@ -84,12 +84,8 @@ Mat to_petsc(MPI_Comm comm, const SparseMatrix& a, Vec sign, int block) {
   if (!a.isCompressed()) (compressed = a).makeCompressed();
   const SparseMatrix& rows = a.isCompressed() ? a : compressed;
   const auto n = static_cast<PetscInt>(a.rows());
-  const PetscInt local = petsc::owned_rows(comm, n, block);
-  PetscInt begin = 0;
-  MPI_Exscan(&local, &begin, 1, MPIU_INT, MPI_SUM, comm);
-  int rank = 0;
-  MPI_Comm_rank(comm, &rank);
-  if (rank == 0) begin = 0;  // MPI_Exscan leaves the first rank's undefined
+  const Rows owned = petsc::owned_range(comm, n, block);
+  const auto begin = static_cast<PetscInt>(owned.begin), local = static_cast<PetscInt>(owned.end - owned.begin);
   // The owned rows' starts, from 0.
   const PetscInt* outer = rows.outerIndexPtr() + begin;
   std::vector<PetscInt> starts(outer, outer + local + 1);
@@ -153,12 +149,8 @@ namespace {
 // rank of comm, each of which holds (and reads) the rows it owns (petsc::owned_rows).
 std::string first_empty_line(MPI_Comm comm, const SparseMatrix& a, int block) {
   const auto n = static_cast<PetscInt>(a.rows());
-  PetscInt begin = 0;
-  const PetscInt local = petsc::owned_rows(comm, n, block);
-  MPI_Exscan(&local, &begin, 1, MPIU_INT, MPI_SUM, comm);
-  int rank = 0;
-  MPI_Comm_rank(comm, &rank);
-  if (rank == 0) begin = 0;  // MPI_Exscan leaves the first rank's undefined
+  const Rows owned = petsc::owned_range(comm, n, block);
+  const auto begin = static_cast<PetscInt>(owned.begin), local = static_cast<PetscInt>(owned.end - owned.begin);
   PetscInt empty_row = n;
   std::vector<int> column_entries(static_cast<std::size_t>(a.cols()), 0);
   for (PetscInt k = begin; k < begin + local; ++k) {

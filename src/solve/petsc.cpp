@@ -339,11 +339,15 @@ void copy_out(Vec from, Eigen::VectorXd& to) {
   check(VecRestoreArrayRead(all, &v));
 }
 
-PetscInt owned_rows(MPI_Comm comm, PetscInt rows, int block) {
+Rows owned_range(MPI_Comm comm, PetscInt rows, int block) {
   int size = 1, r = 0;
   MPI_Comm_size(comm, &size);
   MPI_Comm_rank(comm, &r);
-  const Rows owned = rows_of_rank(r, size, rows, block);
+  return rows_of_rank(r, size, rows, block);
+}
+
+PetscInt owned_rows(MPI_Comm comm, PetscInt rows, int block) {
+  const Rows owned = owned_range(comm, rows, block);
   return static_cast<PetscInt>(owned.end - owned.begin);
 }
 

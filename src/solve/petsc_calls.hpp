@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "solve/petsc.hpp"
+
 namespace mfsoil::solve::petsc {
 
 // Starts PETSc (and MPI, on one rank, unless the program was started by mpirun) once per process,
@@ -41,6 +43,8 @@ void check(PetscErrorCode code);
 // taking one more where they do not divide, so that the rows after the points' (a border of
 // constraints) are the last rank's. On one rank it owns everything, as without MPI.
 PetscInt owned_rows(MPI_Comm comm, PetscInt rows, int block);
+// Where those rows lie: [begin, end) of the whole.
+Rows owned_range(MPI_Comm comm, PetscInt rows, int block);
 // A vector of `rows` rows in blocks of `block`, distributed so.
 Vec new_vector(MPI_Comm comm, PetscInt rows, int block);
 

@@ -94,6 +94,17 @@ class Step {
   const scenario::MaterialStates& material_states() const { return states_; }
   const scenario::OwnedPoints& owned() const { return owned_; }
 
+  // dT_i/dv_k for neighbour kk of i, from dT_i/dL_i and i's gradient stencil.
+  Matrix93 stress_by_neighbour(const Iterate& it, std::size_t i, int kk) const {
+    const auto& rows = scenario::Discretisation::gradient_rows;
+    const Matrix99& m = it.stress_by_gradient[i];
+    const wmls::Stencil& s = ops_.stencils[i];
+    Matrix93 g = Matrix93::Zero();
+    for (int b = 0; b < 3; ++b)
+      for (int q = 0; q < 3; ++q) g.col(b) += m.col(3 * b + q) * s.coefficients(rows[static_cast<std::size_t>(q)], kk);
+    return g;
+  }
+
   // Newton's start (scenario::step_start).
   Eigen::VectorXd initial_guess() const { return scenario::step_start(cloud_, conditions_, centring_, bc_, 3, unknowns()); }
 
@@ -281,18 +292,6 @@ class Step {
   std::vector<std::size_t> offsets_;
   double stress_scale_ = 1.0;
   double kinematic_scale_ = 1.0;
-
-  // dT_i/dv_k for neighbour kk of i, from dT_i/dL_i and i's gradient stencil.
-  Matrix93 stress_by_neighbour(const Iterate& it, std::size_t i, int kk) const {
-    const auto& rows = scenario::Discretisation::gradient_rows;
-    const Matrix99& m = it.stress_by_gradient[i];
-    const wmls::Stencil& s = ops_.stencils[i];
-    Matrix93 g = Matrix93::Zero();
-    for (int b = 0; b < 3; ++b)
-      for (int q = 0; q < 3; ++q) g.col(b) += m.col(3 * b + q) * s.coefficients(rows[static_cast<std::size_t>(q)], kk);
-    return g;
-  }
-
 };
 
 // SPARC's step as the shared nonlinear solve sees it (scenario::StepEquations): the unknowns are the
@@ -536,22 +535,20 @@ StepLinearisation step_amplification(const Material& material, const SparcSettin
   // The end state's dependence on the velocities: sym T^{n+1}_j on v_k through dT_j/dL_j and j's
   // gradient stencil, e^{n+1}_j = e_j + dt (1 + e_j) tr L_j.
   Eigen::MatrixXd by_velocity = Eigen::MatrixXd::Zero(states, 3 * points);
-  const auto& rows = scenario::Discretisation::gradient_rows;
   for (std::size_t j = 0; j < n; ++j) {
     const wmls::Stencil& s = operators.stencils[j];
-    const Matrix99& m = it.stress_by_gradient[j];
     const auto r = kStateEntries * static_cast<Eigen::Index>(j);
     for (int kk = 0; kk < s.size(); ++kk) {
       const auto c = 3 * static_cast<Eigen::Index>(s.neighbours[static_cast<std::size_t>(kk)]);
-      for (int b = 0; b < 3; ++b)
-        for (int q = 0; q < 3; ++q) {
-          const double w = s.coefficients(rows[static_cast<std::size_t>(q)], kk);
-          for (int k = 0; k < 6; ++k) {
-            const auto [a, cc] = kSymIndex[static_cast<std::size_t>(k)];
-            by_velocity(r + k, c + b) += 0.5 * (m(3 * a + cc, 3 * b + q) + m(3 * cc + a, 3 * b + q)) * w;
-          }
-          if (b == q) by_velocity(r + 6, c + b) += dt * (1.0 + cloud.void_ratio[j]) * w;
+      const Matrix93 g = step.stress_by_neighbour(it, j, kk);
+      const Vector3 w = scenario::gradient_weights(s, kk);
+      for (int b = 0; b < 3; ++b) {
+        for (int k = 0; k < 6; ++k) {
+          const auto [a, cc] = kSymIndex[static_cast<std::size_t>(k)];
+          by_velocity(r + k, c + b) += 0.5 * (g(3 * a + cc, b) + g(3 * cc + a, b));
         }
+        by_velocity(r + 6, c + b) += dt * (1.0 + cloud.void_ratio[j]) * w[b];
+      }
     }
   }
 
