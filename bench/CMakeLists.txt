@@ -15,3 +15,7 @@ add_dependencies(bench_material test_umats)
 # spectrum of the step"), a program for developers beside the measurements.
 add_executable(step_spectrum step_spectrum.cpp)
 target_link_libraries(step_spectrum PRIVATE mfsoil_all fmt::fmt mfsoil_warnings)
+# Not a benchmark either: the odd-even mode of the momentum balance's discretisations on a run's cloud,
+# the composed, compact and staggered (stress at edge midpoints) forms (staggered_study.cpp).
+add_executable(staggered_study staggered_study.cpp)
+target_link_libraries(staggered_study PRIVATE mfsoil_all fmt::fmt mfsoil_warnings)
