@@ -34,7 +34,6 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <map>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -46,6 +45,7 @@
 #include <fmt/format.h>
 
 #include "cloud/neighbour_search.hpp"
+#include "cloud/stress_points.hpp"
 #include "io/config.hpp"
 #include "scenario/apparatus.hpp"
 #include "scenario/kinematics.hpp"
@@ -126,47 +126,11 @@ Sparse point_gradient(const scenario::Discretisation& ops) {
   return m;
 }
 
-struct Edges {
-  std::vector<std::pair<int, int>> ends;
-  std::vector<Vector3> midpoint;
-  std::vector<std::vector<int>> of_point;  // the edges of each point
-};
-
-Edges make_edges(const cloud::PointCloud& c, const scenario::Discretisation& ops, double factor) {
-  const std::size_t n = c.size();
-  std::map<std::pair<int, int>, int> index;
-  Edges e;
-  e.of_point.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto nb = ops.neighbours.of(i);
-    double scale = 0;
-    int counted = 0;
-    for (const auto j : nb)
-      if (static_cast<std::size_t>(j) != i && counted < 6) {
-        scale += (c.position[static_cast<std::size_t>(j)] - c.position[i]).norm();
-        ++counted;
-      }
-    scale /= std::max(counted, 1);
-    for (const auto jp : nb) {
-      const auto j = static_cast<std::size_t>(jp);
-      if (j == i || (c.position[j] - c.position[i]).norm() > factor * scale) continue;
-      const std::pair<int, int> key{static_cast<int>(std::min(i, j)), static_cast<int>(std::max(i, j))};
-      if (index.count(key)) continue;
-      const int k = static_cast<int>(e.ends.size());
-      index[key] = k;
-      e.ends.push_back(key);
-      e.midpoint.push_back(0.5 * (c.position[i] + c.position[j]));
-      e.of_point[static_cast<std::size_t>(key.first)].push_back(k);
-      e.of_point[static_cast<std::size_t>(key.second)].push_back(k);
-    }
-  }
-  return e;
-}
-
-// L_e = Lbar (I - d d^T / |d|^2) + (u_j - u_i) d^T / |d|^2, Lbar the mean of the ends' central gradients.
-Sparse edge_gradient(const cloud::PointCloud& c, const Edges& e, const Sparse& g) {
+// L_e (cloud::edge_velocity_gradient) at every stress point, as a map of the points' velocities: the
+// ends' mean central gradient with its component along the edge replaced by the ends' difference.
+Sparse edge_gradient(const cloud::PointCloud& c, const cloud::StressPoints& e, const Sparse& g) {
   Triplets t;
-  const auto m = static_cast<Eigen::Index>(e.ends.size());
+  const auto m = static_cast<Eigen::Index>(e.size());
   for (Eigen::Index k = 0; k < m; ++k) {
     const auto [i, j] = e.ends[static_cast<std::size_t>(k)];
     const Vector3 d = c.position[static_cast<std::size_t>(j)] - c.position[static_cast<std::size_t>(i)];
@@ -188,29 +152,25 @@ Sparse edge_gradient(const cloud::PointCloud& c, const Edges& e, const Sparse& g
   return out;
 }
 
-std::vector<wmls::Stencil> edge_divergence_stencils(const cloud::PointCloud& c, const scenario::Discretisation& ops,
-                                                    const Edges& e, const std::vector<char>& interior, int nearest) {
+// The divergence stencils over the stress points: cloud::stress_point_stencils (a point's own edges),
+// or with --divergence M its M nearest stress points.
+std::vector<wmls::Stencil> stress_point_divergence(const cloud::PointCloud& c, const scenario::Discretisation& ops,
+                                                   const cloud::StressPoints& e, const std::vector<char>& interior,
+                                                   int nearest) {
   using wmls::DifferentialOperator;
   wmls::StencilBuilder builder =
       ops.fit.builder({DifferentialOperator::first(0), DifferentialOperator::first(1), DifferentialOperator::first(2)});
-  cloud::NeighbourSearch search(e.midpoint);
+  if (nearest <= 0) return cloud::stress_point_stencils(builder, c.position, e, interior);
+  const cloud::NeighbourSearch search(e.midpoint);
   std::vector<wmls::Stencil> out(c.size());
   std::vector<wmls::PointIndex> sites;
   std::vector<double> distance;
   for (std::size_t i = 0; i < c.size(); ++i) {
     if (!interior[i]) continue;
-    // Its own edges, or where they are fewer than a quadratic's ten coefficients (a scattered cloud's point
-    // may have 8 or 9) the 14 nearest stress points.
-    if (nearest > 0) {
-      search.nearest(c.position[i], nearest, sites, distance);
-    } else if (e.of_point[i].size() < 10) {
-      search.nearest(c.position[i], 14, sites, distance);
-    } else {
-      sites.assign(e.of_point[i].begin(), e.of_point[i].end());
-    }
-    double reach = 0;
-    for (const auto k : sites) reach = std::max(reach, (e.midpoint[static_cast<std::size_t>(k)] - c.position[i]).norm());
-    builder.build(e.midpoint, c.position[i], static_cast<wmls::PointIndex>(i), sites, 1.2 * reach, out[i]);
+    search.nearest(c.position[i], nearest, sites, distance);
+    double farthest = 0;
+    for (const auto k : sites) farthest = std::max(farthest, (e.midpoint[static_cast<std::size_t>(k)] - c.position[i]).norm());
+    builder.build(e.midpoint, c.position[i], static_cast<wmls::PointIndex>(i), sites, 1.2 * farthest, out[i]);
   }
   return out;
 }
@@ -323,22 +283,22 @@ int main(int argc, char** argv) {
     std::vector<char> interior(n);
     std::size_t interior_count = 0;
     for (std::size_t i = 0; i < n; ++i) interior_count += (interior[i] = cloud.tag[i] == cloud::BoundaryTag::interior);
-    const Edges edges = make_edges(cloud, ops, factor);
+    const cloud::StressPoints edges = cloud::make_stress_points(cloud.position, ops.neighbours, factor);
     std::vector<double> per_point;
     for (std::size_t i = 0; i < n; ++i)
       if (interior[i]) per_point.push_back(static_cast<double>(edges.of_point[i].size()));
     std::sort(per_point.begin(), per_point.end());
     std::printf("%zu points (%zu interior), %zu edges (interior points: %g to %g, median %g each); divergence over %s\n",
-                n, interior_count, edges.ends.size(), per_point.front(), per_point.back(), per_point[per_point.size() / 2],
+                n, interior_count, edges.size(), per_point.front(), per_point.back(), per_point[per_point.size() / 2],
                 nearest > 0 ? fmt::format("the {} nearest stress points", nearest).c_str() : "the point's own edges (the 14 nearest where fewer than 10)");
 
     const Sparse g = point_gradient(ops);
     const auto cn = static_cast<Eigen::Index>(n);
     const Sparse composed = divergence(ops.stencils, interior, cn) * block_diagonal(elasticity(), cn) * g;
     const Sparse staggered =
-        divergence(edge_divergence_stencils(cloud, ops, edges, interior, nearest), interior,
-                   static_cast<Eigen::Index>(edges.ends.size())) *
-        block_diagonal(elasticity(), static_cast<Eigen::Index>(edges.ends.size())) * edge_gradient(cloud, edges, g);
+        divergence(stress_point_divergence(cloud, ops, edges, interior, nearest), interior,
+                   static_cast<Eigen::Index>(edges.size())) *
+        block_diagonal(elasticity(), static_cast<Eigen::Index>(edges.size())) * edge_gradient(cloud, edges, g);
     const Sparse compact_rows = compact(ops, interior);
     const std::vector<std::pair<std::string, const Sparse*>> operators{
         {"composed", &composed}, {"compact", &compact_rows}, {"staggered", &staggered}};

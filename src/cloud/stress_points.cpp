@@ -1,0 +1,74 @@
+#include "cloud/stress_points.hpp"
+
+#include <algorithm>
+#include <set>
+#include <utility>
+
+namespace mfsoil::cloud {
+
+StressPoints make_stress_points(std::span<const Eigen::Vector3d> x, const NeighbourLists& neighbours, double factor) {
+  const std::size_t n = x.size();
+  // Each point's reach: factor times its mean distance to its six nearest.
+  std::vector<double> reach(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    double sum = 0.0;
+    int counted = 0;
+    for (const PointIndex j : neighbours.of(i)) {
+      if (static_cast<std::size_t>(j) == i) continue;
+      sum += (x[static_cast<std::size_t>(j)] - x[i]).norm();
+      if (++counted == 6) break;
+    }
+    reach[i] = counted > 0 ? factor * sum / counted : 0.0;
+  }
+  std::set<std::pair<PointIndex, PointIndex>> edges;
+  for (std::size_t i = 0; i < n; ++i)
+    for (const PointIndex jp : neighbours.of(i)) {
+      const auto j = static_cast<std::size_t>(jp);
+      if (j == i || (x[j] - x[i]).norm() > std::max(reach[i], reach[j])) continue;
+      edges.emplace(static_cast<PointIndex>(std::min(i, j)), static_cast<PointIndex>(std::max(i, j)));
+    }
+  StressPoints s;
+  s.of_point.resize(n);
+  for (const auto& [i, j] : edges) {
+    const auto k = static_cast<PointIndex>(s.ends.size());
+    s.ends.push_back({i, j});
+    s.of_point[static_cast<std::size_t>(i)].push_back(k);
+    s.of_point[static_cast<std::size_t>(j)].push_back(k);
+  }
+  move_stress_points(x, s);
+  return s;
+}
+
+void move_stress_points(std::span<const Eigen::Vector3d> x, StressPoints& s) {
+  s.midpoint.resize(s.ends.size());
+  for (std::size_t k = 0; k < s.ends.size(); ++k)
+    s.midpoint[k] = 0.5 * (x[static_cast<std::size_t>(s.ends[k][0])] + x[static_cast<std::size_t>(s.ends[k][1])]);
+}
+
+Eigen::Matrix3d edge_velocity_gradient(const Eigen::Matrix3d& li, const Eigen::Matrix3d& lj, const Eigen::Vector3d& vi,
+                                       const Eigen::Vector3d& vj, const Eigen::Vector3d& d) {
+  const Eigen::Matrix3d mean = 0.5 * (li + lj);
+  return mean + (vj - vi - mean * d) * d.transpose() / d.squaredNorm();
+}
+
+std::vector<wmls::Stencil> stress_point_stencils(wmls::StencilBuilder& builder, std::span<const Eigen::Vector3d> x,
+                                                 const StressPoints& s, const std::vector<char>& at) {
+  constexpr std::size_t kFewest = 10, kNearest = 14;
+  const NeighbourSearch search(s.midpoint);
+  std::vector<wmls::Stencil> out(x.size());
+  std::vector<PointIndex> sites;
+  std::vector<double> distance;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (!at[i]) continue;
+    if (s.of_point[i].size() < kFewest)
+      search.nearest(x[i], static_cast<int>(kNearest), sites, distance);
+    else
+      sites = s.of_point[i];
+    double farthest = 0.0;
+    for (const PointIndex k : sites) farthest = std::max(farthest, (s.midpoint[static_cast<std::size_t>(k)] - x[i]).norm());
+    builder.build(s.midpoint, x[i], static_cast<PointIndex>(i), sites, 1.2 * farthest, out[i]);
+  }
+  return out;
+}
+
+}  // namespace mfsoil::cloud

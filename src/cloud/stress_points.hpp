@@ -1,0 +1,54 @@
+// Stress points of a staggered momentum balance: the midpoints of the edges between close neighbours of
+// a cloud, a second, virtual cloud on which a scheme would keep its stresses while the velocities stay at
+// the points (docs/sparc.md, "A single operator: the stress at the midpoints of edges"). The divergence
+// of stresses computed from central gradients at the points is blind to a velocity that alternates point
+// by point; the velocity gradient of an edge contains the difference of its two ends' velocities and is
+// not. Geometry and WMLS only: nothing here knows what the stress is of.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <array>
+#include <span>
+#include <vector>
+
+#include "cloud/neighbour_search.hpp"
+#include "wmls/stencil.hpp"
+
+namespace mfsoil::cloud {
+
+struct StressPoints {
+  std::vector<std::array<PointIndex, 2>> ends;  // the edge's two points, the smaller index first
+  std::vector<Eigen::Vector3d> midpoint;         // (x_i + x_j) / 2
+  std::vector<std::vector<PointIndex>> of_point;  // the edges (indices into ends) of each point
+  std::size_t size() const { return ends.size(); }
+};
+
+// An edge joins i and j where j is closer to i than `factor` times the mean distance from i to its six
+// nearest neighbours, or i to j by j's own measure. neighbours: the points' neighbour lists, nearest
+// first (cloud::NeighbourLists, the point itself included); the edges are taken from them. The default
+// 1.5 joins a lattice's axis and face-diagonal neighbours (16 to 20 edges a point inside a cylinder
+// lattice), not its body diagonals (1.73 spacings).
+StressPoints make_stress_points(std::span<const Eigen::Vector3d> positions, const NeighbourLists& neighbours,
+                                double factor = 1.5);
+
+// The midpoints after the points moved (the edges stay).
+void move_stress_points(std::span<const Eigen::Vector3d> positions, StressPoints& s);
+
+// The velocity gradient at an edge's midpoint (L(a, b) = dv_a / dx_b) from its ends' gradients L_i, L_j,
+// velocities v_i, v_j and d = x_j - x_i: the ends' mean with its component along the edge replaced by the
+// ends' difference, L = Lbar (I - d d^T / |d|^2) + (v_j - v_i) d^T / |d|^2. Exact for a quadratic
+// velocity given the ends' exact gradients (the midpoint rule: v_j - v_i = L(midpoint) d); linear in
+// (L_i, L_j, v_i, v_j), so the same function gives its change.
+Eigen::Matrix3d edge_velocity_gradient(const Eigen::Matrix3d& li, const Eigen::Matrix3d& lj, const Eigen::Vector3d& vi,
+                                       const Eigen::Vector3d& vj, const Eigen::Vector3d& d);
+
+// For every point with at[i] set, the builder's operators at x_i from the stress points around it: the
+// midpoints of its own edges, or its 14 nearest stress points where it has fewer edges than the
+// quadratic basis's 10 coefficients (a scattered cloud's point may have 8 or 9); the weight's support
+// 1.2 times the farthest of them. Empty stencils elsewhere. Stencil::neighbours index the stress points.
+// Throws wmls::StencilError naming the point.
+std::vector<wmls::Stencil> stress_point_stencils(wmls::StencilBuilder& builder, std::span<const Eigen::Vector3d> positions,
+                                                 const StressPoints& s, const std::vector<char>& at);
+
+}  // namespace mfsoil::cloud
