@@ -126,26 +126,36 @@ Sparse point_gradient(const scenario::Discretisation& ops) {
   return m;
 }
 
-// L_e (cloud::edge_velocity_gradient) at every stress point, as a map of the points' velocities: the
-// ends' mean central gradient with its component along the edge replaced by the ends' difference.
+// L_e (cloud::edge_velocity_gradient) at every stress point as a map of the points' velocities: the
+// function is linear, so its responses to a unit gradient component at an end and to a unit velocity
+// component are the map's entries, composed with the ends' gradient stencils g.
 Sparse edge_gradient(const cloud::PointCloud& c, const cloud::StressPoints& e, const Sparse& g) {
   Triplets t;
   const auto m = static_cast<Eigen::Index>(e.size());
+  const Eigen::Matrix3d zero = Eigen::Matrix3d::Zero();
   for (Eigen::Index k = 0; k < m; ++k) {
     const auto [i, j] = e.ends[static_cast<std::size_t>(k)];
     const Vector3 d = c.position[static_cast<std::size_t>(j)] - c.position[static_cast<std::size_t>(i)];
-    const Eigen::Matrix3d p = Eigen::Matrix3d::Identity() - d * d.transpose() / d.squaredNorm();
-    for (const int end : {i, j})
-      for (int a = 0; a < 3; ++a)
-        for (int bp = 0; bp < 3; ++bp)
-          for (Sparse::InnerIterator it(g, 9 * end + 3 * a + bp); it; ++it)
-            for (int b = 0; b < 3; ++b)
-              if (p(bp, b) != 0) t.emplace_back(9 * k + 3 * a + b, it.col(), 0.5 * it.value() * p(bp, b));
     for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) {
-        t.emplace_back(9 * k + 3 * a + b, 3 * j + a, d[b] / d.squaredNorm());
-        t.emplace_back(9 * k + 3 * a + b, 3 * i + a, -d[b] / d.squaredNorm());
+      for (int bp = 0; bp < 3; ++bp) {
+        Eigen::Matrix3d unit = zero;
+        unit(a, bp) = 1.0;
+        const Eigen::Matrix3d by_end = cloud::edge_velocity_gradient(unit, zero, Vector3::Zero(), Vector3::Zero(), d);
+        for (const int end : {i, j})
+          for (Sparse::InnerIterator it(g, 9 * end + 3 * a + bp); it; ++it)
+            for (int r = 0; r < 3; ++r)
+              for (int q = 0; q < 3; ++q)
+                if (by_end(r, q) != 0) t.emplace_back(9 * k + 3 * r + q, it.col(), it.value() * by_end(r, q));
       }
+    for (int a = 0; a < 3; ++a) {
+      const Eigen::Matrix3d by_velocity = cloud::edge_velocity_gradient(zero, zero, Vector3::Zero(), Vector3::Unit(a), d);
+      for (int r = 0; r < 3; ++r)
+        for (int q = 0; q < 3; ++q)
+          if (by_velocity(r, q) != 0) {
+            t.emplace_back(9 * k + 3 * r + q, 3 * j + a, by_velocity(r, q));
+            t.emplace_back(9 * k + 3 * r + q, 3 * i + a, -by_velocity(r, q));
+          }
+    }
   }
   Sparse out(9 * m, 3 * static_cast<Eigen::Index>(c.size()));
   out.setFromTriplets(t.begin(), t.end());
