@@ -25,7 +25,7 @@
 // of its neighbours does not reproduce: 0 smooth, 1 point by point). --edges F: edges join points closer
 // than F times the mean distance to a point's six nearest (default 1.5: a lattice's axis and
 // face-diagonal neighbours). --divergence: the stress points of a point's divergence fit, those of its
-// own edges ("incident", the default; the 14 nearest where it has fewer than 10) or its M nearest.
+// own edges ("incident", the default) or its M nearest.
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -300,15 +300,24 @@ int main(int argc, char** argv) {
     std::sort(per_point.begin(), per_point.end());
     std::printf("%zu points (%zu interior), %zu edges (interior points: %g to %g, median %g each); divergence over %s\n",
                 n, interior_count, edges.size(), per_point.front(), per_point.back(), per_point[per_point.size() / 2],
-                nearest > 0 ? fmt::format("the {} nearest stress points", nearest).c_str() : "the point's own edges (the 14 nearest where fewer than 10)");
+                nearest > 0 ? fmt::format("the {} nearest stress points", nearest).c_str() : "the point's own edges");
 
     const Sparse g = point_gradient(ops);
     const auto cn = static_cast<Eigen::Index>(n);
     const Sparse composed = divergence(ops.stencils, interior, cn) * block_diagonal(elasticity(), cn) * g;
-    const Sparse staggered =
-        divergence(stress_point_divergence(cloud, ops, edges, interior, nearest), interior,
-                   static_cast<Eigen::Index>(edges.size())) *
-        block_diagonal(elasticity(), static_cast<Eigen::Index>(edges.size())) * edge_gradient(cloud, edges, g);
+    const std::vector<wmls::Stencil> edge_div = stress_point_divergence(cloud, ops, edges, interior, nearest);
+    double worst_condition = 0;
+    std::size_t worst_point = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (edge_div[i].condition > worst_condition) {
+        worst_condition = edge_div[i].condition;
+        worst_point = i;
+      }
+    std::printf("divergence fits over stress points: condition number up to %.3g (point %zu, %zu edges)\n",
+                worst_condition, worst_point, edges.of_point[worst_point].size());
+    const Sparse staggered = divergence(edge_div, interior, static_cast<Eigen::Index>(edges.size())) *
+                             block_diagonal(elasticity(), static_cast<Eigen::Index>(edges.size())) *
+                             edge_gradient(cloud, edges, g);
     const Sparse compact_rows = compact(ops, interior);
     const std::vector<std::pair<std::string, const Sparse*>> operators{
         {"composed", &composed}, {"compact", &compact_rows}, {"staggered", &staggered}};
@@ -344,6 +353,18 @@ int main(int argc, char** argv) {
     for (const auto& [name, op] : operators) {
       const double quad = interior_max(*op * uq - exact_q) / interior_max(exact_q);
       const double trunc = interior_max(*op * us - exact_s) / interior_max(exact_s);
+      if (std::getenv("STUDY_WORST")) {
+        const Eigen::VectorXd t = *op * us - exact_s;
+        std::size_t w = 0;
+        double wv = 0;
+        for (std::size_t i = 0; i < n; ++i)
+          if (interior[i] && t.segment<3>(3 * static_cast<Eigen::Index>(i)).lpNorm<Eigen::Infinity>() > wv) {
+            wv = t.segment<3>(3 * static_cast<Eigen::Index>(i)).lpNorm<Eigen::Infinity>();
+            w = i;
+          }
+        std::printf("  worst point %zu: %zu edges, condition %.3g, x %.4f r %.4f\n", w, edges.of_point[w].size(),
+                    edge_div[w].condition, cloud.position[w][0], std::hypot(cloud.position[w][1], cloud.position[w][2]));
+      }
       // The Dirichlet problem: the balance at interior points, u given at boundary points.
       Triplets t;
       Eigen::VectorXd rhs(3 * cn);

@@ -6,7 +6,8 @@
 
 namespace mfsoil::cloud {
 
-StressPoints make_stress_points(std::span<const Eigen::Vector3d> x, const NeighbourLists& neighbours, double factor) {
+StressPoints make_stress_points(std::span<const Eigen::Vector3d> x, const NeighbourLists& neighbours, double factor,
+                                std::size_t fewest) {
   const std::size_t n = x.size();
   // Each point's reach: factor times its mean distance to its six nearest.
   std::vector<double> reach(n, 0.0);
@@ -26,6 +27,23 @@ StressPoints make_stress_points(std::span<const Eigen::Vector3d> x, const Neighb
       const auto j = static_cast<std::size_t>(jp);
       if (j == i || (x[j] - x[i]).norm() > std::max(reach[i], reach[j])) continue;
       edges.emplace(static_cast<PointIndex>(std::min(i, j)), static_cast<PointIndex>(std::max(i, j)));
+    }
+  // A point with fewer edges (a scattered cloud's point may have 8 or 9) is joined to its next nearest
+  // neighbours until it has `fewest`.
+  std::vector<std::size_t> count(n, 0);
+  for (const auto& [i, j] : edges) {
+    ++count[static_cast<std::size_t>(i)];
+    ++count[static_cast<std::size_t>(j)];
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    for (const PointIndex jp : neighbours.of(i)) {
+      if (count[i] >= fewest) break;
+      const auto j = static_cast<std::size_t>(jp);
+      if (j == i) continue;
+      if (edges.emplace(static_cast<PointIndex>(std::min(i, j)), static_cast<PointIndex>(std::max(i, j))).second) {
+        ++count[i];
+        ++count[j];
+      }
     }
   StressPoints s;
   s.of_point.resize(n);
@@ -53,17 +71,10 @@ Eigen::Matrix3d edge_velocity_gradient(const Eigen::Matrix3d& li, const Eigen::M
 
 std::vector<wmls::Stencil> stress_point_stencils(wmls::StencilBuilder& builder, std::span<const Eigen::Vector3d> x,
                                                  const StressPoints& s, const std::vector<char>& at) {
-  constexpr std::size_t kFewest = 10, kNearest = 14;
-  const NeighbourSearch search(s.midpoint);
   std::vector<wmls::Stencil> out(x.size());
-  std::vector<PointIndex> sites;
-  std::vector<double> distance;
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!at[i]) continue;
-    if (s.of_point[i].size() < kFewest)
-      search.nearest(x[i], static_cast<int>(kNearest), sites, distance);
-    else
-      sites = s.of_point[i];
+    const std::vector<PointIndex>& sites = s.of_point[i];
     double farthest = 0.0;
     for (const PointIndex k : sites) farthest = std::max(farthest, (s.midpoint[static_cast<std::size_t>(k)] - x[i]).norm());
     builder.build(s.midpoint, x[i], static_cast<PointIndex>(i), sites, 1.2 * farthest, out[i]);

@@ -25,12 +25,16 @@ struct StressPoints {
 };
 
 // An edge joins i and j where j is closer to i than `factor` times the mean distance from i to its six
-// nearest neighbours, or i to j by j's own measure. neighbours: the points' neighbour lists, nearest
-// first (cloud::NeighbourLists, the point itself included); the edges are taken from them. The default
-// 1.5 joins a lattice's axis and face-diagonal neighbours (16 to 20 edges a point inside a cylinder
-// lattice), not its body diagonals (1.73 spacings).
+// nearest neighbours, or i to j by j's own measure; a point left with fewer than `fewest` edges is joined
+// to its next nearest neighbours until it has that many. neighbours: the points' neighbour lists,
+// nearest first (cloud::NeighbourLists, the point itself included); the edges are taken from them. The
+// default 1.5 joins a lattice's axis and face-diagonal neighbours (16 to 20 edges a point inside a
+// cylinder lattice), not its body diagonals (1.73 spacings). The default 14, well above a quadratic
+// fit's 10 coefficients: on a cloud jittered by 0.35 a point has as few as 8 edges, and one with 10
+// made the divergence's fit an interpolation (condition 3.8e4, an error of 0.45 of the field's balance
+// there, docs/sparc.md); the nearest other stress points are no cure, being off to one side.
 StressPoints make_stress_points(std::span<const Eigen::Vector3d> positions, const NeighbourLists& neighbours,
-                                double factor = 1.5);
+                                double factor = 1.5, std::size_t fewest = 14);
 
 // The midpoints after the points moved (the edges stay).
 void move_stress_points(std::span<const Eigen::Vector3d> positions, StressPoints& s);
@@ -43,11 +47,9 @@ void move_stress_points(std::span<const Eigen::Vector3d> positions, StressPoints
 Eigen::Matrix3d edge_velocity_gradient(const Eigen::Matrix3d& li, const Eigen::Matrix3d& lj, const Eigen::Vector3d& vi,
                                        const Eigen::Vector3d& vj, const Eigen::Vector3d& d);
 
-// For every point with at[i] set, the builder's operators at x_i from the stress points around it: the
-// midpoints of its own edges, or its 14 nearest stress points where it has fewer edges than the
-// quadratic basis's 10 coefficients (a scattered cloud's point may have 8 or 9); the weight's support
-// 1.2 times the farthest of them. Empty stencils elsewhere. Stencil::neighbours index the stress points.
-// Throws wmls::StencilError naming the point.
+// For every point with at[i] set, the builder's operators at x_i from the midpoints of its own edges, the
+// weight's support 1.2 times the farthest of them; empty stencils elsewhere. Stencil::neighbours index
+// the stress points. Throws wmls::StencilError naming the point.
 std::vector<wmls::Stencil> stress_point_stencils(wmls::StencilBuilder& builder, std::span<const Eigen::Vector3d> positions,
                                                  const StressPoints& s, const std::vector<char>& at);
 
