@@ -563,18 +563,17 @@ class Equations final : public scenario::StepEquations {
       : StepEquations(step.conditions(), 4, step.border(), target),
         step_(step), precondition_(std::move(precondition)), krylov_(krylov), report_(report) {}
 
-  bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) override {
+  void residual_rows(const Eigen::VectorXd& x, Eigen::VectorXd& r) override {
     const auto start = std::chrono::steady_clock::now();
     try {
       iterates_.try_trial(x, [&](const Eigen::VectorXd& y, Step::State& state) {
         step_.residual(y, step_.owned(), state, r, nullptr);
       });
-    } catch (const scenario::StepFailure& e) {
+    } catch (...) {
       report_.seconds["residual"] += seconds_since(start);
-      return refuse(e);
+      throw;
     }
     report_.seconds["residual"] += seconds_since(start);
-    return true;
   }
   void linearise(const Eigen::VectorXd& x) override { m_ = step_.stress_by_gradient(at(x)); }
   void apply_jacobian(const Eigen::VectorXd& u, Eigen::VectorXd& y) override { step_.apply_jacobian(m_, u, y); }

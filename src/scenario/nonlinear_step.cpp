@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "material/material.hpp"
 #include "scenario/step_jacobian.hpp"
 #include "solve/petsc.hpp"
 
@@ -12,9 +13,17 @@ bool StepEquations::converged(const Eigen::VectorXd& r) {
   return worst_ <= target_;
 }
 
-bool StepEquations::refuse(const StepFailure& failure) {
-  refusal_ = failure.what();
-  refused_point_ = failure.point();
+bool StepEquations::residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) {
+  try {
+    residual_rows(x, r);
+    return true;
+  } catch (const StepFailure& e) {
+    refusal_ = e.what();
+    refused_point_ = e.point();
+  } catch (const MaterialError& e) {
+    refusal_ = e.what();
+    refused_point_ = e.point();
+  }
   return false;
 }
 

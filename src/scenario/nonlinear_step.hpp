@@ -24,6 +24,11 @@ class StepEquations : public solve::NonlinearProblem {
   StepEquations(std::span<const PointConditions> conditions, int stride, int border, double target)
       : conditions_(conditions), stride_(stride), border_(border), target_(target) {}
 
+  // The scheme's residual (residual_rows); the law's failures at the points it evaluates (a StepFailure,
+  // a MaterialError: a UMAT's error or its PNEWDT < 1) are a refusal of the iterate (refusal()), so that
+  // on several ranks, where each rank evaluates the law at its own points, every rank learns of one met
+  // on one alone (solve_step_equations) and all cut the step alike.
+  bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) final;
   bool converged(const Eigen::VectorXd& r) final;
   int unknowns_per_point() const final { return stride_; }
 
@@ -36,8 +41,8 @@ class StepEquations : public solve::NonlinearProblem {
   wmls::PointIndex refused_point() const { return refused_point_; }
 
  protected:
-  // For residual(): the scheme's failure at a trial iterate, kept for the error; returns false.
-  bool refuse(const StepFailure& failure);
+  // r = R(x) at the rows this rank owns (solve::NonlinearProblem::residual); throws where the law fails.
+  virtual void residual_rows(const Eigen::VectorXd& x, Eigen::VectorXd& r) = 0;
 
  private:
   std::span<const PointConditions> conditions_;

@@ -260,7 +260,7 @@ struct Engine {
       if (out.size() != in.size()) throw std::logic_error("a linear operator gave a vector of the wrong size");
       copy_in(out, y);
     } catch (...) {
-      failure = std::current_exception();
+      failure = petsc::kept_from_callback();
       return PETSC_ERR_USER;
     }
     return 0;

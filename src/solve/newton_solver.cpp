@@ -1,11 +1,13 @@
 #include "solve/newton_solver.hpp"
 
+#include <fmt/format.h>
 #include <petscsnes.h>
 
 #include <algorithm>
 #include <cmath>
 #include <exception>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -55,13 +57,13 @@ struct NewtonSolver::Impl {
   }
 
   // Runs a callback's body, keeping what it throws for solve() to rethrow (PETSc's C frames in between
-  // must not see it).
+  // must not see it; petsc::kept_from_callback).
   template <typename Body>
   PetscErrorCode guarded(Body&& body) {
     try {
       body();
     } catch (...) {
-      failure = std::current_exception();
+      failure = petsc::kept_from_callback();
       return PETSC_ERR_USER;
     }
     return 0;
@@ -77,8 +79,32 @@ struct NewtonSolver::Impl {
     Impl& self = of(context);
     return self.guarded([&] {
       copy_out(x, self.in);
-      // Outside the domain at one rank's rows is outside for all: SNES's domain error is not shared.
-      if (largest_of_ranks(self.problem->residual(self.in, self.out) ? 0 : 1) == 1) {
+      // Each rank computes its rows alone (the law at its own points), so that what one meets there the
+      // others learn here, where all meet: outside the domain at one rank's rows is outside for all
+      // (SNES's domain error is not shared), and an exception one rank threw is thrown on every rank, as
+      // a std::runtime_error naming that rank (the first that threw), so that all take one way out (the
+      // run fails, keeping its last good state). On one rank the exception itself.
+      enum Outcome { computed, outside, threw };
+      int outcome = computed;
+      std::exception_ptr thrown;
+      std::string told;
+      try {
+        outcome = self.problem->residual(self.in, self.out) ? computed : outside;
+      } catch (const std::exception& e) {
+        outcome = threw, thrown = std::current_exception();
+        told = fmt::format("rank {} of {}: {}", rank(), ranks(), e.what());
+      } catch (...) {
+        outcome = threw, thrown = std::current_exception();
+        told = fmt::format("rank {} of {}: an exception of unknown type", rank(), ranks());
+      }
+      outcome = largest_of_ranks(outcome);
+      if (outcome == threw) {
+        if (ranks() == 1) std::rethrow_exception(thrown);
+        long unused = 0;
+        first_told_of_ranks(told, unused);
+        throw std::runtime_error(told);
+      }
+      if (outcome == outside) {
         check(SNESSetFunctionDomainError(snes));
         return;
       }

@@ -24,9 +24,12 @@ class NonlinearProblem {
   virtual ~NonlinearProblem() = default;
   // The unknowns of a point, the block of the rows' ownership.
   virtual int unknowns_per_point() const { return 1; }
-  // r = R(x) (the rows this rank owns). False where x lies outside the equations' domain (a state the law
-  // cannot take, a non-finite value) at those rows: the solve stops there on every rank (SNES's function
-  // domain error).
+  // r = R(x) (the rows this rank owns), computed by each rank alone (no collective call). False where x
+  // lies outside the equations' domain (a state the law cannot take, a non-finite value) at those rows:
+  // the solve stops there on every rank (SNES's function domain error). What it throws on one rank ends
+  // the solve on every rank (NewtonSolver::solve throws it there as a std::runtime_error naming the rank;
+  // on one rank the exception itself). The other members are called by every rank alike, and on several
+  // ranks may throw only what every rank throws alike (petsc::kept_from_callback).
   virtual bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) = 0;
   // Whether the residual r (of the current iterate) meets the problem's own criterion; SNES's norms
   // are not used for that.
@@ -82,7 +85,7 @@ class NewtonSolver {
   NewtonSolver& operator=(const NewtonSolver&) = delete;
 
   // Iterates from x (overwritten by the last iterate, converged or not). Never throws for equations
-  // that do not converge: the report says so, with SNES's reason.
+  // that do not converge: the report says so, with SNES's reason. Throws what the problem's members threw.
   NewtonReport solve(NonlinearProblem& problem, Eigen::VectorXd& x);
 
  private:

@@ -231,7 +231,28 @@ void expect_same_on_all_ranks(int value, const std::string& what) {
   MPI_Abort(PETSC_COMM_WORLD, 1);
 }
 
+void end_every_rank(const std::string& what) {
+  fmt::print(stderr, "mfsoil: failed: rank {} of {}: {}; the run ends on every rank\n", rank(), ranks(), what);
+  std::fflush(stderr);
+  MPI_Abort(PETSC_COMM_WORLD, 1);
+  std::_Exit(1);  // not reached: MPI_Abort ends the process
+}
+
 namespace petsc {
+
+std::exception_ptr kept_from_callback() {
+  std::exception_ptr thrown = std::current_exception();
+  if (ranks() == 1) return thrown;
+  try {
+    std::rethrow_exception(thrown);
+  } catch (const std::runtime_error&) {
+    return thrown;
+  } catch (const std::exception& e) {
+    end_every_rank(e.what());
+  } catch (...) {
+    end_every_rank("an exception of unknown type");
+  }
+}
 
 void start() {
   Session& s = session();

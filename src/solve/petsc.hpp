@@ -77,6 +77,11 @@ int largest_of_ranks(int value);
 // stderr naming `what`. Collective; nothing on one rank.
 void expect_same_on_all_ranks(int value, const std::string& what);
 
+// Ends the job on every rank at once (MPI_Abort, exit code 1) with one line on stderr from this rank,
+// "mfsoil: failed: rank R of N: what; the run ends on every rank": for a fault of this rank alone that
+// the others, waiting for it in a collective call, cannot learn of. Under mpirun only.
+[[noreturn]] void end_every_rank(const std::string& what);
+
 // Ends PETSc (and MPI, if PETSc started it) if it was started; later solves are an error. Without a
 // call PETSc ends at exit.
 void finish_petsc();

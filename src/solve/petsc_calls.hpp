@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <petscksp.h>
 
+#include <exception>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -37,6 +38,16 @@ struct Failure : std::runtime_error {
 };
 // Throws Failure for an error code.
 void check(PetscErrorCode code);
+
+// What a callback from inside PETSc (an action, a preconditioner, the Jacobian's linearisation) threw,
+// to keep for its caller to rethrow once PETSc has returned; call it in the callback's catch. On several
+// ranks the others learn of it only if they throw it too: a std::runtime_error is what the ranks'
+// collective work raises alike on every rank (PETSc's errors, a failed setup, a step's failure), and is
+// kept. Any other exception (memory, a broken invariant) is one rank's own, met while the others wait
+// for it in a collective call it will not reach: the job ends at once (solve::end_every_rank). The
+// residual, the one callback whose work each rank does alone, tells every rank of what it threw instead
+// (NewtonSolver).
+std::exception_ptr kept_from_callback();
 
 // On several ranks every PETSc object of a solve lives on PETSC_COMM_WORLD, each rank owning a
 // contiguous range of whole blocks (a point's unknowns): the blocks are split evenly, the first ranks

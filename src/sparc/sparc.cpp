@@ -320,16 +320,15 @@ class Equations final : public scenario::StepEquations {
     };
   }
 
-  bool residual(const Eigen::VectorXd& v, Eigen::VectorXd& r) override {
+  void residual_rows(const Eigen::VectorXd& v, Eigen::VectorXd& r) override {
     const auto start = std::chrono::steady_clock::now();
     try {
       r = iterates_.try_trial(v, evaluate()).residual;
-    } catch (const scenario::StepFailure& e) {
+    } catch (...) {
       report_.seconds["residual"] += seconds_since(start);
-      return refuse(e);
+      throw;
     }
     report_.seconds["residual"] += seconds_since(start);
-    return true;
   }
 
   void linearise(const Eigen::VectorXd& v) override {

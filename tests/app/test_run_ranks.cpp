@@ -173,6 +173,44 @@ TEST(RunOnTwoRanks, ACheckpointOfOneRankContinuesOnTwo) {
   fs::remove_all(dir);
 }
 
+// The law refusing the states of one point in the step, a point whose state only the second rank
+// evaluates (the last, on a top plate: beyond the first rank's rows and their stencils' neighbours, each
+// rank evaluating the law only where its rows read it; 1045 points, an iterative solve): the first rank
+// must learn of the refusal from the second (solve::first_told_of_ranks) to cut the step alike and to
+// name the point and the law's reason as one rank does. Without it the first rank would say only that
+// Newton reached a state the law cannot take, at no point; before the law's errors were refusals, the
+// second rank's MaterialError left the first waiting for it in SNES for ever.
+TEST(RunOnTwoRanks, ALawThatRefusesAPointOfTheSecondRankAloneFailsTheStepOnBothAsOnOne) {
+  SKIP_UNDER_SANITIZERS();
+  const fs::path dir = scratch("ranks-refusal");
+  const std::string library = std::string(MFSOIL_UMAT_DIR) + "/libnan_at_c.so";
+  const std::string config =
+      test::write_config(dir, test::replace(test::slurp(example("triaxial.toml")), "name = \"hostun\"",
+                                            "name = \"umat\"\nlibrary = \"" + library +
+                                                "\"\nprops = [1045]\nisolation = \"none\""))
+          .string();
+  const std::string run = "run " + config + " --set geometry.spacing=0.0098 --stop-after-steps 1 --out ";
+  const auto one = mfsoil(run + (dir / "one").string(), dir);
+  const auto two = mfsoil_on_two_ranks(run + (dir / "two").string(), dir);
+  fs::remove(config);
+  EXPECT_EQ(one.exit_code, 1) << one.err;
+  EXPECT_EQ(two.exit_code, 1) << two.err;
+  // The lines of the step's retries and of the failure, up to the run's folder, which differs.
+  const auto step_lines = [](const std::string& err) {
+    std::vector<std::string> kept;
+    for (const std::string& line : lines_of(err))
+      if (line.rfind("step ", 0) == 0 || line.rfind("mfsoil: ", 0) == 0) kept.push_back(line.substr(0, line.find("; last good")));
+    return kept;
+  };
+  const std::vector<std::string> expected = step_lines(one.err);
+  ASSERT_FALSE(expected.empty()) << one.err;
+  EXPECT_NE(expected.back().find("step 1, point 1044 (top_plate"), std::string::npos) << one.err;
+  EXPECT_NE(expected.back().find("reached a state the law cannot take: umat"), std::string::npos) << one.err;
+  EXPECT_EQ(step_lines(two.err), expected) << two.err;
+  EXPECT_NE(test::slurp(dir / "two" / "summary.json").find("\"status\": \"failed\""), std::string::npos);
+  fs::remove_all(dir);
+}
+
 // An error the first rank alone meets (the output folder is its own) ends both ranks at once, with one
 // line and exit code 2, as on one rank.
 TEST(RunOnTwoRanks, BadInputOfTheFirstRankEndsBothWithOneLine) {

@@ -1,6 +1,10 @@
 /* UMATs that misbehave, for mfsoil's tests of bad input: linear elasticity (E = 1e5 kPa, nu = 0.25) that,
    as compiled with one of these macros,
      MISBEHAVE_NAN     returns a NaN stress from the 3rd call on;
+     MISBEHAVE_NAN_AT  returns a NaN stress at the point NOEL = PROPS(1) on every call with a strain
+                       increment other than an isotropic one (a law that refuses one point's states in a
+                       step, and so, on several ranks, the states of one rank's points only; SPARC's probe
+                       of the stiffness under isotropic compression, on every rank alike, passes);
      MISBEHAVE_PNEWDT  asks for a smaller increment (PNEWDT = 0.5) on every call with a strain increment;
      MISBEHAVE_CRASH   dereferences a null pointer on the 3rd call (SIGSEGV);
      MISBEHAVE_EXIT    rejects NSTATV != 2 with a message and exit(2);
@@ -55,6 +59,10 @@ void UMAT_SYMBOL(double* stress, double* statev, double* ddsdde, double* sse, do
   }
 #ifdef MISBEHAVE_NAN
   if (calls >= 3) stress[0] = NAN;
+#endif
+#ifdef MISBEHAVE_NAN_AT
+  const int isotropic = dstran[0] == dstran[1] && dstran[1] == dstran[2] && dstran[3] == 0 && dstran[4] == 0 && dstran[5] == 0;
+  if (size > 0 && !isotropic && *nprops >= 1 && *noel == (int)props[0]) stress[0] = NAN;
 #endif
 #ifdef MISBEHAVE_PNEWDT
   if (size > 0) *pnewdt = 0.5;
