@@ -31,7 +31,9 @@ inline void build_gradient_stencils(GeneralState& s) {
   cloud::NeighbourSearch search(s.cloud.position);
   std::vector<double> h = s.cloud.smoothing_length;
   s.ops.stencils = cloud::build_all_stencils(search, s.cloud.position, h, builder);
-  scenario::build_second_derivatives(s.cloud.position, s.ops);
+  std::vector<std::size_t> every(s.cloud.size());
+  for (std::size_t i = 0; i < every.size(); ++i) every[i] = i;
+  scenario::build_second_derivatives(s.cloud.position, every, s.ops);
 }
 
 inline GeneralState general_state(double spacing, scenario::Plates plates, unsigned seed = 7) {

@@ -217,26 +217,34 @@ std::vector<double> adapt_smoothing_length(const NeighbourSearch& search, std::s
                                             min_neighbours, positions.size()));
   }
   std::vector<double> h(positions.size());
+  std::vector<std::size_t> all(positions.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  adapt_smoothing_length_at(search, positions, all, h_min, min_neighbours, margin, h);
+  return h;
+}
+
+void adapt_smoothing_length_at(const NeighbourSearch& search, std::span<const Eigen::Vector3d> positions,
+                               std::span<const std::size_t> points, double h_min, int min_neighbours, double margin,
+                               std::vector<double>& h) {
   std::vector<PointIndex> idx;
   std::vector<double> dist;
-  for (std::size_t i = 0; i < positions.size(); ++i) {
+  for (const std::size_t i : points) {
     search.nearest(positions[i], min_neighbours, idx, dist);
     h[i] = std::max(h_min, margin * dist.back());
   }
-  return h;
 }
 
 namespace {
 template <class Search>
-std::vector<wmls::Stencil> stencils_with_growth(const Search& search, std::span<const Eigen::Vector3d> positions,
-                                              std::vector<double>& h, wmls::StencilBuilder& builder, double growth,
-                                              int max_growths, double condition_bound) {
+void stencils_with_growth(const Search& search, std::span<const Eigen::Vector3d> positions,
+                          std::span<const std::size_t> points, std::vector<double>& h, wmls::StencilBuilder& builder,
+                          double growth, int max_growths, double condition_bound, std::vector<wmls::Stencil>& stencils) {
   if (h.size() != positions.size()) throw std::invalid_argument("build_all_stencils: one h per point is needed");
   if (!(growth > 1.0)) throw std::invalid_argument("build_all_stencils: growth must be > 1");
-  std::vector<wmls::Stencil> stencils(positions.size());
+  stencils.resize(positions.size());
   std::vector<PointIndex> nb;
   wmls::Stencil trial;
-  for (std::size_t i = 0; i < positions.size(); ++i) {
+  for (const std::size_t i : points) {
     bool built = false;
     double h_built = h[i];
     for (int attempt = 0;; ++attempt) {
@@ -257,6 +265,16 @@ std::vector<wmls::Stencil> stencils_with_growth(const Search& search, std::span<
       h[i] *= growth;
     }
   }
+}
+
+template <class Search>
+std::vector<wmls::Stencil> stencils_everywhere(const Search& search, std::span<const Eigen::Vector3d> positions,
+                                               std::vector<double>& h, wmls::StencilBuilder& builder, double growth,
+                                               int max_growths, double condition_bound) {
+  std::vector<std::size_t> all(positions.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  std::vector<wmls::Stencil> stencils;
+  stencils_with_growth(search, positions, all, h, builder, growth, max_growths, condition_bound, stencils);
   return stencils;
 }
 
@@ -265,12 +283,17 @@ std::vector<wmls::Stencil> stencils_with_growth(const Search& search, std::span<
 std::vector<wmls::Stencil> build_all_stencils(const NeighbourSearch& search, std::span<const Eigen::Vector3d> positions,
                                               std::vector<double>& h, wmls::StencilBuilder& builder, double growth,
                                               int max_growths, double condition_bound) {
-  return stencils_with_growth(search, positions, h, builder, growth, max_growths, condition_bound);
+  return stencils_everywhere(search, positions, h, builder, growth, max_growths, condition_bound);
 }
 std::vector<wmls::Stencil> build_all_stencils(const CellList& search, std::span<const Eigen::Vector3d> positions,
                                               std::vector<double>& h, wmls::StencilBuilder& builder, double growth,
                                               int max_growths, double condition_bound) {
-  return stencils_with_growth(search, positions, h, builder, growth, max_growths, condition_bound);
+  return stencils_everywhere(search, positions, h, builder, growth, max_growths, condition_bound);
+}
+void build_stencils_at(const NeighbourSearch& search, std::span<const Eigen::Vector3d> positions,
+                       std::span<const std::size_t> points, std::vector<double>& h, wmls::StencilBuilder& builder,
+                       double growth, int max_growths, double condition_bound, std::vector<wmls::Stencil>& stencils) {
+  stencils_with_growth(search, positions, points, h, builder, growth, max_growths, condition_bound, stencils);
 }
 
 }  // namespace mfsoil::cloud

@@ -100,6 +100,10 @@ class CellList {
 // r = h (1.25 gives it a Gaussian weight of about exp(-3.8) relative).
 std::vector<double> adapt_smoothing_length(const NeighbourSearch& search, std::span<const Eigen::Vector3d> positions,
                                            double h_min, int min_neighbours, double margin = 1.25);
+// The same at the given points only, into their h (the others' h untouched): a rank's share of a cloud.
+void adapt_smoothing_length_at(const NeighbourSearch& search, std::span<const Eigen::Vector3d> positions,
+                               std::span<const std::size_t> points, double h_min, int min_neighbours, double margin,
+                               std::vector<double>& h);
 
 // The stencil of every point, with the documented growth of ill-conditioned and degenerate
 // neighbourhoods: where a stencil fails (StencilError: too few or degenerate neighbours, e.g. a regular
@@ -117,5 +121,10 @@ std::vector<wmls::Stencil> build_all_stencils(const CellList& search, std::span<
                                               std::vector<double>& h, wmls::StencilBuilder& builder,
                                               double growth = 1.25, int max_growths = 4,
                                               double condition_bound = std::numeric_limits<double>::infinity());
+// The same at the given points only, into their stencils and h (the others' untouched): a rank's share
+// of a cloud. Each point's stencil and h are those build_all_stencils gives it.
+void build_stencils_at(const NeighbourSearch& search, std::span<const Eigen::Vector3d> positions,
+                       std::span<const std::size_t> points, std::vector<double>& h, wmls::StencilBuilder& builder,
+                       double growth, int max_growths, double condition_bound, std::vector<wmls::Stencil>& stencils);
 
 }  // namespace mfsoil::cloud

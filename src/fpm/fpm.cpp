@@ -786,9 +786,9 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   // The state of every point, each rank's own sent to all.
   std::vector<Tensor> gradient = state->gradient, stress = state->stress;
   std::vector<double> void_ratio = state->void_ratio;
-  scenario::gather_points(gradient, step.owned());
-  scenario::gather_points(stress, step.owned());
-  scenario::gather_points(void_ratio, step.owned());
+  scenario::gather_points(gradient, step.owned().own);
+  scenario::gather_points(stress, step.owned().own);
+  scenario::gather_points(void_ratio, step.owned().own);
   step.material_states().advance(cloud, gradient, dt, settings_.jaumann);
   auto& gradient_field = cloud.add_tensor_field(kVelocityGradient);
   auto& mu_field = cloud.add_scalar_field("shear_modulus");

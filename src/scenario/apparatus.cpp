@@ -4,8 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <span>
+#include <vector>
 
 #include "cloud/neighbour_search.hpp"
+#include "scenario/step_jacobian.hpp"
+#include "solve/petsc.hpp"
 #include "wmls/boundary_correction.hpp"
 
 namespace mfsoil::scenario {
@@ -33,57 +38,96 @@ constexpr int kValueRow = 3;  // of the gradient stencils, for wmls::correct_bou
 OperatorBuilder::OperatorBuilder(const WmlsSettings& settings)
     : settings_(settings), builder_(settings.builder(gradient_operators())) {}
 
-Discretisation OperatorBuilder::build(cloud::PointCloud& c) {
+Discretisation OperatorBuilder::build(cloud::PointCloud& c, bool every_point) {
   const std::span<const Eigen::Vector3d> x(c.position);
   if (static_cast<std::size_t>(settings_.neighbours) > c.size())
     throw std::invalid_argument(fmt::format("key 'wmls.neighbours' = {}: the cloud has only {} points",
                                             settings_.neighbours, c.size()));
+  const std::size_t n = c.size();
   cloud::NeighbourSearch search(x);
-  std::vector<double> h = cloud::adapt_smoothing_length(search, x, 0.0, settings_.neighbours, settings_.margin);
   Discretisation d;
   d.fit = settings_;
-  const std::vector<double> h_adapted = h;
-  try {
-    d.stencils = cloud::build_all_stencils(search, x, h, builder_, 1.25, 4, settings_.condition_bound);
-  } catch (const wmls::StencilError& e) {
-    throw StepFailure(e.point(), e.what());
+  // The points whose operators are built: every point, or this rank's equation_points and then their
+  // stencils' neighbours, whose stencils the step reads too; each point with the smoothing length and
+  // the stencil a build of every point gives it.
+  const solve::Rows first = every_point ? solve::Rows{0, static_cast<Eigen::Index>(n)} : equation_points(n);
+  std::vector<std::size_t> at, beyond;
+  for (Eigen::Index i = first.begin; i < first.end; ++i) at.push_back(static_cast<std::size_t>(i));
+  std::vector<double> h(n, 0.0);
+  std::vector<char> grown(n, 0);
+  const auto build_at = [&](std::span<const std::size_t> points) {
+    cloud::adapt_smoothing_length_at(search, x, points, 0.0, settings_.neighbours, settings_.margin, h);
+    std::vector<double> adapted(points.size());
+    for (std::size_t k = 0; k < points.size(); ++k) adapted[k] = h[points[k]];
+    try {
+      cloud::build_stencils_at(search, x, points, h, builder_, 1.25, 4, settings_.condition_bound, d.stencils);
+    } catch (const wmls::StencilError& e) {
+      throw StepFailure(e.point(), e.what());
+    }
+    for (std::size_t k = 0; k < points.size(); ++k) grown[points[k]] = h[points[k]] > adapted[k] ? 1 : 0;
+  };
+  told_to_every_rank([&] {  // a point without a stencil may be one rank's alone
+    build_at(at);
+    for (const std::size_t i : states_read(d, at))
+      if (!std::binary_search(at.begin(), at.end(), i)) beyond.push_back(i);
+    build_at(beyond);
+    // Boundary points: the outward normal of the governing surface, at an edge the bisector of the two
+    // (the neighbourhood is one-sided towards both).
+    for (const std::span<const std::size_t> points : {std::span<const std::size_t>(at), std::span<const std::size_t>(beyond)})
+      for (const std::size_t i : points) {
+        if (c.surfaces[i] == 0) continue;
+        const Vector3 normal = (c.normal[i] + c.secondary_normal[i]).normalized();
+        wmls::correct_boundary_gradient(d.stencils[i], static_cast<wmls::PointIndex>(i), normal, h[i],
+                                        settings_.boundary_correction, Discretisation::gradient_rows, kValueRow);
+      }
+    build_second_derivatives(x, at, d);
+  });
+  d.neighbours.offsets.reserve(n + 1);
+  for (const wmls::Stencil& s : d.stencils) {
+    d.neighbours.indices.insert(d.neighbours.indices.end(), s.neighbours.begin(), s.neighbours.end());
+    d.neighbours.offsets.push_back(d.neighbours.indices.size());
   }
-  std::vector<double> condition(d.stencils.size());
-  for (std::size_t i = 0; i < d.stencils.size(); ++i) {
-    condition[i] = d.stencils[i].condition;
-    d.grown += h[i] > h_adapted[i] ? 1 : 0;
+  // What the rest of the program reads of every point: its smoothing length (in the cloud, for the
+  // outputs and checkpoints) and the figures of the quality line, each rank's share sent to all.
+  struct Figures {
+    double h, condition, neighbours, grown;
+  };
+  const solve::Rows mine = own_share(n);
+  std::vector<Figures> figures(n);
+  for (auto i = static_cast<std::size_t>(mine.begin); i < static_cast<std::size_t>(mine.end); ++i)
+    figures[i] = {h[i], d.stencils[i].condition, static_cast<double>(d.stencils[i].neighbours.size()),
+                  static_cast<double>(grown[i])};
+  gather_points(figures, mine);
+  std::vector<double> condition(n);
+  c.smoothing_length.resize(n);
+  d.neighbours_min = n > 0 ? std::numeric_limits<std::size_t>::max() : 0;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    c.smoothing_length[i] = figures[i].h;
+    condition[i] = figures[i].condition;
+    const auto count = static_cast<std::size_t>(figures[i].neighbours);
+    d.neighbours_min = std::min(d.neighbours_min, count);
+    d.neighbours_max = std::max(d.neighbours_max, count);
+    sum += figures[i].neighbours;
+    d.grown += figures[i].grown > 0.0 ? 1 : 0;
   }
+  d.neighbours_mean = n > 0 ? sum / static_cast<double>(n) : 0.0;
   if (!condition.empty()) {
     const auto p99 = condition.begin() + static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(condition.size() - 1));
     std::nth_element(condition.begin(), p99, condition.end());
     d.condition_p99 = *p99;
     d.condition_max = *std::max_element(p99, condition.end());
   }
-  c.smoothing_length = std::move(h);
-  d.neighbours.offsets.reserve(c.size() + 1);
-  for (const wmls::Stencil& s : d.stencils) {
-    d.neighbours.indices.insert(d.neighbours.indices.end(), s.neighbours.begin(), s.neighbours.end());
-    d.neighbours.offsets.push_back(d.neighbours.indices.size());
-  }
-  // Boundary points: the outward normal of the governing surface, at an edge the bisector of the two
-  // (the neighbourhood is one-sided towards both).
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    if (c.surfaces[i] == 0) continue;
-    const Vector3 n = (c.normal[i] + c.secondary_normal[i]).normalized();
-    wmls::correct_boundary_gradient(d.stencils[i], static_cast<wmls::PointIndex>(i), n, c.smoothing_length[i],
-                                    settings_.boundary_correction, Discretisation::gradient_rows, kValueRow);
-  }
-  build_second_derivatives(x, d);
   return d;
 }
 
-void build_second_derivatives(std::span<const Vector3> x, Discretisation& d) {
+void build_second_derivatives(std::span<const Vector3> x, std::span<const std::size_t> points, Discretisation& d) {
   using wmls::DifferentialOperator;
   wmls::StencilBuilder builder = d.fit.builder({DifferentialOperator::second(0, 0), DifferentialOperator::second(1, 1),
                                                 DifferentialOperator::second(2, 2), DifferentialOperator::second(0, 1),
                                                 DifferentialOperator::second(0, 2), DifferentialOperator::second(1, 2)});
   d.second_derivatives.resize(d.stencils.size());
-  for (std::size_t i = 0; i < d.stencils.size(); ++i) {
+  for (const std::size_t i : points) {
     const auto& nb = d.stencils[i].neighbours;
     double reach = 0.0;
     for (const auto k : nb) reach = std::max(reach, (x[static_cast<std::size_t>(k)] - x[i]).norm());
@@ -115,7 +159,9 @@ void lagrangian_update(cloud::PointCloud& c, const Apparatus& a, double dt, doub
   }
   if (a.test != TestKind::triaxial) return;  // plates and walls keep their exact normals
   const auto& rows = Discretisation::gradient_rows;
-  for (std::size_t i = 0; i < c.size(); ++i) {
+  // Each rank its share of the membrane's points (whose stencils it has built), then sent to all.
+  const solve::Rows mine = own_share(c.size());
+  for (auto i = static_cast<std::size_t>(mine.begin); i < static_cast<std::size_t>(mine.end); ++i) {
     if (!(c.surfaces[i] & sf::membrane)) continue;
     const wmls::Stencil& s = operators.stencils[i];
     Tensor l = Tensor::Zero();  // L(a, q) = d v_a / d x_q at v^{n+1}, on the configuration of the step
@@ -131,6 +177,7 @@ void lagrangian_update(cloud::PointCloud& c, const Apparatus& a, double dt, doub
       c.secondary_normal[i] = n.normalized();
     }
   }
+  for (std::vector<Vector3>* field : {&c.normal, &c.tangent_a, &c.tangent_b, &c.secondary_normal}) gather_points(*field, mine);
 }
 
 namespace {

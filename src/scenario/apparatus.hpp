@@ -39,17 +39,22 @@ class OperatorBuilder {
   // stencils of boundary points get wmls::correct_boundary_gradient with the settings'
   // boundary_correction, along the outward normal (at an edge the bisector of its two normals). Throws
   // StepFailure naming the point whose stencil cannot be built even with a grown h.
-  Discretisation build(cloud::PointCloud& cloud);
+  // every_point false: on several ranks the stencils and second derivatives of this rank's
+  // equation_points, and the stencils of their neighbours (OwnedPoints::states), alone, what a step
+  // whose rows each rank computes reads (Scheme::reads_every_operator); the smoothing lengths and the
+  // quality figures of every point all the same (each rank's share sent to all). Collective.
+  Discretisation build(cloud::PointCloud& cloud, bool every_point = true);
 
  private:
   WmlsSettings settings_;
   wmls::StencilBuilder builder_;
 };
 
-// Discretisation::second_derivatives for the neighbours of ops.stencils: a WMLS fit of each point's own
-// neighbours on ops.fit (at least quadratic) with a support just beyond the farthest of them. Throws
-// StepFailure naming a point whose fit is degenerate.
-void build_second_derivatives(std::span<const Vector3> positions, Discretisation& ops);
+// Discretisation::second_derivatives at `points` for the neighbours of ops.stencils: a WMLS fit of each
+// point's own neighbours on ops.fit (at least quadratic) with a support just beyond the farthest of
+// them. Throws StepFailure naming a point whose fit is degenerate.
+void build_second_derivatives(std::span<const Vector3> positions, std::span<const std::size_t> points,
+                              Discretisation& ops);
 
 // x^{n+1} = x^n + dt v^{n+1} for every point (Sect. 5.1, 6.1); then plate points are put exactly on
 // their plate (x1 = 0 and x1 = top), wall points exactly on their wall, and the membrane normals (and

@@ -6,6 +6,8 @@
 #include <stdexcept>
 
 #include "scenario/nonlocal_void_ratio.hpp"
+#include "scenario/step_jacobian.hpp"
+#include "solve/petsc.hpp"
 
 namespace mfsoil::scenario {
 namespace {
@@ -101,12 +103,17 @@ void MaterialStates::advance(cloud::PointCloud& c, std::span<const Tensor> veloc
                              bool jaumann) const {
   if (size_ == 0) return;
   std::vector<double> next(values_.size());
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    const Tensor& l = velocity_gradient[i];
-    const Tensor w = jaumann ? Tensor(spin(l)) : Tensor(Tensor::Zero());
-    material_.advance_state(c.stress[i], stretching(l), w, law_void_ratio(i, c.void_ratio[i]), at(i, dt),
-                            std::span<double>(next).subspan(i * size_, size_));
-  }
+  // Each rank its share of the points (a UMAT's call each), then sent to all.
+  const solve::Rows mine = own_share(c.size());
+  told_to_every_rank([&] {
+    for (auto i = static_cast<std::size_t>(mine.begin); i < static_cast<std::size_t>(mine.end); ++i) {
+      const Tensor& l = velocity_gradient[i];
+      const Tensor w = jaumann ? Tensor(spin(l)) : Tensor(Tensor::Zero());
+      material_.advance_state(c.stress[i], stretching(l), w, law_void_ratio(i, c.void_ratio[i]), at(i, dt),
+                              std::span<double>(next).subspan(i * size_, size_));
+    }
+  });
+  solve::gather_on_all_ranks(next, static_cast<int>(size_), mine);
   scatter(variables_, size_, next, c);
 }
 

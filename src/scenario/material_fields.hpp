@@ -33,7 +33,9 @@ class MaterialStates {
   double law_void_ratio(std::size_t i, double e) const { return offset_.empty() ? e : e + offset_[i]; }
   // The state at the end of the step: Material::advance_state of every point from the state gathered,
   // under D and (with jaumann) W of its velocity gradient, written into the cloud's fields. Every point
-  // is computed before any field is written: a law that fails leaves the cloud as it was.
+  // is computed before any field is written: a law that fails leaves the cloud as it was. On several
+  // ranks each computes its share (own_share) and sends it to all; the law's failure on one is thrown on
+  // every rank (told_to_every_rank). velocity_gradient: of every point. Collective.
   void advance(cloud::PointCloud& c, std::span<const Tensor> velocity_gradient, double dt, bool jaumann) const;
 
  private:

@@ -74,20 +74,11 @@ void FieldSeries::write(const Simulation& s) {
 
 void QualityLine::stepped(const Simulation& s, const StepInfo& info) {
   if (!print_ || !at_interval(s.state().step, interval_)) return;
-  const cloud::NeighbourLists& lists = info.operators.neighbours;
+  const Discretisation& d = info.operators;
   std::string counts;
-  if (lists.size() > 0) {
-    std::size_t lo = SIZE_MAX, hi = 0, sum = 0;
-    for (std::size_t i = 0; i < lists.size(); ++i) {
-      const std::size_t k = lists.of(i).size();
-      lo = std::min(lo, k);
-      hi = std::max(hi, k);
-      sum += k;
-    }
-    counts = fmt::format("; neighbours min/mean/max {}/{:.1f}/{}; condition max {:.3g} p99 {:.3g}, {} stencils grown", lo,
-                         double(sum) / double(lists.size()), hi, info.operators.condition_max, info.operators.condition_p99,
-                         info.operators.grown);
-  }
+  if (!d.stencils.empty())
+    counts = fmt::format("; neighbours min/mean/max {}/{:.1f}/{}; condition max {:.3g} p99 {:.3g}, {} stencils grown",
+                         d.neighbours_min, d.neighbours_mean, d.neighbours_max, d.condition_max, d.condition_p99, d.grown);
   fmt::print(stderr, "quality at step {}: {}{}\n", s.state().step, cloud::cloud_quality(s.cloud()).summary(), counts);
 }
 

@@ -42,7 +42,9 @@ struct BoundaryConditions {
 
 // The WMLS operators of the current configuration, rebuilt by the framework before every step.
 struct Discretisation {
-  cloud::NeighbourLists neighbours;  // of every point, within its smoothing length, itself included
+  // Of every point whose stencil was built (OperatorBuilder::build: every point, or a rank's share),
+  // within its smoothing length, itself included; empty at the others, as their stencils.
+  cloud::NeighbourLists neighbours;
   // Unconstrained stencils at every point with the rows d/dx, d/dy, d/dz (gradient_rows) and the value of
   // the fit (row 3), on the degree and weight of the scenario's WMLS settings. Boundary points have
   // one-sided neighbourhoods; their gradient rows carry wmls::correct_boundary_gradient.
@@ -58,6 +60,9 @@ struct Discretisation {
   // many were built on a grown smoothing length (ill-conditioned or degenerate at first).
   double condition_max = 0, condition_p99 = 0;
   std::size_t grown = 0;
+  // The neighbours of a stencil over every point: fewest, most and mean.
+  std::size_t neighbours_min = 0, neighbours_max = 0;
+  double neighbours_mean = 0;
 };
 
 // What a step reports, for the progress line and the benchmarks.
@@ -89,6 +94,14 @@ class Scheme {
   // StepFailure, so that the framework can retry with a smaller dt or stop with the last good state.
   virtual StepReport step(cloud::PointCloud& cloud, const Discretisation& operators, const BoundaryConditions& bc,
                           double dt) = 0;
+  // Whether a step on a cloud of this many points reads the operators of every point on every rank;
+  // otherwise on several ranks only the stencils of OwnedPoints::states and the second derivatives of
+  // OwnedPoints::equations (scenario/step_jacobian.hpp: each rank computing the rows it owns), and the
+  // framework builds no others (OperatorBuilder::build).
+  virtual bool reads_every_operator(std::size_t points) const {
+    (void)points;
+    return true;
+  }
   // Told when point management ([points]) has added or merged points between steps: whatever a scheme
   // keeps from step to step outside the cloud (FPM's factors of A) belongs to points that are gone.
   virtual void points_changed() {}

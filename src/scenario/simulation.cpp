@@ -318,6 +318,11 @@ void Simulation::follow_surface(const cloud::PointCloud& before) {
   last_ = measured(last_load_);
 }
 
+Discretisation Simulation::build_operators() {
+  const bool rough = scenario_.loading.plates == Plates::rough;
+  return operators_.build(cloud_, rough || scheme_->reads_every_operator(cloud_.size()));
+}
+
 Simulation::Snapshot Simulation::snapshot() const {
   return Snapshot{cloud_,     state_.step,      state_.time,         state_.phase, state_.top,
                   state_.direction, state_.phase_from, state_.rows.size(), last_, last_load_};
@@ -348,7 +353,7 @@ std::optional<Simulation::Failure> Simulation::initial_step(const Observers& obs
   record_row(0.0);
   Discretisation ops;
   try {
-    ops = operators_.build(cloud_);
+    ops = build_operators();
   } catch (const StepFailure& e) {
     return Failure{1, e.point(), e.what()};
   }
@@ -376,7 +381,7 @@ std::optional<Simulation::Failure> Simulation::advance(const Observers& observer
       solve::expect_same_on_all_ranks(failed ? 1 : 0, fmt::format("the outcome of step {}", state_.step + 1));
     };
     try {
-      ops = operators_.build(cloud_);
+      ops = build_operators();
       before = snapshot();
       StepPlan plan = choose_step_length(phase);
       StepReport report;

@@ -106,6 +106,10 @@ class Simulation {
   // One accepted step with its retries and its observers; the failure that stopped it, if any.
   std::optional<Failure> advance(const Observers& observers, bool talk);
   std::optional<Failure> initial_step(const Observers& observers);
+  // The operators of the current configuration, of every point or of this rank's share: those the
+  // scheme's step reads (Scheme::reads_every_operator) and, between rough plates, the plate points'
+  // neighbourhoods, which the extension of the interior's stress reads (extend_interior_to_rough_plates).
+  Discretisation build_operators();
   Snapshot snapshot() const;
   void restore(const Snapshot& s);
   bool halve_time_step(const std::string& why, bool talk);

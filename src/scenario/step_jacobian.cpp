@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
+#include "material/material.hpp"
 #include "scenario/kinematics.hpp"
 
 namespace mfsoil::scenario {
@@ -142,29 +145,56 @@ void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& o
                 owned, x, y);
 }
 
-OwnedPoints owned_points(const Discretisation& ops, int stride, int border, bool whole) {
-  const std::size_t n = ops.stencils.size();
-  const auto point_rows = stride * static_cast<Eigen::Index>(n);
-  // The points of rows [begin, end), which may lie in the border (the last rank's end; all of them
-  // where the ranks are more than the points' blocks).
-  const auto points_of = [&](solve::Rows rows) {
-    return solve::Rows{std::min(rows.begin, point_rows) / stride, (std::min(rows.end, point_rows) + stride - 1) / stride};
-  };
-  OwnedPoints owned;
-  owned.own = points_of(solve::owned_rows(point_rows + border, stride));
-  const solve::Rows linear = points_of(solve::owned_rows(point_rows, stride));
-  std::vector<char> equation(n, whole ? 1 : 0), state(n, 0);
-  for (const solve::Rows range : {owned.own, linear})
-    for (Eigen::Index i = range.begin; i < range.end; ++i) equation[static_cast<std::size_t>(i)] = 1;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (equation[i] == 0) continue;
-    owned.equations.push_back(i);
+solve::Rows equation_points(std::size_t points) {
+  const auto n = static_cast<Eigen::Index>(points);
+  solve::Rows union_of{n, 0};
+  for (Eigen::Index blocks = n; blocks <= n + kBorderBlocks; ++blocks) {
+    const solve::Rows r = solve::owned_rows(blocks, 1);
+    union_of.begin = std::min(union_of.begin, r.begin);
+    union_of.end = std::max(union_of.end, r.end);
+  }
+  return {std::min(union_of.begin, n), std::min(union_of.end, n)};
+}
+
+std::vector<std::size_t> states_read(const Discretisation& ops, std::span<const std::size_t> equations) {
+  std::vector<char> state(ops.stencils.size(), 0);
+  for (const std::size_t i : equations) {
     state[i] = 1;
     for (const wmls::PointIndex k : ops.stencils[i].neighbours) state[static_cast<std::size_t>(k)] = 1;
   }
-  for (std::size_t i = 0; i < n; ++i)
-    if (state[i] != 0) owned.states.push_back(i);
+  std::vector<std::size_t> states;
+  for (std::size_t i = 0; i < state.size(); ++i)
+    if (state[i] != 0) states.push_back(i);
+  return states;
+}
+
+OwnedPoints owned_points(const Discretisation& ops, int stride, int border, bool whole) {
+  const std::size_t n = ops.stencils.size();
+  const auto point_rows = stride * static_cast<Eigen::Index>(n);
+  if (border > kBorderBlocks * stride) throw std::logic_error("owned_points: a border beyond kBorderBlocks");
+  OwnedPoints owned;
+  // The points of rows [begin, end), which may lie in the border (the last rank's end; all of them
+  // where the ranks are more than the points' blocks).
+  const solve::Rows rows = solve::owned_rows(point_rows + border, stride);
+  owned.own = {std::min(rows.begin, point_rows) / stride, (std::min(rows.end, point_rows) + stride - 1) / stride};
+  const solve::Rows equations = whole ? solve::Rows{0, static_cast<Eigen::Index>(n)} : equation_points(n);
+  for (Eigen::Index i = equations.begin; i < equations.end; ++i) owned.equations.push_back(static_cast<std::size_t>(i));
+  owned.states = states_read(ops, owned.equations);
   return owned;
+}
+
+void told_to_every_rank(const std::function<void()>& work) {
+  std::string what;
+  long point = -1;
+  try {
+    work();
+  } catch (const StepFailure& e) {
+    what = e.what(), point = e.point();
+  } catch (const MaterialError& e) {
+    what = e.what(), point = e.point();
+  }
+  solve::first_told_of_ranks(what, point);
+  if (!what.empty()) throw StepFailure(static_cast<wmls::PointIndex>(point), what);
 }
 
 }  // namespace mfsoil::scenario

@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -28,30 +29,52 @@ namespace mfsoil::scenario {
 
 using StressByGradient = Eigen::Matrix<double, 9, 9>;
 
+// The points whose rows this rank may own in any of a step's systems on a cloud of `points` points: the
+// union of its rows' points in the systems of every stride (unknowns per point) with a border of up to
+// kBorderBlocks blocks of constraint rows after the points' (scenario::Centring's at most 6 rows: two
+// blocks of 3 or 4), whose blocks shift the split of the points by a few. Contiguous; every point on
+// one rank. What a step reads of the operators on several ranks is the operators of these points and of
+// their neighbours (OperatorBuilder::build), which the framework can so build before the scheme has
+// told its border.
+inline constexpr int kBorderBlocks = 2;
+solve::Rows equation_points(std::size_t points);
+
 // The points whose rows this rank computes in a step's residuals, actions and assembled matrices, and
 // the points whose state (stress, velocity gradient and their derivatives) those rows read: on several
-// ranks each rank computes the rows it owns (solve::owned_rows) and no other. On one rank every point.
+// ranks each rank computes its equation_points (the rows it owns, solve::owned_rows, among them) and no
+// other. On one rank every point.
 struct OwnedPoints {
   // The points of this rank's rows of the step's nonlinear system: the ranks' ranges one after another,
   // covering the cloud (solve::gather_on_all_ranks of per-point results).
   solve::Rows own;
-  std::vector<std::size_t> equations;  // ascending: own and those of the linear systems' rows
+  std::vector<std::size_t> equations;  // ascending: equation_points (or every point)
   std::vector<std::size_t> states;     // ascending: the equations' points and their stencils' neighbours
 };
-// For a step of `stride` unknowns per point and `border` rows after the points' (scenario::Centring): the
-// points of this rank's rows of its systems with and without the border (whose blocks may split the
-// points one apart). whole: every point on every rank (an assembled matrix checked or factored
-// whole), `own` as above.
+// For a step of `stride` unknowns per point and `border` rows after the points' (scenario::Centring). whole:
+// every point on every rank (an assembled matrix checked or factored whole), `own` as above.
 OwnedPoints owned_points(const Discretisation& ops, int stride, int border, bool whole = false);
-// Per-point results of a step computed at the points of `owned.own` (each a `per_point` doubles in
-// values), sent to every rank: afterwards every rank holds all. Nothing on one rank.
+// The points of `equations` and their stencils' neighbours, ascending.
+std::vector<std::size_t> states_read(const Discretisation& ops, std::span<const std::size_t> equations);
+
+// Per-point results computed at the points of `own` (each a `per_point` doubles in values; `own` the
+// ranks' ranges one after another, covering all), sent to every rank: afterwards every rank holds all.
+// Nothing on one rank.
 template <typename T>
-void gather_points(std::vector<T>& values, const OwnedPoints& owned) {
+void gather_points(std::vector<T>& values, solve::Rows own) {
   static_assert(sizeof(T) % sizeof(double) == 0);
   constexpr int per_point = static_cast<int>(sizeof(T) / sizeof(double));
   solve::gather_on_all_ranks(std::span<double>(reinterpret_cast<double*>(values.data()), values.size() * per_point),
-                             per_point, owned.own);
+                             per_point, own);
 }
+// The points whose share of the work after a step (the law's update, the accumulated strain, the
+// membrane's normals) this rank does, then sent to all (gather_points): the cloud's points split evenly,
+// among this rank's equation_points, so that their operators are built. Every point on one rank.
+inline solve::Rows own_share(std::size_t points) { return solve::owned_rows(static_cast<Eigen::Index>(points), 1); }
+
+// Runs this rank's share of a step's per-point work (which calls nothing collective), and throws on every
+// rank, as a StepFailure, the law's failure (a StepFailure, a MaterialError) that one rank met in it (the
+// first rank's that did), so that all cut the step alike. Collective on several ranks.
+void told_to_every_rank(const std::function<void()>& work);
 
 // y = J x. stride: unknowns per point in x and y (3: v; 4: v and FPM's eps, which no row depends on and
 // whose rows y gets 0 in). conditions[i] for every point of the cloud.

@@ -623,8 +623,8 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
   // L and T^{n+1} of every point, each rank's own sent to all.
   const Iterate& it = equations.at(v);
   std::vector<Tensor> gradient = it.velocity_gradient, stress = it.stress;
-  scenario::gather_points(gradient, step.owned());
-  scenario::gather_points(stress, step.owned());
+  scenario::gather_points(gradient, step.owned().own);
+  scenario::gather_points(stress, step.owned().own);
 
   // x is moved by the framework; the law's state variables, v, T, e and rho here, with div v^{n+1} = tr L^{n+1}
   // (Sect. 6.1).

@@ -97,6 +97,9 @@ class Sparc final : public scenario::Scheme {
   const Material& material() const { return material_; }
   std::string linear_solver(std::size_t points) const override { return solver_->describe(points); }
   double step_memory(double points) const override;
+  // A direct solve's step assembles, checks and factors the exact Jacobian whole on every rank; an
+  // iterative one reads only its rows' operators.
+  bool reads_every_operator(std::size_t points) const override { return solver_->direct(points); }
 
   scenario::StepReport step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
                             const scenario::BoundaryConditions& bc, double dt) override;
