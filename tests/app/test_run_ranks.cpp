@@ -147,13 +147,17 @@ TEST_P(RunOnTwoRanks, GivesTheOneRankCurvesWithOneSetOfOutputsAndOneLineOfEach) 
 
 // The 273-point example (a direct solve, MUMPS on two ranks, every rank computing every row), FPM on it
 // (its Newton steps' Krylov solves), and 1045 points (beyond kDirectPoints: GMRES with GAMG, each rank
-// computing the rows it owns of the residuals, actions and assembled matrices) with both methods. Every
-// run prints the progress line of its last step, however short.
+// computing the rows it owns of the residuals, actions and assembled matrices, SPARC's ranks building
+// only the operators those read) with both methods, and with a law that has state variables
+// (hypoplasticity's intergranular strain, each rank updating its share of the points). Every run prints
+// the progress line of its last step, however short.
 INSTANTIATE_TEST_SUITE_P(Cases, RunOnTwoRanks,
                          testing::Values(RanksCase{"sparc_direct", "--stop-after-steps 5"},
                                          RanksCase{"fpm", "--method fpm --stop-after-steps 5"},
                                          RanksCase{"sparc_gamg", "--set geometry.spacing=0.0098 --stop-after-steps 3"},
-                                         RanksCase{"fpm_gamg", "--method fpm --set geometry.spacing=0.0098 --stop-after-steps 2"}),
+                                         RanksCase{"fpm_gamg", "--method fpm --set geometry.spacing=0.0098 --stop-after-steps 2"},
+                                         RanksCase{"hypoplastic_gamg", "--set material.name=hypoplasticity-hostun "
+                                                                       "--set geometry.spacing=0.0098 --stop-after-steps 3"}),
                          [](const testing::TestParamInfo<RanksCase>& p) { return p.param.name; });
 
 TEST(RunOnTwoRanks, ACheckpointOfOneRankContinuesOnTwo) {
