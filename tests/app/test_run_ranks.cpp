@@ -80,7 +80,8 @@ std::set<std::string> run_files(const fs::path& out) {
 // another path (the rows of the residuals and actions each rank computes of its own are one rank's to
 // the bit: the same terms in the same order); measured (relative to each value) 1.3e-12 (gamg), 2e-15 (direct) and 6e-10 (FPM, whose
 // Newton solves are Krylov solves to 1e-8) on these cases; with the rows shared out (24 December 2026,
-// relative to sigma1) 7.7e-12 (SPARC, gamg), 4.5e-12 (FPM, gamg), 3.3e-10 (FPM, direct). 1e-6 is far above that and far below what a wrong row, owner or
+// relative to sigma1) 7.7e-12 (SPARC, gamg), 4.5e-12 (FPM, gamg), 3.3e-10 (FPM, direct), and with each rank building
+// its operators and updating its share of the law's states 2.3e-11 (hypoplasticity, gamg). 1e-6 is far above that and far below what a wrong row, owner or
 // gather does (a change of the result in the first digits, or a failed step).
 void expect_same_curves(const fs::path& one, const fs::path& two) {
   const test::Csv a = read_csv(one), b = read_csv(two);
