@@ -563,18 +563,17 @@ class Equations final : public scenario::StepEquations {
       : StepEquations(step.conditions(), 4, step.border(), target),
         step_(step), precondition_(std::move(precondition)), krylov_(krylov), report_(report) {}
 
-  bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) override {
+  void residual_rows(const Eigen::VectorXd& x, Eigen::VectorXd& r) override {
     const auto start = std::chrono::steady_clock::now();
     try {
       iterates_.try_trial(x, [&](const Eigen::VectorXd& y, Step::State& state) {
         step_.residual(y, step_.owned(), state, r, nullptr);
       });
-    } catch (const scenario::StepFailure& e) {
+    } catch (...) {
       report_.seconds["residual"] += seconds_since(start);
-      return refuse(e);
+      throw;
     }
     report_.seconds["residual"] += seconds_since(start);
-    return true;
   }
   void linearise(const Eigen::VectorXd& x) override { m_ = step_.stress_by_gradient(at(x)); }
   void apply_jacobian(const Eigen::VectorXd& u, Eigen::VectorXd& y) override { step_.apply_jacobian(m_, u, y); }
@@ -787,9 +786,9 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   // The state of every point, each rank's own sent to all.
   std::vector<Tensor> gradient = state->gradient, stress = state->stress;
   std::vector<double> void_ratio = state->void_ratio;
-  scenario::gather_points(gradient, step.owned());
-  scenario::gather_points(stress, step.owned());
-  scenario::gather_points(void_ratio, step.owned());
+  scenario::gather_points(gradient, step.owned().own);
+  scenario::gather_points(stress, step.owned().own);
+  scenario::gather_points(void_ratio, step.owned().own);
   step.material_states().advance(cloud, gradient, dt, settings_.jaumann);
   auto& gradient_field = cloud.add_tensor_field(kVelocityGradient);
   auto& mu_field = cloud.add_scalar_field("shear_modulus");

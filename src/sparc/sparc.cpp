@@ -320,16 +320,15 @@ class Equations final : public scenario::StepEquations {
     };
   }
 
-  bool residual(const Eigen::VectorXd& v, Eigen::VectorXd& r) override {
+  void residual_rows(const Eigen::VectorXd& v, Eigen::VectorXd& r) override {
     const auto start = std::chrono::steady_clock::now();
     try {
       r = iterates_.try_trial(v, evaluate()).residual;
-    } catch (const scenario::StepFailure& e) {
+    } catch (...) {
       report_.seconds["residual"] += seconds_since(start);
-      return refuse(e);
+      throw;
     }
     report_.seconds["residual"] += seconds_since(start);
-    return true;
   }
 
   void linearise(const Eigen::VectorXd& v) override {
@@ -624,8 +623,8 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
   // L and T^{n+1} of every point, each rank's own sent to all.
   const Iterate& it = equations.at(v);
   std::vector<Tensor> gradient = it.velocity_gradient, stress = it.stress;
-  scenario::gather_points(gradient, step.owned());
-  scenario::gather_points(stress, step.owned());
+  scenario::gather_points(gradient, step.owned().own);
+  scenario::gather_points(stress, step.owned().own);
 
   // x is moved by the framework; the law's state variables, v, T, e and rho here, with div v^{n+1} = tr L^{n+1}
   // (Sect. 6.1).

@@ -80,7 +80,8 @@ std::set<std::string> run_files(const fs::path& out) {
 // another path (the rows of the residuals and actions each rank computes of its own are one rank's to
 // the bit: the same terms in the same order); measured (relative to each value) 1.3e-12 (gamg), 2e-15 (direct) and 6e-10 (FPM, whose
 // Newton solves are Krylov solves to 1e-8) on these cases; with the rows shared out (24 December 2026,
-// relative to sigma1) 7.7e-12 (SPARC, gamg), 4.5e-12 (FPM, gamg), 3.3e-10 (FPM, direct). 1e-6 is far above that and far below what a wrong row, owner or
+// relative to sigma1) 7.7e-12 (SPARC, gamg), 4.5e-12 (FPM, gamg), 3.3e-10 (FPM, direct), and with each rank building
+// its operators and updating its share of the law's states 2.3e-11 (hypoplasticity, gamg). 1e-6 is far above that and far below what a wrong row, owner or
 // gather does (a change of the result in the first digits, or a failed step).
 void expect_same_curves(const fs::path& one, const fs::path& two) {
   const test::Csv a = read_csv(one), b = read_csv(two);
@@ -147,13 +148,17 @@ TEST_P(RunOnTwoRanks, GivesTheOneRankCurvesWithOneSetOfOutputsAndOneLineOfEach) 
 
 // The 273-point example (a direct solve, MUMPS on two ranks, every rank computing every row), FPM on it
 // (its Newton steps' Krylov solves), and 1045 points (beyond kDirectPoints: GMRES with GAMG, each rank
-// computing the rows it owns of the residuals, actions and assembled matrices) with both methods. Every
-// run prints the progress line of its last step, however short.
+// computing the rows it owns of the residuals, actions and assembled matrices, SPARC's ranks building
+// only the operators those read) with both methods, and with a law that has state variables
+// (hypoplasticity's intergranular strain, each rank updating its share of the points). Every run prints
+// the progress line of its last step, however short.
 INSTANTIATE_TEST_SUITE_P(Cases, RunOnTwoRanks,
                          testing::Values(RanksCase{"sparc_direct", "--stop-after-steps 5"},
                                          RanksCase{"fpm", "--method fpm --stop-after-steps 5"},
                                          RanksCase{"sparc_gamg", "--set geometry.spacing=0.0098 --stop-after-steps 3"},
-                                         RanksCase{"fpm_gamg", "--method fpm --set geometry.spacing=0.0098 --stop-after-steps 2"}),
+                                         RanksCase{"fpm_gamg", "--method fpm --set geometry.spacing=0.0098 --stop-after-steps 2"},
+                                         RanksCase{"hypoplastic_gamg", "--set material.name=hypoplasticity-hostun "
+                                                                       "--set geometry.spacing=0.0098 --stop-after-steps 3"}),
                          [](const testing::TestParamInfo<RanksCase>& p) { return p.param.name; });
 
 TEST(RunOnTwoRanks, ACheckpointOfOneRankContinuesOnTwo) {
@@ -170,6 +175,44 @@ TEST(RunOnTwoRanks, ACheckpointOfOneRankContinuesOnTwo) {
   EXPECT_EQ(whole.erase("checkpoints/checkpoint_000000000.bin"), 1U);
   EXPECT_EQ(split.erase("checkpoints/checkpoint_000000002.bin"), 1U);
   EXPECT_EQ(split, whole);
+  fs::remove_all(dir);
+}
+
+// The law refusing the states of one point in the step, a point whose state only the second rank
+// evaluates (the last, on a top plate: beyond the first rank's rows and their stencils' neighbours, each
+// rank evaluating the law only where its rows read it; 1045 points, an iterative solve): the first rank
+// must learn of the refusal from the second (solve::first_told_of_ranks) to cut the step alike and to
+// name the point and the law's reason as one rank does. Without it the first rank would say only that
+// Newton reached a state the law cannot take, at no point; before the law's errors were refusals, the
+// second rank's MaterialError left the first waiting for it in SNES for ever.
+TEST(RunOnTwoRanks, ALawThatRefusesAPointOfTheSecondRankAloneFailsTheStepOnBothAsOnOne) {
+  SKIP_UNDER_SANITIZERS();
+  const fs::path dir = scratch("ranks-refusal");
+  const std::string library = std::string(MFSOIL_UMAT_DIR) + "/libnan_at_c.so";
+  const std::string config =
+      test::write_config(dir, test::replace(test::slurp(example("triaxial.toml")), "name = \"hostun\"",
+                                            "name = \"umat\"\nlibrary = \"" + library +
+                                                "\"\nprops = [1045]\nisolation = \"none\""))
+          .string();
+  const std::string run = "run " + config + " --set geometry.spacing=0.0098 --stop-after-steps 1 --out ";
+  const auto one = mfsoil(run + (dir / "one").string(), dir);
+  const auto two = mfsoil_on_two_ranks(run + (dir / "two").string(), dir);
+  fs::remove(config);
+  EXPECT_EQ(one.exit_code, 1) << one.err;
+  EXPECT_EQ(two.exit_code, 1) << two.err;
+  // The lines of the step's retries and of the failure, up to the run's folder, which differs.
+  const auto step_lines = [](const std::string& err) {
+    std::vector<std::string> kept;
+    for (const std::string& line : lines_of(err))
+      if (line.rfind("step ", 0) == 0 || line.rfind("mfsoil: ", 0) == 0) kept.push_back(line.substr(0, line.find("; last good")));
+    return kept;
+  };
+  const std::vector<std::string> expected = step_lines(one.err);
+  ASSERT_FALSE(expected.empty()) << one.err;
+  EXPECT_NE(expected.back().find("step 1, point 1044 (top_plate"), std::string::npos) << one.err;
+  EXPECT_NE(expected.back().find("reached a state the law cannot take: umat"), std::string::npos) << one.err;
+  EXPECT_EQ(step_lines(two.err), expected) << two.err;
+  EXPECT_NE(test::slurp(dir / "two" / "summary.json").find("\"status\": \"failed\""), std::string::npos);
   fs::remove_all(dir);
 }
 
