@@ -258,7 +258,7 @@ class Step {
   double stress_scale() const { return scenario::stress_scale(cloud_, bc_); }
 
   // The iterative solvers' start, eps = 0 (scenario::step_start).
-  Eigen::VectorXd initial_guess() const { return scenario::step_start(cloud_, conditions_, centring_, bc_, 4, unknowns()); }
+  Eigen::VectorXd initial_guess() const { return scenario::step_start(cloud_, conditions_, centring_, bc_, material_, dt_, 4, unknowns()); }
 
  private:
   // Plates and walls carry the homogeneous Neumann condition of Sect. 5.2 for eps; the membrane and the

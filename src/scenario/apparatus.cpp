@@ -6,6 +6,8 @@
 #include <cmath>
 
 #include "cloud/neighbour_search.hpp"
+#include "scenario/material_fields.hpp"
+#include "solve/petsc.hpp"
 #include "wmls/boundary_correction.hpp"
 
 namespace mfsoil::scenario {
@@ -34,6 +36,7 @@ OperatorBuilder::OperatorBuilder(const WmlsSettings& settings)
     : settings_(settings), builder_(settings.builder(gradient_operators())) {}
 
 Discretisation OperatorBuilder::build(cloud::PointCloud& c) {
+  const solve::ProfiledEvent timed("Operators");
   const std::span<const Eigen::Vector3d> x(c.position);
   if (static_cast<std::size_t>(settings_.neighbours) > c.size())
     throw std::invalid_argument(fmt::format("key 'wmls.neighbours' = {}: the cloud has only {} points",
@@ -77,6 +80,23 @@ Discretisation OperatorBuilder::build(cloud::PointCloud& c) {
   return d;
 }
 
+const Discretisation& OperatorBuilder::current(cloud::PointCloud& c) {
+  const bool unmoved = last_ && c.position == built_on_.position && c.normal == built_on_.normal &&
+                       c.secondary_normal == built_on_.secondary_normal && c.surfaces == built_on_.surfaces;
+  if (unmoved) {
+    c.smoothing_length = built_on_.smoothing_length;
+    return *last_;
+  }
+  last_.reset();
+  last_ = build(c);
+  built_on_.position = c.position;
+  built_on_.normal = c.normal;
+  built_on_.secondary_normal = c.secondary_normal;
+  built_on_.surfaces = c.surfaces;
+  built_on_.smoothing_length = c.smoothing_length;
+  return *last_;
+}
+
 void build_second_derivatives(std::span<const Vector3> x, Discretisation& d) {
   using wmls::DifferentialOperator;
   wmls::StencilBuilder builder = d.fit.builder({DifferentialOperator::second(0, 0), DifferentialOperator::second(1, 1),
@@ -93,6 +113,89 @@ void build_second_derivatives(std::span<const Vector3> x, Discretisation& d) {
       throw StepFailure(e.point(), e.what());
     }
   }
+}
+
+namespace {
+
+// The lateral stretching lambda of the homogeneous triaxial step: g(lambda) = T22 + dt H22 + sigma_c = 0
+// (with H22 the mean of H22 and H33, equal by symmetry), by Newton with the analytic tangent and halving.
+double lateral_stretching(const Material& m, const Tensor& T, double e, const PointState& q, double d1, double sigma_c,
+                          double dt, int& iterations, double& residual) {
+  const auto D_of = [&](double lambda) {
+    Tensor D = Tensor::Zero();
+    D.diagonal() << d1, lambda, lambda;
+    return D;
+  };
+  const auto g_of = [&](double lambda, double* slope) {
+    const Tensor D = D_of(lambda);
+    Tensor H;
+    const Jacobian6 J = m.stress_rate_tangent(T, D, e, q, &H);
+    if (slope) *slope = dt * 0.5 * (J(1, 1) + J(1, 2) + J(2, 1) + J(2, 2));
+    return 0.5 * (T(1, 1) + T(2, 2)) + dt * 0.5 * (H(1, 1) + H(2, 2)) + sigma_c;
+  };
+  // Start from the elastic guess of a Poisson ratio of about 0.3: lateral expansion under axial compression.
+  double lambda = -0.4 * d1, slope = 0;
+  double g = g_of(lambda, &slope);
+  const double scale = std::max(sigma_c, norm(T));
+  for (iterations = 0; iterations < 50; ++iterations) {
+    if (std::abs(g) <= 1e-12 * scale) break;
+    if (!(slope != 0) || !std::isfinite(slope)) break;
+    double step = -g / slope, trial = lambda + step, gt = g_of(trial, nullptr);
+    for (int halving = 0; halving < 30 && !(std::abs(gt) < std::abs(g)); ++halving) {
+      step *= 0.5;
+      trial = lambda + step;
+      gt = g_of(trial, nullptr);
+    }
+    lambda = trial;
+    g = g_of(lambda, &slope);
+  }
+  residual = std::abs(g);
+  if (!(residual <= 1e-9 * scale) || !std::isfinite(lambda))
+    throw StepFailure(-1, fmt::format("homogeneous triaxial: no lateral stretching keeps the lateral stress at "
+                                      "{:g} kPa (Newton residual {:.3g} kPa after {} iterations)",
+                                      sigma_c, residual, iterations));
+  return lambda;
+}
+
+}  // namespace
+
+Tensor homogeneous_velocity_gradient(const Material& material, const cloud::PointCloud& c, const BoundaryConditions& bc,
+                                     double dt, int* iterations, double* residual) {
+  const std::size_t n = c.size();
+  double height = 0;
+  bool triaxial = false;
+  Tensor mean_T = Tensor::Zero();
+  double mean_e = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (c.surfaces[i] & cloud::surface::top) height = std::max(height, c.position[i][cloud::kAxial]);
+    triaxial = triaxial || (c.surfaces[i] & cloud::surface::membrane);
+    mean_T += c.stress[i];
+    mean_e += c.void_ratio[i];
+  }
+  if (!(height > 0)) throw StepFailure(-1, "homogeneous: the cloud has no top-plate points");
+  mean_T /= double(n);
+  mean_e /= double(n);
+  Tensor l = Tensor::Zero();
+  l(0, 0) = bc.plate_velocity / height;
+  int its = 0;
+  double left = 0;
+  if (triaxial) {
+    // A rubber membrane adds its pressure, the same at every membrane point of a homogeneous sample.
+    double lateral = bc.confining_pressure;
+    if (!bc.membrane_pressure.empty()) {
+      double sum = 0;
+      int count = 0;
+      for (std::size_t i = 0; i < n; ++i)
+        if (c.surfaces[i] & cloud::surface::membrane) sum += bc.membrane_pressure[i], ++count;
+      lateral += sum / count;
+    }
+    // The points' state variables are alike, as their stresses: the mean state's are point 0's.
+    const MaterialStates states(material, c);
+    l(1, 1) = l(2, 2) = lateral_stretching(material, mean_T, mean_e, states.at(0, dt), l(0, 0), lateral, dt, its, left);
+  }
+  if (iterations) *iterations = its;
+  if (residual) *residual = left;
+  return l;
 }
 
 Vector3 advance_normal(const Vector3& n, const Tensor& l, double dt) {

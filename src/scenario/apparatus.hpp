@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 
 #include <string>
 
@@ -40,16 +41,42 @@ class OperatorBuilder {
   // boundary_correction, along the outward normal (at an edge the bisector of its two normals). Throws
   // StepFailure naming the point whose stencil cannot be built even with a grown h.
   Discretisation build(cloud::PointCloud& cloud);
+  // The operators of the cloud as it is: those of the last call if no point has moved since (positions,
+  // normals and surface tags the same: the initial state's for the first step, the state before a
+  // failed step for its retry), else build(cloud), the last ones released first (one Discretisation at
+  // a time, the largest object beside a step's matrix). Valid until the next call.
+  const Discretisation& current(cloud::PointCloud& cloud);
 
  private:
   WmlsSettings settings_;
   wmls::StencilBuilder builder_;
+  // What the operators depend on, as last_ was built on it, and the smoothing lengths it set.
+  struct Configuration {
+    std::vector<Vector3> position, normal, secondary_normal;
+    std::vector<std::uint8_t> surfaces;
+    std::vector<double> smoothing_length;
+  };
+  std::optional<Discretisation> last_;
+  Configuration built_on_;
 };
 
 // Discretisation::second_derivatives for the neighbours of ops.stencils: a WMLS fit of each point's own
 // neighbours on ops.fit (at least quadratic) with a support just beyond the farthest of them. Throws
 // StepFailure naming a point whose fit is degenerate.
 void build_second_derivatives(std::span<const Vector3> positions, Discretisation& ops);
+
+// The velocity gradient of a homogeneous sample over a step of dt from the cloud's state, as the
+// apparatus imposes it: L = diag(v_p / h, lambda, lambda), h the current height (the x1 of the top-plate
+// points). Oedometer (no membrane points): lambda = 0. Triaxial (membrane points, axis on y = z = 0):
+// lambda found by a scalar Newton on the law so that the lateral stress of the mean state ends the step
+// at the cell pressure (plus the rubber membrane's mean pressure, if any): T22^{n+1} = -sigma_c with
+// T^{n+1} = T^n + dt H(T^n, L, e^n), the condition the element-test driver imposes at a point. The
+// homogeneous scheme's field, and Newton's start from rest (step_start). iterations and residual: of
+// the scalar Newton, if asked. Throws StepFailure where the cloud has no top-plate points or no lateral
+// stretching holds the lateral stress.
+Tensor homogeneous_velocity_gradient(const Material& material, const cloud::PointCloud& cloud,
+                                     const BoundaryConditions& bc, double dt, int* iterations = nullptr,
+                                     double* residual = nullptr);
 
 // x^{n+1} = x^n + dt v^{n+1} for every point (Sect. 5.1, 6.1); then plate points are put exactly on
 // their plate (x1 = 0 and x1 = top), wall points exactly on their wall, and the membrane normals (and

@@ -28,6 +28,7 @@ void Observers::started(const Simulation& s) const {
   });
 }
 void Observers::stepped(const Simulation& s, const StepInfo& info) const {
+  const solve::ProfiledEvent timed("Outputs");
   solve::on_first_rank([&] {
     for (Observer* o : list_) o->stepped(s, info);
   });

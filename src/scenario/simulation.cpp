@@ -214,7 +214,10 @@ Measurement Simulation::step_once(const Discretisation& ops, double dt, double p
     const MaterialStates states(*material_, cloud_);
     plates.emplace(cloud_, dt, admitted_by(*material_, states));
   }
-  report = scheme_->step(cloud_, ops, bc, dt);
+  {
+    const solve::ProfiledEvent timed("SchemeStep");
+    report = scheme_->step(cloud_, ops, bc, dt);
+  }
   check_state(cloud_, *material_, fmt::format("after the {} step", scheme_->name()));
   accumulate_deviatoric_strain(cloud_, ops, dt);
   state_.top += dt * plate_velocity;
@@ -346,13 +349,13 @@ bool Simulation::halve_time_step(const std::string& why, bool talk) {  // time.m
 std::optional<Simulation::Failure> Simulation::initial_step(const Observers& observers) {
   const auto start = Clock::now();
   record_row(0.0);
-  Discretisation ops;
+  const Discretisation* ops = nullptr;
   try {
-    ops = operators_.build(cloud_);
+    ops = &operators_.current(cloud_);
   } catch (const StepFailure& e) {
     return Failure{1, e.point(), e.what()};
   }
-  observers.stepped(*this, StepInfo{ops, seconds_since(start)});
+  observers.stepped(*this, StepInfo{*ops, seconds_since(start)});
   return std::nullopt;
 }
 
@@ -368,7 +371,7 @@ std::optional<Simulation::Failure> Simulation::advance(const Observers& observer
   }
   for (;;) {
     const auto start = Clock::now();
-    Discretisation ops;
+    const Discretisation* ops = nullptr;
     std::optional<Snapshot> before;  // taken after the operators, which set the smoothing lengths
     // On several ranks each holds the whole problem and takes every decision itself: alike, unless
     // something failed on one alone (solve::expect_same_on_all_ranks).
@@ -376,12 +379,12 @@ std::optional<Simulation::Failure> Simulation::advance(const Observers& observer
       solve::expect_same_on_all_ranks(failed ? 1 : 0, fmt::format("the outcome of step {}", state_.step + 1));
     };
     try {
-      ops = operators_.build(cloud_);
+      ops = &operators_.current(cloud_);
       before = snapshot();
       StepPlan plan = choose_step_length(phase);
       StepReport report;
       MembraneLoad load;
-      const Measurement m = take_step(ops, plan, *before, report, load);
+      const Measurement m = take_step(*ops, plan, *before, report, load);
       record(plan, m, std::move(load));
     } catch (const StepFailure& e) {
       agree(true);
@@ -397,7 +400,7 @@ std::optional<Simulation::Failure> Simulation::advance(const Observers& observer
     agree(false);
     halvings_ = std::max(0, halvings_ - 1);
     if (management_) follow_surface(cloud_);
-    observers.stepped(*this, StepInfo{ops, seconds_since(start)});
+    observers.stepped(*this, StepInfo{*ops, seconds_since(start)});
     return std::nullopt;
   }
 }
@@ -435,6 +438,7 @@ RunResult Simulation::run(const RunOptions& options) {
     observers.started(*this);
     if (state_.step == 0 && state_.rows.empty())
       if (const auto f = initial_step(observers)) return end(failure(*f));
+    const long first_step = state_.step;
     while (state_.phase < static_cast<int>(phases.size())) {
       if (options.stop_after_steps > 0 && state_.step >= options.stop_after_steps)
         return end(result(RunStatus::stopped, fmt::format("stopped after step {} as asked; continue with --restart {}",
@@ -446,6 +450,8 @@ RunResult Simulation::run(const RunOptions& options) {
       if (state_.step >= scenario_.time.max_steps)
         return end(failure(
             {state_.step, -1, fmt::format("the program is not done after time.max_steps = {} steps", scenario_.time.max_steps)}));
+      // -log_view: the first step of this process (from rest, unless resumed) apart from the later ones.
+      const solve::ProfiledStage stage(state_.step == first_step ? "First step" : "Later steps");
       if (const auto f = advance(observers, talk)) return end(failure(*f));
     }
     return end(result(RunStatus::complete, fmt::format("{} steps, eps1 = {:.5f}, sigma1 = {:.2f} kPa, e = {:.5f}", state_.step,

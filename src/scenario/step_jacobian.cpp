@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "scenario/apparatus.hpp"
 #include "scenario/kinematics.hpp"
 
 namespace mfsoil::scenario {
@@ -59,7 +60,8 @@ void equation_rows(const cloud::PointCloud& cloud, const Discretisation& ops, st
 }  // namespace
 
 Eigen::VectorXd step_start(const cloud::PointCloud& cloud, std::span<const PointConditions> conditions,
-                           const Centring& centring, const BoundaryConditions& bc, int stride, Eigen::Index unknowns) {
+                           const Centring& centring, const BoundaryConditions& bc, const Material& material, double dt,
+                           int stride, Eigen::Index unknowns) {
   namespace sf = cloud::surface;
   const bool at_rest = std::all_of(cloud.velocity.begin(), cloud.velocity.end(), [](const Vector3& v) { return v.isZero(0.0); });
   double bottom = std::numeric_limits<double>::infinity(), top = -bottom;
@@ -67,11 +69,19 @@ Eigen::VectorXd step_start(const cloud::PointCloud& cloud, std::span<const Point
     if (cloud.surfaces[i] & sf::bottom) bottom = std::min(bottom, cloud.position[i][0]);
     if (cloud.surfaces[i] & sf::top) top = std::max(top, cloud.position[i][0]);
   }
-  const bool interpolate = at_rest && bc.plate_velocity != 0.0 && top > bottom;
+  const bool homogeneous = at_rest && bc.plate_velocity != 0.0 && top > bottom;
+  Tensor l = Tensor::Zero();
+  if (homogeneous) {
+    l(0, 0) = bc.plate_velocity / (top - bottom);
+    try {
+      l.bottomRightCorner<2, 2>() = homogeneous_velocity_gradient(material, cloud, bc, dt).bottomRightCorner<2, 2>();
+    } catch (const StepFailure&) {
+      // Only a start: the step itself says whether the law admits it.
+    }
+  }
   Eigen::VectorXd x = Eigen::VectorXd::Zero(unknowns);
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const Vector3 v = interpolate ? Vector3(bc.plate_velocity * (cloud.position[i][0] - bottom) / (top - bottom), 0, 0)
-                                  : cloud.velocity[i];
+    const Vector3 v = homogeneous ? Vector3(l * (cloud.position[i] - bottom * Vector3::UnitX())) : cloud.velocity[i];
     x.segment<3>(stride * static_cast<Eigen::Index>(i)) = with_prescribed_velocity(v, conditions[i]);
   }
   centring.remove_modes(x, stride);

@@ -19,6 +19,7 @@
 #include <span>
 #include <vector>
 
+#include "material/material.hpp"
 #include "scenario/centring.hpp"
 #include "scenario/point_conditions.hpp"
 #include "scenario/scheme.hpp"
@@ -57,12 +58,17 @@ void gather_points(std::vector<T>& values, const OwnedPoints& owned) {
 // whose rows y gets 0 in). conditions[i] for every point of the cloud.
 // The iteration's start: v^n with the prescribed components of v^{n+1} imposed and the free rigid motions
 // removed (Centring::remove_modes), every other unknown (a pressure, the reactions) 0; `unknowns` in all.
-// From rest (v^n = 0 everywhere: the first step of a run) the start is instead the axial velocity that
-// moves linearly from the bottom plate's to the top plate's, v1 = v_p (x1 - x_bottom) / (x_top - x_bottom):
-// from v = 0 the plate's whole motion would be a jump across the first layer of points, far from the
-// step's solution (Newton needed 5 iterations for step 1 of the shipped triaxial example, 2 later).
+// From rest (v^n = 0 everywhere: the first step of a run) the start is instead the velocity of a
+// homogeneous sample, v = L (x - x_bottom e1) with L = homogeneous_velocity_gradient (scenario/
+// apparatus.hpp): the axial velocity moving linearly from the bottom plate's to the top plate's and, in
+// the triaxial test, the lateral expansion that keeps the lateral stress at the cell pressure. From
+// v = 0 the plate's whole motion would be a jump across the first layer of points (Newton needed 5
+// iterations for step 1 of the shipped triaxial example, 2 later); without the lateral expansion the
+// membrane rows start out of balance (3 iterations: docs/benchmarks.md, "24 December 2026, evening").
+// Where the law gives no such lateral stretching, the axial velocity alone.
 Eigen::VectorXd step_start(const cloud::PointCloud& cloud, std::span<const PointConditions> conditions,
-                           const Centring& centring, const BoundaryConditions& bc, int stride, Eigen::Index unknowns);
+                           const Centring& centring, const BoundaryConditions& bc, const Material& material, double dt,
+                           int stride, Eigen::Index unknowns);
 
 // A point's velocity block of condition_rotation: its condition directions as the columns.
 Tensor rotation_block(const PointConditions& pc);

@@ -42,6 +42,10 @@ struct Session {
   bool started = false, finished = false;
   int rank = 0, ranks = 1;  // of PETSC_COMM_WORLD, known once started
   PetscLogEvent program_action = 0;
+  PetscClassId class_id = 0;  // of the program's own events
+  // The program's stages and events by name, each registered once (PETSc would register a name twice).
+  std::map<std::string, PetscLogStage> stages;
+  std::map<std::string, PetscLogEvent> events;
   std::string error;  // PETSc's message of the last error
   std::string session_dir;  // OpenMPI's private session directory base, if this process made one
   // Options of the scenarios' texts by (name, origin), and whether a solver used them.
@@ -231,6 +235,40 @@ void expect_same_on_all_ranks(int value, const std::string& what) {
   MPI_Abort(PETSC_COMM_WORLD, 1);
 }
 
+ProfiledStage::ProfiledStage(const char* name) {
+  if (!petsc::running()) return;
+  pushed_ = true;
+  Session& s = session();
+  auto found = s.stages.find(name);
+  if (found == s.stages.end()) {
+    PetscLogStage stage = 0;
+    petsc::check(PetscLogStageRegister(name, &stage));
+    found = s.stages.emplace(name, stage).first;
+  }
+  petsc::check(PetscLogStagePush(found->second));
+}
+
+ProfiledStage::~ProfiledStage() {
+  if (pushed_ && petsc::running()) PetscLogStagePop();
+}
+
+ProfiledEvent::ProfiledEvent(const char* name) {
+  if (!petsc::running()) return;
+  Session& s = session();
+  auto found = s.events.find(name);
+  if (found == s.events.end()) {
+    PetscLogEvent event = 0;
+    petsc::check(PetscLogEventRegister(name, s.class_id, &event));
+    found = s.events.emplace(name, event).first;
+  }
+  event_ = found->second;
+  PetscLogEventBegin(event_, nullptr, nullptr, nullptr, nullptr);
+}
+
+ProfiledEvent::~ProfiledEvent() {
+  if (event_ >= 0 && petsc::running()) PetscLogEventEnd(event_, nullptr, nullptr, nullptr, nullptr);
+}
+
 namespace petsc {
 
 void start() {
@@ -271,9 +309,8 @@ void start() {
   // caller reports in one line.
   PetscPopSignalHandler();
   PetscPushErrorHandler(record_error, nullptr);
-  PetscClassId id = 0;
-  PetscClassIdRegister("mfsoil", &id);
-  PetscLogEventRegister("ProgramAction", id, &s.program_action);
+  PetscClassIdRegister("mfsoil", &s.class_id);
+  PetscLogEventRegister("ProgramAction", s.class_id, &s.program_action);
   MPI_Comm_rank(PETSC_COMM_WORLD, &s.rank);
   MPI_Comm_size(PETSC_COMM_WORLD, &s.ranks);
   std::atexit(finish_petsc);

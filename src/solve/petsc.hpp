@@ -77,6 +77,32 @@ int largest_of_ranks(int value);
 // stderr naming `what`. Collective; nothing on one rank.
 void expect_same_on_all_ranks(int value, const std::string& what);
 
+// PETSc's profiling (-log_view), for the program's own parts: while a ProfiledStage lives, what runs is
+// summed in a stage of its own in -log_view's "Summary of Stages" and tables (the run's first step apart
+// from its later steps); a ProfiledEvent times a part outside the solves (the operators, the outputs)
+// within the stage it runs in. Both do nothing where PETSc is not running (a run without solves) and
+// cost nothing measurable without -log_view. Stages nest as PETSc's do: the last begun ends first.
+class ProfiledStage {
+ public:
+  explicit ProfiledStage(const char* name);
+  ~ProfiledStage();
+  ProfiledStage(const ProfiledStage&) = delete;
+  ProfiledStage& operator=(const ProfiledStage&) = delete;
+
+ private:
+  bool pushed_ = false;
+};
+class ProfiledEvent {
+ public:
+  explicit ProfiledEvent(const char* name);
+  ~ProfiledEvent();
+  ProfiledEvent(const ProfiledEvent&) = delete;
+  ProfiledEvent& operator=(const ProfiledEvent&) = delete;
+
+ private:
+  int event_ = -1;
+};
+
 // Ends PETSc (and MPI, if PETSc started it) if it was started; later solves are an error. Without a
 // call PETSc ends at exit.
 void finish_petsc();

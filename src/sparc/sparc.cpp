@@ -106,7 +106,7 @@ class Step {
   }
 
   // Newton's start (scenario::step_start).
-  Eigen::VectorXd initial_guess() const { return scenario::step_start(cloud_, conditions_, centring_, bc_, 3, unknowns()); }
+  Eigen::VectorXd initial_guess() const { return scenario::step_start(cloud_, conditions_, centring_, bc_, material_, dt_, 3, unknowns()); }
 
   // L, T^{n+1} and the residual at v, with the derivatives asked for, at the points of owned(). Throws
   // StepFailure at the first point whose state is not finite.
