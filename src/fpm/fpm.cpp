@@ -682,9 +682,11 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   const bool keep = direct && settings_.max_corrections > 0 && settings_.refactor_after > 0;
   const bool fresh = !keep || refactor_ || solver_->size() != size;
   refactor_ = true;  // until this step has succeeded
+  // Iterative: A is only the preconditioner's matrix, kept from an earlier step while it carries.
+  const bool set_up = !direct && reuse_.due(size);
   solve::SparseMatrix a;
   Eigen::VectorXd b;
-  if (fresh || !direct) step.assemble(a, b, !direct);
+  if (direct ? fresh : set_up) step.assemble(a, b, !direct);
   report.seconds["assembly"] = seconds_since(start);
 
   start = clock::now();
@@ -704,12 +706,14 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   scenario::BorderedPreconditioner bordered;
   if (!direct) {
     q = step.rotation();
-    solver_->set_near_null_space(near_null_space(cloud, bc));
-    solver_->set_matrix(a);
-    a = solve::SparseMatrix();  // the solver keeps its own copy
-    const solve::SolveReport set = solver_->setup();
-    report.seconds["preconditioner setup"] = set.setup_seconds;
-    if (!set.ok) throw scenario::StepFailure(-1, "FPM: " + set.message);
+    if (set_up) {
+      solver_->set_near_null_space(near_null_space(cloud, bc));
+      solver_->set_matrix(a);
+      a = solve::SparseMatrix();  // the solver keeps its own copy
+      const solve::SolveReport set = solver_->setup();
+      report.seconds["preconditioner setup"] = set.setup_seconds;
+      if (!set.ok) throw scenario::StepFailure(-1, "FPM: " + set.message);
+    }
     const auto precondition = [&](const Eigen::VectorXd& rhs, Eigen::VectorXd& out) {
       Eigen::VectorXd u;
       solver_->apply_preconditioner(rhs, u);
@@ -807,6 +811,7 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
     eps_field[i] = x[4 * static_cast<Eigen::Index>(i) + 3];
   }
   report.seconds["update"] = seconds_since(start);
+  if (!direct) reuse_.accepted(size, set_up, report.linear_iterations, report.iterations);
   return report;
 }
 

@@ -106,7 +106,10 @@ class Fpm final : public scenario::Scheme {
   // the first solve and the corrections).
   scenario::StepReport step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
                             const scenario::BoundaryConditions& bc, double dt) override;
-  void points_changed() override { refactor_ = true; }
+  void points_changed() override {
+    refactor_ = true;
+    reuse_.discard();
+  }
 
  private:
   const Material& material_;
@@ -116,6 +119,7 @@ class Fpm final : public scenario::Scheme {
   std::unique_ptr<solve::LinearSolver> solver_, newton_;  // A's solves; the Krylov solves of Newton's steps
   std::unique_ptr<solve::NewtonSolver> snes_;  // Newton's steps (scenario::solve_step_equations)
   bool refactor_ = true;
+  solve::PreconditionerReuse reuse_;  // of A's preconditioner by the next steps' Newton-Krylov solves
 };
 
 }  // namespace mfsoil::fpm

@@ -502,6 +502,18 @@ struct LinearSolver::Impl : Engine {
   }
 };
 
+bool PreconditionerReuse::due(Eigen::Index rows) {
+  const bool due = rows != rows_ || last_ > kGrowth * reference_;
+  rows_ = -1;  // until the step is accepted
+  return due;
+}
+
+void PreconditionerReuse::accepted(Eigen::Index rows, bool set_up, int linear_iterations, int newton_iterations) {
+  rows_ = rows;
+  last_ = static_cast<double>(linear_iterations) / std::max(newton_iterations, 1);
+  if (set_up) reference_ = last_;
+}
+
 LinearSolver::LinearSolver(System system, SolverSettings settings, Role role)
     : impl_(std::make_unique<Impl>(system, std::move(settings), role)) {
   const auto& presets = solver_presets();

@@ -93,6 +93,31 @@ struct Field {
   std::vector<int> indices;  // rows of the system, ascending
 };
 
+// Whether a preconditioner set up in an earlier step still carries this step's solves, so that its
+// matrix is neither assembled nor set up again: the preconditioner's matrix (SPARC's compact `P`, FPM's
+// `A`) changes little from one step to the next, and the step's solution does not depend on it (the
+// Krylov solves meet the same tolerances, only in more or fewer iterations). At 1e4 points the assembly
+// of FPM's `A` and GAMG's set-up on it are about a third of FPM's step, SPARC's a sixth
+// (docs/benchmarks.md, "24 December 2026, evening"). It is set up again once a step's linear iterations
+// per Newton iteration exceed kGrowth times those of the step that set it up, and always after a failed
+// step, a change of the points or of the system's size.
+class PreconditionerReuse {
+ public:
+  static constexpr double kGrowth = 1.3;
+  // Whether the step about to be taken, on a system of `rows` rows, sets the preconditioner up anew.
+  // The step counts as failed until accepted() says otherwise.
+  bool due(Eigen::Index rows);
+  // An accepted step on `rows` rows: whether it set the preconditioner up, and its iterations.
+  void accepted(Eigen::Index rows, bool set_up, int linear_iterations, int newton_iterations);
+  // The points have changed: the next step sets up anew.
+  void discard() { rows_ = -1; }
+
+ private:
+  Eigen::Index rows_ = -1;  // of the system the preconditioner was set up for; -1: none that can be kept
+  double reference_ = 0.0;  // linear iterations per Newton iteration of the step that set it up
+  double last_ = 0.0;       // of the last accepted step
+};
+
 class LinearSolver {
  public:
   LinearSolver(System system, SolverSettings settings, Role role = Role::system);

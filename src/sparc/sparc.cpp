@@ -301,14 +301,16 @@ class Step {
 // with the rigid-body motions as its near-null space.
 class Equations final : public scenario::StepEquations {
  public:
+  // set_up: the iterative solve's preconditioner is set up on this step's compact matrix; otherwise the
+  // solver's, of an earlier step, is kept (solve::PreconditionerReuse).
   Equations(const Step& step, double target, solve::LinearSolver& solver, solve::LinearSolver& centred,
-            scenario::StepReport& report)
+            scenario::StepReport& report, bool set_up)
       : StepEquations(step.conditions(), 3, step.centring().size(), target), step_(step), solver_(solver),
         centred_(centred), report_(report), nv_(3 * static_cast<Eigen::Index>(step.conditions().size())),
-        matrix_free_(!solver.direct(step.conditions().size())) {
+        matrix_free_(!solver.direct(step.conditions().size())), set_up_(set_up) {
     if (matrix_free_) {
       q_ = step.rotation();
-      solver_.set_near_null_space(step.rigid_body_modes());
+      if (set_up_) solver_.set_near_null_space(step.rigid_body_modes());
       centring_ = step.centring().in_directions(step.conditions(), 3);
     }
   }
@@ -338,15 +340,15 @@ class Equations final : public scenario::StepEquations {
     if (!matrix_free_) {
       jacobian_ = step_.jacobian(it_);
       solver_.set_matrix(jacobian_);
-    } else if (linearisations_ == 0 && centring_.cols() == 0) {
-      // The preconditioner is set up once per step, from the first iterate's compact matrix: the
+    } else if (linearisations_ == 0 && centring_.cols() == 0 && set_up_) {
+      // The preconditioner is set up at most once per step, from the first iterate's compact matrix: the
       // Krylov method absorbs a preconditioner a Newton iterate old (the iterations did not change),
-      // and the setup is a large part of the step.
+      // and the setup is a large part of the step; or kept from an earlier step (set_up_).
       solver_.set_operator(action(), step_.jacobian(it_, true, false, true));
     } else if (centring_.cols() == 0) {
       solver_.set_operator(action());
     } else if (linearisations_ == 0) {
-      solver_.set_matrix(step_.jacobian(it_, true, false, true));
+      if (set_up_) solver_.set_matrix(step_.jacobian(it_, true, false, true));
       // The setup (and M^{-1} B of the border) counts as the linear solve's.
       report_.seconds["assembly"] += seconds_since(start);
       const auto setup_start = std::chrono::steady_clock::now();
@@ -485,7 +487,7 @@ class Equations final : public scenario::StepEquations {
   solve::LinearSolver& centred_;
   scenario::StepReport& report_;
   Eigen::Index nv_;
-  bool matrix_free_;
+  bool matrix_free_, set_up_;
   int linearisations_ = 0;
   solve::Forcing forcing_;
   solve::SparseMatrix q_, jacobian_;
@@ -617,8 +619,10 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
   if (!(dt > 0.0)) throw std::invalid_argument("SPARC: the time step must be positive");
   if (operators.stencils.size() != cloud.size()) throw std::logic_error("SPARC: stencils do not match the cloud");
   scenario::StepReport report;
-  const Step step(material_, settings_, cloud, operators, bc, dt, solver_->direct(cloud.size()));
-  Equations equations(step, settings_.tolerance * step.stress_scale(), *solver_, *centred_, report);
+  const bool direct = solver_->direct(cloud.size());
+  const Step step(material_, settings_, cloud, operators, bc, dt, direct);
+  const bool set_up = !direct && reuse_.due(step.unknowns());
+  Equations equations(step, settings_.tolerance * step.stress_scale(), *solver_, *centred_, report, set_up);
   Eigen::VectorXd v = step.initial_guess();
   scenario::solve_step_equations(*newton_, equations, v, "SPARC", report);
   // L and T^{n+1} of every point, each rank's own sent to all.
@@ -639,6 +643,7 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
     cloud.density[i] -= dt * cloud.density[i] * div_v;
     stretching_field[i] = stretching(gradient[i]);
   }
+  if (!direct) reuse_.accepted(step.unknowns(), set_up, report.linear_iterations, report.iterations);
   return report;
 }
 

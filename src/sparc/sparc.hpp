@@ -100,6 +100,7 @@ class Sparc final : public scenario::Scheme {
 
   scenario::StepReport step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
                             const scenario::BoundaryConditions& bc, double dt) override;
+  void points_changed() override { reuse_.discard(); }
 
  private:
   const Material& material_;
@@ -108,6 +109,7 @@ class Sparc final : public scenario::Scheme {
   // The Krylov solve of a centred matrix-free system, preconditioned through solver_ (Sparc::step).
   std::unique_ptr<solve::LinearSolver> centred_;
   std::unique_ptr<solve::NewtonSolver> newton_;
+  solve::PreconditionerReuse reuse_;  // of the compact matrix's preconditioner by the next steps
 };
 
 }  // namespace mfsoil::sparc

@@ -326,4 +326,26 @@ TEST(LinearSolver, OptionsNobodyUsedAreReported) {
   EXPECT_FALSE(unused("-ksp_gmres_restart"));
 }
 
+// A preconditioner kept from step to step (solve::PreconditionerReuse): while the linear iterations per
+// Newton iteration stay within kGrowth (1.3) of those of the step that set it up; set up again beyond,
+// after a failed step (due() without accepted()), for another system's size and after discard().
+TEST(PreconditionerReuse, KeptWhileItsStepsIterationsHoldSetUpAgainOtherwise) {
+  solve::PreconditionerReuse reuse;
+  EXPECT_TRUE(reuse.due(30));  // none yet
+  reuse.accepted(30, true, 100, 2);  // 50 a Newton iteration
+  EXPECT_FALSE(reuse.due(30));
+  reuse.accepted(30, false, 130, 2);  // 65: within 1.3 times
+  EXPECT_FALSE(reuse.due(30));
+  reuse.accepted(30, false, 132, 2);  // 66: beyond
+  EXPECT_TRUE(reuse.due(30));
+  reuse.accepted(30, true, 120, 3);  // 40, the new reference
+  EXPECT_FALSE(reuse.due(30));
+  reuse.accepted(30, false, 150, 3);  // 50: within 1.3 times 40
+  EXPECT_TRUE(reuse.due(33));  // another size
+  EXPECT_TRUE(reuse.due(30));  // the step before was not accepted
+  reuse.accepted(30, true, 100, 2);
+  reuse.discard();  // the points changed
+  EXPECT_TRUE(reuse.due(30));
+}
+
 }  // namespace

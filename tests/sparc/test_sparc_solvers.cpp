@@ -103,4 +103,33 @@ TEST(SparcSolvers, AutoFallsBackToTheLuWhereGamgDoesNotCarryTheCentredSolve) {
   check_against_lu(s, "auto", cap);
 }
 
+// The compact matrix's preconditioner kept from the step before (solve::PreconditionerReuse): the next
+// step, on a state its matrix was not set up for, gets the velocities of a preconditioner set up on its
+// own (the bounds of check_against_lu: the two are Newton solves to the same target, each linear solve
+// inexact), and takes no longer to set up than a fresh one does.
+TEST(SparcSolvers, AGamgPreconditionerKeptFromTheStepBeforeGivesTheVelocitiesOfAFreshOne) {
+  const auto m = make_material("hostun");
+  sparc::SparcSettings settings;
+  settings.solver.preset = "gamg";
+  test_support::GeneralState s = test_support::regular_state(0.0167);
+  sparc::Sparc kept(*m, settings), fresh(*m, settings);
+  scenario::StepReport first, reused, anew;
+  test_support::GeneralState next = s;
+  next.cloud = test_support::stepped(s, kept, 0.1, first);
+  const cloud::PointCloud with_kept = test_support::stepped(next, kept, 0.1, reused);
+  const cloud::PointCloud with_fresh = test_support::stepped(next, fresh, 0.1, anew);
+  const auto d = test_support::step_difference(with_fresh, with_kept);
+  std::printf("kept / fresh: Newton %d / %d, linear %d / %d iterations, setup %.2e / %.2e s; velocity difference "
+              "%.2e (rigid %.2e, deformation %.2e), stress %.2e\n",
+              reused.iterations, anew.iterations, reused.linear_iterations, anew.linear_iterations,
+              reused.seconds["preconditioner setup"], anew.seconds["preconditioner setup"], d.velocity, d.rigid,
+              d.deformation, d.stress);
+  EXPECT_LT(d.deformation, 1e-6);
+  EXPECT_LT(d.rigid, unresolved_rigid_velocity(next, 0.1) / largest_velocity(with_fresh));
+  EXPECT_LT(d.stress, 1e-8);
+  EXPECT_LE(reused.iterations, anew.iterations + 1);
+  // Kept, not set up again: GAMG's set-up takes milliseconds here, applying a kept one microseconds.
+  EXPECT_LT(reused.seconds["preconditioner setup"], 0.1 * anew.seconds["preconditioner setup"]);
+}
+
 }  // namespace

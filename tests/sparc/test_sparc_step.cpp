@@ -217,6 +217,37 @@ TriaxialCurve run_triaxial(cloud::PointCloud& c, const Material& m, double sigma
   return out;
 }
 
+// The first step of a run starts from rest (v^n = 0) and Newton from the homogeneous sample's velocity,
+// lateral expansion included (scenario::step_start): no more iterations than a later step, which starts
+// from the step before's velocity. From the plate's axial velocity alone it took 3 against 2 (the
+// membrane rows out of balance), from v = 0 five.
+TEST(SparcTriaxial, TheFirstStepFromRestTakesNoMoreNewtonIterationsThanALaterOne) {
+  const auto m = make_material("hostun");
+  const double v = -1e-4, dt = 0.2;
+  auto c = triaxial_sample(0.025, 0.67, 100.0, v, 0.0);
+  for (Vector3& vi : c.velocity) vi.setZero();
+  sparc::Sparc scheme(*m);
+  scenario::BoundaryConditions bc;
+  bc.plate_velocity = v;
+  bc.confining_pressure = 100.0;
+  wmls::StencilBuilder builder(wmls::MonomialBasis(3, 2),
+                               {wmls::DifferentialOperator::first(0), wmls::DifferentialOperator::first(1),
+                                wmls::DifferentialOperator::first(2)});
+  cloud::NeighbourSearch search(c.position);
+  std::vector<int> newton;
+  for (int n = 0; n < 3; ++n) {
+    search.rebuild();
+    scenario::Discretisation ops;
+    std::vector<double> h = c.smoothing_length;
+    ops.stencils = cloud::build_all_stencils(search, c.position, h, builder);
+    newton.push_back(scheme.step(c, ops, bc, dt).iterations);
+    for (std::size_t i = 0; i < c.size(); ++i) c.position[i] += dt * c.velocity[i];
+  }
+  std::printf("%zu points: Newton iterations of steps 1-3: %d %d %d\n", c.size(), newton[0], newton[1], newton[2]);
+  EXPECT_LE(newton[0], newton[1]);
+  EXPECT_LE(newton[0], newton[2]);
+}
+
 TEST(SparcTriaxial, SmoothPlatesStayHomogeneousAndFollowTheDrainedElementTest) {
   const auto m = make_material("hostun");
   const double e0 = 0.67, sigma_c = 100.0, v = -1e-4, eps_end = 0.01;
