@@ -503,7 +503,7 @@ struct LinearSolver::Impl : Engine {
 };
 
 bool PreconditionerReuse::due(Eigen::Index rows) {
-  const bool due = rows != rows_ || last_ > kGrowth * reference_;
+  const bool due = rows != rows_ || (reference_ > 0.0 && last_ > kGrowth * reference_);
   rows_ = -1;  // until the step is accepted
   return due;
 }
@@ -511,7 +511,8 @@ bool PreconditionerReuse::due(Eigen::Index rows) {
 void PreconditionerReuse::accepted(Eigen::Index rows, bool set_up, int linear_iterations, int newton_iterations) {
   rows_ = rows;
   last_ = static_cast<double>(linear_iterations) / std::max(newton_iterations, 1);
-  if (set_up) reference_ = last_;
+  if (set_up) reference_ = 0.0;
+  if (reference_ == 0.0 && newton_iterations > 1) reference_ = last_;
 }
 
 LinearSolver::LinearSolver(System system, SolverSettings settings, Role role)

@@ -100,7 +100,10 @@ struct Field {
 // of FPM's `A` and GAMG's set-up on it are about a third of FPM's step, SPARC's a sixth
 // (docs/benchmarks.md, "24 December 2026, evening"). It is set up again once a step's linear iterations
 // per Newton iteration exceed kGrowth times those of the step that set it up, and always after a failed
-// step, a change of the points or of the system's size.
+// step, a change of the points or of the system's size. A step of one Newton iteration sets no
+// reference, the next step with more does: its one solve is not comparable (the first step from rest
+// converges in one, in 78 GMRES iterations where later steps take 124 a Newton iteration at 1e4 points,
+// with the same preconditioner's quality).
 class PreconditionerReuse {
  public:
   static constexpr double kGrowth = 1.3;
@@ -114,7 +117,7 @@ class PreconditionerReuse {
 
  private:
   Eigen::Index rows_ = -1;  // of the system the preconditioner was set up for; -1: none that can be kept
-  double reference_ = 0.0;  // linear iterations per Newton iteration of the step that set it up
+  double reference_ = 0.0;  // linear iterations per Newton iteration of the step that set it up; 0: none yet
   double last_ = 0.0;       // of the last accepted step
 };
 

@@ -327,12 +327,15 @@ TEST(LinearSolver, OptionsNobodyUsedAreReported) {
 }
 
 // A preconditioner kept from step to step (solve::PreconditionerReuse): while the linear iterations per
-// Newton iteration stay within kGrowth (1.3) of those of the step that set it up; set up again beyond,
-// after a failed step (due() without accepted()), for another system's size and after discard().
+// Newton iteration stay within kGrowth (1.3) of those of the step that set it up (or, where that took
+// one Newton iteration, of the next that took more); set up again beyond, after a failed step (due()
+// without accepted()), for another system's size and after discard().
 TEST(PreconditionerReuse, KeptWhileItsStepsIterationsHoldSetUpAgainOtherwise) {
   solve::PreconditionerReuse reuse;
   EXPECT_TRUE(reuse.due(30));  // none yet
-  reuse.accepted(30, true, 100, 2);  // 50 a Newton iteration
+  reuse.accepted(30, true, 20, 1);  // one Newton iteration: no reference
+  EXPECT_FALSE(reuse.due(30));
+  reuse.accepted(30, false, 100, 2);  // 50 a Newton iteration: the reference
   EXPECT_FALSE(reuse.due(30));
   reuse.accepted(30, false, 130, 2);  // 65: within 1.3 times
   EXPECT_FALSE(reuse.due(30));
