@@ -32,9 +32,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <functional>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -52,6 +50,7 @@
 #include "scenario/scenario.hpp"
 #include "solve/linear_solver.hpp"
 #include "solve/petsc.hpp"
+#include "study_options.hpp"
 
 namespace {
 
@@ -59,10 +58,13 @@ using namespace mfsoil;
 using Sparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 using Triplets = std::vector<Eigen::Triplet<double>>;
 
-[[noreturn]] void usage(const std::string& why) {
-  std::fprintf(stderr, "staggered_study: %s\nusage: staggered_study CONFIG [--set KEY=VALUE]... [--edges F] "
-               "[--divergence incident|M] [--spectrum DOFS]\n", why.c_str());
-  std::exit(2);
+constexpr const char* kUsage =
+    "staggered_study CONFIG [--set KEY=VALUE]... [--edges F] [--divergence incident|M] [--spectrum DOFS]";
+
+[[noreturn]] void usage(const std::string& why) { bench::usage_error("staggered_study", kUsage, why); }
+
+double number(const std::string& text, const std::string& what) {
+  return bench::study_number("staggered_study", kUsage, text, what);
 }
 
 constexpr double kLambda = 0.4, kMu = 0.4;  // E = 1, nu = 0.25
@@ -254,37 +256,24 @@ double roughness(const scenario::Discretisation& ops, const std::vector<char>& i
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty()) usage("no CONFIG");
-  const std::string config = args[0];
-  std::vector<std::pair<std::string, std::string>> sets;
+  const bench::StudyOptions o = bench::read_study_options(argc, argv, "staggered_study", kUsage);
+  const std::string& config = o.config;
   double factor = 1.5;
   int nearest = 0;
   long spectrum_dofs = 0;
-  for (std::size_t k = 1; k < args.size(); ++k) {
-    if (k + 1 >= args.size()) usage(args[k] + " without its value");
-    const std::string& value = args[++k];
-    if (args[k - 1] == "--set") {
-      const auto eq = value.find('=');
-      if (eq == std::string::npos) usage("--set " + value + ": not KEY=VALUE");
-      sets.emplace_back(value.substr(0, eq), value.substr(eq + 1));
-    } else if (args[k - 1] == "--edges") {
-      factor = std::stod(value);
-    } else if (args[k - 1] == "--divergence") {
-      nearest = value == "incident" ? 0 : std::stoi(value);
-    } else if (args[k - 1] == "--spectrum") {
-      spectrum_dofs = std::stol(value);
+  for (const auto& [option, value] : o.options) {
+    if (option == "--edges") {
+      factor = number(value, "--edges");
+    } else if (option == "--divergence") {
+      nearest = value == "incident" ? 0 : static_cast<int>(number(value, "--divergence"));
+    } else if (option == "--spectrum") {
+      spectrum_dofs = static_cast<long>(number(value, "--spectrum"));
     } else {
-      usage("unknown option " + args[k - 1]);
+      usage("unknown option " + option);
     }
   }
-  std::ifstream in(config);
-  if (!in) usage("cannot read " + config);
-  std::stringstream text;
-  text << in.rdbuf();
   try {
-    io::Config cfg = io::Config::parse(text.str(), config);
-    for (const auto& [key, value] : sets) cfg.set(key, value);
+    io::Config cfg = bench::study_config(o);
     const scenario::Scenario s = scenario::read_scenario(cfg, std::filesystem::path(config).parent_path());
     cloud::PointCloud cloud = scenario::make_initial_cloud(s);
     scenario::OperatorBuilder builder(s.wmls);
@@ -353,18 +342,6 @@ int main(int argc, char** argv) {
     for (const auto& [name, op] : operators) {
       const double quad = interior_max(*op * uq - exact_q) / interior_max(exact_q);
       const double trunc = interior_max(*op * us - exact_s) / interior_max(exact_s);
-      if (std::getenv("STUDY_WORST")) {
-        const Eigen::VectorXd t = *op * us - exact_s;
-        std::size_t w = 0;
-        double wv = 0;
-        for (std::size_t i = 0; i < n; ++i)
-          if (interior[i] && t.segment<3>(3 * static_cast<Eigen::Index>(i)).lpNorm<Eigen::Infinity>() > wv) {
-            wv = t.segment<3>(3 * static_cast<Eigen::Index>(i)).lpNorm<Eigen::Infinity>();
-            w = i;
-          }
-        std::printf("  worst point %zu: %zu edges, condition %.3g, x %.4f r %.4f\n", w, edges.of_point[w].size(),
-                    edge_div[w].condition, cloud.position[w][0], std::hypot(cloud.position[w][1], cloud.position[w][2]));
-      }
       // The Dirichlet problem: the balance at interior points, u given at boundary points.
       Triplets t;
       Eigen::VectorXd rhs(3 * cn);

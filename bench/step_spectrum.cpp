@@ -31,27 +31,19 @@
 #include "scenario/scenario.hpp"
 #include "scenario/simulation.hpp"
 #include "sparc/step_spectrum.hpp"
+#include "study_options.hpp"
 
 namespace {
 
 using namespace mfsoil;
 
-[[noreturn]] void usage(const std::string& why) {
-  std::fprintf(stderr, "step_spectrum: %s\nusage: step_spectrum CONFIG [--set KEY=VALUE]... [--at EPS1,...] "
-               "[--every STEPS] [--mode PREFIX] [--perturbation H]\n", why.c_str());
-  std::exit(2);
-}
+constexpr const char* kUsage =
+    "step_spectrum CONFIG [--set KEY=VALUE]... [--at EPS1,...] [--every STEPS] [--mode PREFIX] [--perturbation H]";
+
+[[noreturn]] void usage(const std::string& why) { bench::usage_error("step_spectrum", kUsage, why); }
 
 double number(const std::string& text, const std::string& what) {
-  std::size_t used = 0;
-  double x = 0;
-  try {
-    x = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !(x >= 0)) usage(fmt::format("{} '{}' is not a number >= 0", what, text));
-  return x;
+  return bench::study_number("step_spectrum", kUsage, text, what);
 }
 
 // How far the interior's gradient stencils are from a summation-by-parts pair: with volumes V, the
@@ -96,44 +88,33 @@ std::pair<double, double> adjoint_defect(const cloud::PointCloud& c, const scena
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty()) usage("no CONFIG");
-  const std::string config = args[0];
-  std::vector<std::pair<std::string, std::string>> sets{
-      {"output.field_interval", "0"}, {"output.checkpoint_interval", "0"}, {"output.progress", "false"}};
+  const bench::StudyOptions o = bench::read_study_options(
+      argc, argv, "step_spectrum", kUsage,
+      {{"output.field_interval", "0"}, {"output.checkpoint_interval", "0"}, {"output.progress", "false"}});
+  const std::string& config = o.config;
+  const auto& sets = o.sets;
   std::vector<double> at;
   long every = 10;
   std::string mode_prefix;
   double perturbation = 1e-6;
-  for (std::size_t k = 1; k < args.size(); ++k) {
-    if (k + 1 >= args.size()) usage(args[k] + " without its value");
-    const std::string& value = args[++k];
-    if (args[k - 1] == "--set") {
-      const auto eq = value.find('=');
-      if (eq == std::string::npos) usage("--set " + value + ": not KEY=VALUE");
-      sets.emplace_back(value.substr(0, eq), value.substr(eq + 1));
-    } else if (args[k - 1] == "--at") {
+  for (const auto& [option, value] : o.options) {
+    if (option == "--at") {
       std::stringstream list(value);
       for (std::string item; std::getline(list, item, ',');) at.push_back(number(item, "--at"));
       std::sort(at.begin(), at.end());
-    } else if (args[k - 1] == "--every") {
+    } else if (option == "--every") {
       every = static_cast<long>(number(value, "--every"));
-    } else if (args[k - 1] == "--perturbation") {
+    } else if (option == "--perturbation") {
       perturbation = number(value, "--perturbation");
       if (!(perturbation > 0)) usage("--perturbation must be positive");
-    } else if (args[k - 1] == "--mode") {
+    } else if (option == "--mode") {
       mode_prefix = value;
     } else {
-      usage("unknown option " + args[k - 1]);
+      usage("unknown option " + option);
     }
   }
-  std::ifstream in(config);
-  if (!in) usage("cannot read " + config);
-  std::stringstream text;
-  text << in.rdbuf();
   try {
-    io::Config cfg = io::Config::parse(text.str(), config);
-    for (const auto& [key, value] : sets) cfg.set(key, value);
+    io::Config cfg = bench::study_config(o);
     scenario::Scenario s = scenario::read_scenario(cfg, std::filesystem::path(config).parent_path());
     cfg.skip("sparc");
     cfg.skip("solver");
@@ -179,7 +160,7 @@ int main(int argc, char** argv) {
         perturbation);
     const auto dir = std::filesystem::temp_directory_path() / fmt::format("mfsoil-step-spectrum-{}", getpid());
     std::filesystem::remove_all(dir);
-    scenario::Simulation sim(scenario::RunInput{config, text.str(), sets}, s, std::move(material), std::move(probe),
+    scenario::Simulation sim(scenario::RunInput{config, o.text, sets}, s, std::move(material), std::move(probe),
                              dir);
     scenario::RunOptions options;
     options.quiet = true;
