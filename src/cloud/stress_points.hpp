@@ -29,10 +29,11 @@ struct StressPoints {
 // to its next nearest neighbours until it has that many. neighbours: the points' neighbour lists,
 // nearest first (cloud::NeighbourLists, the point itself included); the edges are taken from them. The
 // default 1.5 joins a lattice's axis and face-diagonal neighbours (16 to 20 edges a point inside a
-// cylinder lattice), not its body diagonals (1.73 spacings). The default 14, well above a quadratic
-// fit's 10 coefficients: on a cloud jittered by 0.35 a point has as few as 8 edges, and one with 10
-// made the divergence's fit an interpolation (condition 3.8e4, an error of 0.45 of the field's balance
-// there, docs/sparc.md); the nearest other stress points are no cure, being off to one side.
+// cylinder lattice, a few more next to the boundary, whose points the floor joins farther), not its
+// body diagonals (1.73 spacings). The default 14, well above a quadratic fit's 10 coefficients: on a
+// cloud jittered by 0.35 a point has as few as 8 edges, and one with 10 made the divergence's fit an
+// interpolation (condition 3.8e4, a truncation error 0.45 of the balance's largest there,
+// docs/sparc.md); the nearest other stress points are no cure, being off to one side.
 StressPoints make_stress_points(std::span<const Eigen::Vector3d> positions, const NeighbourLists& neighbours,
                                 double factor = 1.5, std::size_t fewest = 14);
 
