@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <numeric>
 #include <stdexcept>
 #include <utility>
 
@@ -208,6 +209,15 @@ void CellList::radius_all(std::span<const double> h, NeighbourLists& out) const 
   });
 }
 
+namespace {
+// 0, 1, ..., n - 1: the points of a whole cloud for the functions that work at given points.
+std::vector<std::size_t> every_point(std::size_t n) {
+  std::vector<std::size_t> all(n);
+  std::iota(all.begin(), all.end(), std::size_t{0});
+  return all;
+}
+}  // namespace
+
 std::vector<double> adapt_smoothing_length(const NeighbourSearch& search, std::span<const Eigen::Vector3d> positions,
                                            double h_min, int min_neighbours, double margin) {
   if (min_neighbours < 1) throw std::invalid_argument("adapt_smoothing_length: min_neighbours must be >= 1");
@@ -217,9 +227,7 @@ std::vector<double> adapt_smoothing_length(const NeighbourSearch& search, std::s
                                             min_neighbours, positions.size()));
   }
   std::vector<double> h(positions.size());
-  std::vector<std::size_t> all(positions.size());
-  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
-  adapt_smoothing_length_at(search, positions, all, h_min, min_neighbours, margin, h);
+  adapt_smoothing_length_at(search, positions, every_point(positions.size()), h_min, min_neighbours, margin, h);
   return h;
 }
 
@@ -271,10 +279,9 @@ template <class Search>
 std::vector<wmls::Stencil> stencils_everywhere(const Search& search, std::span<const Eigen::Vector3d> positions,
                                                std::vector<double>& h, wmls::StencilBuilder& builder, double growth,
                                                int max_growths, double condition_bound) {
-  std::vector<std::size_t> all(positions.size());
-  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
   std::vector<wmls::Stencil> stencils;
-  stencils_with_growth(search, positions, all, h, builder, growth, max_growths, condition_bound, stencils);
+  stencils_with_growth(search, positions, every_point(positions.size()), h, builder, growth, max_growths, condition_bound,
+                       stencils);
   return stencils;
 }
 
