@@ -122,6 +122,7 @@ int main(int argc, char** argv) {
     auto material = s.make_material();
     sparc::SparcSettings settings;
     settings.jaumann = s.jaumann;
+    settings.staggered = false;  // the spectrum is of the collocated balance, whose state is the points'
     const Material& law = *material;
     auto probe = std::make_unique<sparc::SpectrumProbe>(
         std::make_unique<sparc::Sparc>(law, settings), at,

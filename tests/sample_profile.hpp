@@ -13,6 +13,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -26,6 +27,7 @@
 #include "scenario/measurement.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/simulation.hpp"
+#include "scenario/staggered_balance.hpp"
 #include "sparc/sparc.hpp"
 
 namespace mfsoil::test_support {
@@ -47,16 +49,21 @@ inline scenario::RunResult run_example_in_process(const std::string& method, con
   io::Config cfg = io::Config::parse(text.str(), example);
   for (const auto& [key, value] : sets) cfg.set(key, value);
   scenario::Scenario s = scenario::read_scenario(cfg);
+  // The scheme's table: only its `balance` (the other keys keep their defaults here).
+  const std::optional<io::Config> table = cfg.table(method);
+  const bool staggered = table && scenario::read_staggered_balance(*table, false);
   cfg.check_all_keys_used();
   auto material = s.make_material();
   std::unique_ptr<scenario::Scheme> scheme;
   if (method == "sparc") {
     sparc::SparcSettings settings;
     settings.jaumann = s.jaumann;
+    settings.staggered = staggered;
     scheme = std::make_unique<sparc::Sparc>(*material, settings);
   } else {
     fpm::FpmSettings settings;
     settings.jaumann = s.jaumann;
+    settings.staggered = staggered;
     scheme = std::make_unique<fpm::Fpm>(*material, settings);
   }
   if (wrap) scheme = wrap(std::move(scheme));

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <utility>
 
 namespace mfsoil::cloud {
 
@@ -66,7 +67,37 @@ Field& add_field(PointCloud& cloud, std::map<std::string, Field>& fields, const 
 
 }  // namespace
 
+void StressPointFields::select(const std::vector<std::size_t>& kept) {
+  ends = permuted(ends, kept);
+  stress = permuted(stress, kept);
+  void_ratio = permuted(void_ratio, kept);
+  for (auto& [name, f] : scalar_fields) f = permuted(f, kept);
+  for (auto& [name, f] : tensor_fields) f = permuted(f, kept);
+}
+
+namespace {
+
+// The stress points after the points were renumbered, new point i being old point order[i] (where[old]
+// the new index, or -1 for a point removed): the edges of points kept, renumbered and sorted again.
+void renumber_stress_points(StressPointFields& s, const std::vector<long>& where) {
+  std::vector<std::pair<std::array<int, 2>, std::size_t>> renamed;
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    const long a = where[static_cast<std::size_t>(s.ends[k][0])], b = where[static_cast<std::size_t>(s.ends[k][1])];
+    if (a < 0 || b < 0) continue;
+    renamed.push_back({{static_cast<int>(std::min(a, b)), static_cast<int>(std::max(a, b))}, k});
+  }
+  std::sort(renamed.begin(), renamed.end());
+  std::vector<std::size_t> kept;
+  kept.reserve(renamed.size());
+  for (const auto& r : renamed) kept.push_back(r.second);
+  s.select(kept);
+  for (std::size_t k = 0; k < renamed.size(); ++k) s.ends[k] = renamed[k].first;
+}
+
+}  // namespace
+
 void PointCloud::resize(std::size_t n) {
+  const std::size_t before = size();
   const Vector3 zero3 = Vector3::Zero();
   const Tensor zero33 = Tensor::Zero();
   position.resize(n, zero3);
@@ -84,6 +115,11 @@ void PointCloud::resize(std::size_t n) {
   resize_all(scalar_fields, n, 0.0);
   resize_all(vector_fields, n, zero3);
   resize_all(tensor_fields, n, zero33);
+  if (n < before && stress_points.size() > 0) {
+    std::vector<long> where(before, -1);
+    for (std::size_t i = 0; i < n; ++i) where[i] = static_cast<long>(i);
+    renumber_stress_points(stress_points, where);
+  }
 }
 
 std::vector<double>& PointCloud::add_scalar_field(const std::string& name) {
@@ -123,6 +159,11 @@ void PointCloud::select(const std::vector<std::size_t>& order) {
   for (auto& [name, f] : scalar_fields) f = permuted(f, order);
   for (auto& [name, f] : vector_fields) f = permuted(f, order);
   for (auto& [name, f] : tensor_fields) f = permuted(f, order);
+  if (stress_points.size() > 0) {
+    std::vector<long> where(n, -1);
+    for (std::size_t k = 0; k < order.size(); ++k) where[order[k]] = static_cast<long>(k);
+    renumber_stress_points(stress_points, where);
+  }
 }
 
 void PointCloud::check_consistent() const {
@@ -144,6 +185,18 @@ void PointCloud::check_consistent() const {
   for (const auto& [name, f] : scalar_fields) check(name, f.size());
   for (const auto& [name, f] : vector_fields) check(name, f.size());
   for (const auto& [name, f] : tensor_fields) check(name, f.size());
+  const StressPointFields& s = stress_points;
+  auto check_edges = [&s](const std::string& name, std::size_t len) {
+    if (len != s.size())
+      throw std::logic_error(fmt::format("stress-point field '{}' has {} entries for {} edges", name, len, s.size()));
+  };
+  check_edges("stress", s.stress.size());
+  check_edges("void_ratio", s.void_ratio.size());
+  for (const auto& [name, f] : s.scalar_fields) check_edges(name, f.size());
+  for (const auto& [name, f] : s.tensor_fields) check_edges(name, f.size());
+  for (std::size_t k = 0; k < s.size(); ++k)
+    if (s.ends[k][0] < 0 || s.ends[k][0] >= s.ends[k][1] || static_cast<std::size_t>(s.ends[k][1]) >= n)
+      throw std::logic_error(fmt::format("edge {} joins points {} and {} of {}", k, s.ends[k][0], s.ends[k][1], n));
 }
 
 }  // namespace mfsoil::cloud

@@ -3,6 +3,7 @@
 // can be parallelised without change. docs/cloud.md describes the layout and the boundary rules.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <map>
@@ -51,6 +52,22 @@ inline constexpr std::uint8_t walls = y_min | y_max | z_min | z_max;
 // Eigen's unitOrthogonal() flips sign there, which is why this is not it.
 std::pair<Vector3, Vector3> tangent_pair(const Vector3& n);
 
+// What a staggered momentum balance keeps at its stress points, the midpoints of edges between close
+// points (cloud/stress_points.hpp): per edge its two ends, its stress, void ratio and the law's state
+// variables (named as the points' fields). Empty unless a scheme keeps its stresses there. Edges are
+// sorted by their ends, the smaller index first; the cloud's select, permute and resize renumber them
+// and drop the edges of points removed.
+struct StressPointFields {
+  std::vector<std::array<int, 2>> ends;
+  std::vector<Tensor> stress;
+  std::vector<double> void_ratio;
+  std::map<std::string, std::vector<double>> scalar_fields;
+  std::map<std::string, std::vector<Tensor>> tensor_fields;
+  std::size_t size() const { return ends.size(); }
+  // Keeps the edges `kept` (indices, ascending), dropping the others.
+  void select(const std::vector<std::size_t>& kept);
+};
+
 struct PointCloud {
   // Kinematics and state (Sect. 5.1, 6.1), in m, m/s, kPa (tension positive), -, t/m^3, m.
   std::vector<Vector3> position;
@@ -77,6 +94,8 @@ struct PointCloud {
   std::map<std::string, std::vector<Vector3>> vector_fields;
   std::map<std::string, std::vector<Tensor>> tensor_fields;
 
+  StressPointFields stress_points;
+
   std::size_t size() const { return position.size(); }
 
   // Resizes every field, new points being zero (interior, no normal): a generator sets the geometry and
@@ -96,7 +115,8 @@ struct PointCloud {
   // (std::invalid_argument on an index out of range or repeated).
   void select(const std::vector<std::size_t>& kept);
 
-  // Throws std::logic_error naming the first field whose length differs from size().
+  // Throws std::logic_error naming the first field whose length differs from size() (of a stress point's
+  // field: from stress_points.size()) or an edge whose end is not a point.
   void check_consistent() const;
 };
 

@@ -9,6 +9,7 @@
 #include <functional>
 #include <span>
 #include <limits>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -18,6 +19,7 @@
 #include "scenario/point_conditions.hpp"
 #include "scenario/resources.hpp"
 #include "scenario/nonlinear_step.hpp"
+#include "scenario/staggered_balance.hpp"
 #include "scenario/step_jacobian.hpp"
 #include "solve/row_fill.hpp"
 
@@ -36,10 +38,11 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 }
 
 // e^{n+1} of (5.11) under the stretching d: the implicit form of e' = (1 + e) tr D.
-double next_void_ratio(double e, const Tensor& d, double dt) {
-  const double tr = dt * d.trace();
+double void_ratio_after(double e, double trace, double dt) {
+  const double tr = dt * trace;
   return (tr + e) / (1.0 - tr);
 }
+double next_void_ratio(double e, const Tensor& d, double dt) { return void_ratio_after(e, d.trace(), dt); }
 
 // The linearisation of the law at one point: the moduli of (5.13), (5.15), and for boundary points the
 // stress rate's derivative at the reference stretching.
@@ -79,6 +82,13 @@ class Step {
     centring_ = scenario::Centring(cloud, conditions_);
     owned_ = scenario::owned_points(ops, 4, centring_.size(), whole);
     all_ = scenario::owned_points(ops, 4, centring_.size(), true);
+    if (settings.staggered) {
+      // Every edge on every rank (the defect corrections take the whole residual), so every point's
+      // gradient too.
+      balance_.emplace(material, cloud, ops, conditions_, states_, all_, dt, settings.jaumann,
+                       scenario::VoidRatioRule{void_ratio_after, true});
+      owned_.states = all_.states;
+    }
     const auto field = cloud.tensor_fields.find(kVelocityGradient);
     if (field != cloud.tensor_fields.end()) previous_gradient_ = &field->second;
     // Start-up: a checking deformation from the prescribed plate kinematics, D = diag(v_p / H, 0, 0)
@@ -117,6 +127,7 @@ class Step {
   // corrections, which take norms of the whole residual).
   const scenario::OwnedPoints& owned() const { return owned_; }
   const scenario::OwnedPoints& all() const { return all_; }
+  const std::optional<scenario::StaggeredBalance>& balance() const { return balance_; }
 
   // Q of the unknowns u = Q^T x, 1 for eps (scenario::condition_rotation).
   solve::SparseMatrix rotation() const { return scenario::condition_rotation(conditions_, 4); }
@@ -197,6 +208,7 @@ class Step {
   struct State {
     std::vector<Tensor> gradient, stress;
     std::vector<double> void_ratio;
+    scenario::EdgeIterate edges;  // with settings.staggered
   };
   // At the rows of `rows` (owned() or all()), the state at its points' states; the largest residual of
   // those rows.
@@ -227,8 +239,9 @@ class Step {
       out.gradient[i] = l;
       out.void_ratio[i] = e;
     }
+    if (balance_) balance_->evaluate(x, 4, out.gradient, false, out.edges);
     scenario::step_residual(cloud_, ops_, conditions_, out.stress, out.gradient, bc_.gravity, kinematic_scale_, dt_, 4, rows, x,
-                            r);
+                            r, out.edges.divergence);
     centring_.add_to_residual(x, conditions_, kinematic_scale_, 4, r);
     return scenario::largest_equation_residual(conditions_, 4, centring_.size(), r, where);
   }
@@ -248,9 +261,22 @@ class Step {
     return m;
   }
 
-  // y = J x at the rows of owned(), J from stress_by_gradient (scenario/step_jacobian.hpp, SPARC's).
-  void apply_jacobian(std::span<const scenario::StressByGradient> m, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-    scenario::apply_step_jacobian(cloud_, ops_, conditions_, m, kinematic_scale_, dt_, 4, owned_, x, y);
+  // The stress points' dT/dL at a state's velocities x (its edges' tangents), as stress_by_gradient the
+  // points'; empty without the staggered balance.
+  scenario::EdgeIterate edge_tangents(const Eigen::VectorXd& x, const State& s) const {
+    scenario::EdgeIterate edges;
+    if (balance_) balance_->evaluate(x, 4, s.gradient, true, edges);
+    return edges;
+  }
+
+  // y = J x at the rows of owned(), J from stress_by_gradient and edge_tangents (scenario/step_jacobian.hpp,
+  // SPARC's).
+  void apply_jacobian(std::span<const scenario::StressByGradient> m, const scenario::EdgeIterate& edges,
+                      const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+    scenario::StaggeredChange staggered;
+    if (balance_)
+      staggered = [&](const Eigen::VectorXd& dx, std::span<const Tensor> dl) { return balance_->divergence_change(edges, dx, 4, dl); };
+    scenario::apply_step_jacobian(cloud_, ops_, conditions_, m, kinematic_scale_, dt_, 4, owned_, x, y, staggered);
     centring_.add_to_residual(x, conditions_, kinematic_scale_, 4, y);
   }
 
@@ -433,6 +459,7 @@ class Step {
   std::vector<PointConditions> conditions_;
   scenario::Centring centring_;
   scenario::OwnedPoints owned_, all_;
+  std::optional<scenario::StaggeredBalance> balance_;
   std::vector<Linearisation> linearisation_;
   const std::vector<Tensor>* previous_gradient_ = nullptr;
   Tensor startup_;
@@ -473,7 +500,15 @@ class Corrections {
     constexpr int kDepth = 6;
     std::vector<Eigen::VectorXd> xs, fs;  // history of iterates and their corrections
     bool nonmonotone = false;  // the last correction was taken without reducing |R|
+    std::vector<double> norms{r_.norm()};
     for (int k = 0; k < max && !converged(); ++k) {
+      // Stalled: |R| not halved over the last kDepth corrections (A far from the Jacobian, as for the
+      // staggered balance's odd-even stiffness, which A's viscous rows do not have): Newton takes over.
+      if (norms.size() > kDepth && norms.back() > 0.5 * norms[norms.size() - 1 - kDepth]) {
+        failure_ = fmt::format("FPM: the corrections stalled after {} solves (largest residual {:.3g} kPa at point {})", k,
+                               worst_, worst_point_);
+        return;
+      }
       Eigen::VectorXd f;
       solve_(-r_, f);
       const double norm0 = r_.norm();
@@ -509,6 +544,7 @@ class Corrections {
       }
       xs.push_back(x_old);
       fs.push_back(f);
+      norms.push_back(r_.norm());
       if (static_cast<int>(xs.size()) > kDepth) {
         xs.erase(xs.begin());
         fs.erase(fs.begin());
@@ -575,11 +611,14 @@ class Equations final : public scenario::StepEquations {
     }
     report_.seconds["residual"] += seconds_since(start);
   }
-  void linearise(const Eigen::VectorXd& x) override { m_ = step_.stress_by_gradient(at(x)); }
-  void apply_jacobian(const Eigen::VectorXd& u, Eigen::VectorXd& y) override { step_.apply_jacobian(m_, u, y); }
+  void linearise(const Eigen::VectorXd& x) override {
+    m_ = step_.stress_by_gradient(at(x));
+    edges_ = step_.edge_tangents(x, at(x));
+  }
+  void apply_jacobian(const Eigen::VectorXd& u, Eigen::VectorXd& y) override { step_.apply_jacobian(m_, edges_, u, y); }
   solve::SolveReport solve_linearised(const Eigen::VectorXd& b, Eigen::VectorXd& y) override {
     const solve::LinearOperator jacobian = [&](const Eigen::VectorXd& w, Eigen::VectorXd& out) {
-      step_.apply_jacobian(m_, w, out);
+      step_.apply_jacobian(m_, edges_, w, out);
     };
     const solve::LinearOperator precondition = [&](const Eigen::VectorXd& w, Eigen::VectorXd& z) { precondition_(w, z); };
     krylov_.set_operator(jacobian, precondition, b.size());
@@ -606,6 +645,7 @@ class Equations final : public scenario::StepEquations {
   solve::LinearSolver& krylov_;
   scenario::StepReport& report_;
   std::vector<scenario::StressByGradient> m_;
+  scenario::EdgeIterate edges_;  // the stress points' tangents, with the staggered balance
   scenario::Iterates<Step::State> iterates_;
 };
 
@@ -809,6 +849,7 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
     c_field[i] = step.linearisation()[i].c;
     eps_field[i] = x[4 * static_cast<Eigen::Index>(i) + 3];
   }
+  if (step.balance()) step.balance()->accept(cloud, state->edges);
   report.seconds["update"] = seconds_since(start);
   if (!direct) reuse_.accepted(size, set_up, report.linear_iterations, report.iterations);
   return report;

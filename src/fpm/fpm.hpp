@@ -41,6 +41,11 @@ struct FpmSettings {
   // constitutive pressure increment of (5.3). 100: the study of docs/fpm.md (below 0.3 the single
   // solve is unstable on the oedometer; below 100 the corrections stall on the shipped triaxial example).
   double dt_virt_factor = 100.0;
+  // The interior momentum rows of the step's equations R(x) = 0 that the corrections and Newton solve:
+  // the divergence of the stresses kept at the stress points (scenario::StaggeredBalance, as SPARC's
+  // `balance`), or of the points' own (the paper's collocation). A, the first solve's and the
+  // preconditioner's operator, stays the points' viscous rows of (5.9) either way.
+  bool staggered = false;
   // Bound mu and C from below by the largest shear and the compression stiffness of the law's tangent
   // dH/dD at the state (docs/fpm.md): with the secant moduli of (5.13)/(5.15) alone the step is unstable
   // in the quasi-static regime (the tangent is up to 4x stiffer in shear across the loading direction).

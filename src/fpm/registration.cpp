@@ -6,6 +6,7 @@
 
 #include "fpm/fpm.hpp"
 #include "scenario/scheme_registry.hpp"
+#include "scenario/staggered_balance.hpp"
 
 namespace mfsoil::fpm {
 namespace {
@@ -21,6 +22,7 @@ std::unique_ptr<scenario::Scheme> make_fpm(const Material& material, const scena
                                 "must lie in [0, 1e6]");
     s.moduli_floor = t.number("moduli_floor", s.moduli_floor, [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");
     s.tangent_bound = t.boolean("tangent_bound", s.tangent_bound);
+    s.staggered = scenario::read_staggered_balance(t, s.staggered);
     s.max_corrections =
         static_cast<int>(t.number("max_corrections", s.max_corrections, whole, "must be a whole number in [0, 1000]"));
     s.tolerance = t.number("tolerance", s.tolerance, [](double x) { return x > 0 && x < 1; }, "must lie in (0, 1)");

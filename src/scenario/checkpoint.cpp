@@ -20,7 +20,8 @@ namespace {
 constexpr char kMagic[8] = {'M', 'F', 'S', 'O', 'I', 'L', 'C', 'K'};
 // 2: the CRC-32 trailer. Version 1 files (without it) are refused: nothing could tell them intact.
 // 3: the run state's point-management counts and carried-over surface reference.
-constexpr std::uint32_t kVersion = 3;
+// 4: the cloud's stress points (a staggered balance's state at the edges).
+constexpr std::uint32_t kVersion = 4;
 constexpr std::uint32_t kEndMark = 0x21444e45;  // "END!"
 // Byte-order probe: a reader on a machine of the other order sees a different value and refuses.
 constexpr std::uint32_t kOrder = 0x01020304;
@@ -202,6 +203,13 @@ void write_checkpoint(const std::filesystem::path& path, const Checkpoint& c) {
   named(p.scalar_fields);
   named(p.vector_fields);
   named(p.tensor_fields);
+  const cloud::StressPointFields& e = p.stress_points;
+  w.value<std::uint64_t>(e.size());
+  w.array(e.ends);
+  w.array(e.stress);
+  w.array(e.void_ratio);
+  named(e.scalar_fields);
+  named(e.tensor_fields);
   w.value(kEndMark);
   w.trailer();
   file.commit();
@@ -309,6 +317,24 @@ Checkpoint read_checkpoint(const std::filesystem::path& path) {
   named([&](const std::string& f) -> auto& { return p.add_scalar_field(f); }, sizeof(double));
   named([&](const std::string& f) -> auto& { return p.add_vector_field(f); }, sizeof(Vector3));
   named([&](const std::string& f) -> auto& { return p.add_tensor_field(f); }, sizeof(Tensor));
+  cloud::StressPointFields& e = p.stress_points;
+  const std::size_t edges = r.count(sizeof(e.ends[0]) + sizeof(Tensor) + sizeof(double));
+  r.array(e.ends, edges);
+  r.array(e.stress, edges);
+  r.array(e.void_ratio, edges);
+  const auto named_at_edges = [&](auto& fields, std::uint64_t bytes_each) {
+    for (std::uint64_t k = 0, m = r.count(sizeof(std::uint64_t) + bytes_each * edges, 1000); k < m; ++k) {
+      const std::string field = r.text();
+      r.array(fields[field], edges);
+    }
+  };
+  named_at_edges(e.scalar_fields, sizeof(double));
+  named_at_edges(e.tensor_fields, sizeof(Tensor));
+  try {
+    p.check_consistent();
+  } catch (const std::logic_error& err) {
+    r.fail(err.what());
+  }
   if (r.value<std::uint32_t>() != kEndMark) r.fail("no end mark");
   if (r.left() != 0) r.fail("bytes after the end mark");
   return c;

@@ -38,20 +38,59 @@ void from_tensor(StateVariable::Kind kind, const Tensor& a, double* v) {
   for (int k = 0; k < 9; ++k) v[k] = a(k / 3, k % 3);
 }
 
-// Writes the flat values (size per point) into the cloud's fields of the variables.
-void scatter(const std::vector<StateVariable>& variables, std::size_t size, const std::vector<double>& values,
-             cloud::PointCloud& c) {
+// The fields of a variable where the points keep them (PointCloud::add_*_field checks the name) and
+// where the stress points do.
+std::vector<double>& scalar_field(cloud::PointCloud& c, const std::string& name) { return c.add_scalar_field(name); }
+std::vector<Tensor>& tensor_field(cloud::PointCloud& c, const std::string& name) { return c.add_tensor_field(name); }
+std::vector<double>& scalar_field(cloud::StressPointFields& s, const std::string& name) {
+  auto& f = s.scalar_fields[name];
+  f.resize(s.size());
+  return f;
+}
+std::vector<Tensor>& tensor_field(cloud::StressPointFields& s, const std::string& name) {
+  auto& f = s.tensor_fields[name];
+  f.resize(s.size(), Tensor::Zero());
+  return f;
+}
+
+// Writes the flat values (size per point) into the fields of the variables.
+template <class Fields>
+void scatter(const std::vector<StateVariable>& variables, std::size_t size, const std::vector<double>& values, Fields& c) {
   std::size_t at = 0;
   for (const StateVariable& v : variables) {
     if (v.kind == StateVariable::Kind::scalar) {
-      auto& f = c.add_scalar_field(v.name);
+      auto& f = scalar_field(c, v.name);
       for (std::size_t i = 0; i < c.size(); ++i) f[i] = values[i * size + at];
     } else {
-      auto& f = c.add_tensor_field(v.name);
+      auto& f = tensor_field(c, v.name);
       for (std::size_t i = 0; i < c.size(); ++i) f[i] = to_tensor(v.kind, &values[i * size + at]);
     }
     at += static_cast<std::size_t>(components(v.kind));
   }
+}
+
+// The flat values of the variables from their fields (std::logic_error naming one that is missing).
+template <class Fields>
+std::vector<double> gathered(const Material& m, const std::vector<StateVariable>& variables, std::size_t size,
+                             const Fields& c) {
+  std::vector<double> values(size * c.size());
+  std::size_t at = 0;
+  for (const StateVariable& v : variables) {
+    const auto missing = [&] {
+      return std::logic_error(fmt::format("the cloud has no field '{}' of material '{}' (add_state_fields)", v.name, m.name()));
+    };
+    if (v.kind == StateVariable::Kind::scalar) {
+      const auto f = c.scalar_fields.find(v.name);
+      if (f == c.scalar_fields.end()) throw missing();
+      for (std::size_t i = 0; i < c.size(); ++i) values[i * size + at] = f->second[i];
+    } else {
+      const auto f = c.tensor_fields.find(v.name);
+      if (f == c.tensor_fields.end()) throw missing();
+      for (std::size_t i = 0; i < c.size(); ++i) from_tensor(v.kind, f->second[i], &values[i * size + at]);
+    }
+    at += static_cast<std::size_t>(components(v.kind));
+  }
+  return values;
 }
 
 }  // namespace
@@ -71,36 +110,33 @@ void add_state_fields(const Material& m, cloud::PointCloud& c) {
 }
 
 MaterialStates::MaterialStates(const Material& m, const cloud::PointCloud& c)
-    : material_(m), variables_(m.own_state_variables()), size_(m.state_size()), values_(size_ * c.size()) {
-  std::size_t at = 0;
-  for (const StateVariable& v : variables_) {
-    const auto missing = [&] {
-      return std::logic_error(fmt::format("the cloud has no field '{}' of material '{}' (add_state_fields)", v.name, m.name()));
-    };
-    if (v.kind == StateVariable::Kind::scalar) {
-      const auto f = c.scalar_fields.find(v.name);
-      if (f == c.scalar_fields.end()) throw missing();
-      for (std::size_t i = 0; i < c.size(); ++i) values_[i * size_ + at] = f->second[i];
-    } else {
-      const auto f = c.tensor_fields.find(v.name);
-      if (f == c.tensor_fields.end()) throw missing();
-      for (std::size_t i = 0; i < c.size(); ++i) from_tensor(v.kind, f->second[i], &values_[i * size_ + at]);
-    }
-    at += static_cast<std::size_t>(components(v.kind));
-  }
+    : material_(m), variables_(m.own_state_variables()), size_(m.state_size()),
+      values_(gathered(m, variables_, size_, c)) {
   const auto e_nl = c.scalar_fields.find(kNonlocalVoidRatio);
   if (e_nl != c.scalar_fields.end()) {
-    offset_.resize(c.size());
+    offset_.assign(c.size(), 0.0);
     for (std::size_t i = 0; i < c.size(); ++i) offset_[i] = e_nl->second[i] - c.void_ratio[i];
   }
 }
 
-PointState MaterialStates::at(std::size_t i, double dt) const {
-  return {std::span<const double>(values_).subspan(i * size_, size_), dt, static_cast<int>(i)};
+MaterialStates::MaterialStates(const Material& m, const cloud::StressPointFields& s, const MaterialStates& of_points)
+    : material_(m), variables_(m.own_state_variables()), size_(m.state_size()),
+      values_(gathered(m, variables_, size_, s)) {
+  named_.assign(s.size(), -1);
+  for (std::size_t k = 0; k < s.size(); ++k) named_[k] = s.ends[k][0];
+  if (of_points.offset_.empty()) return;
+  offset_.assign(s.size(), 0.0);
+  for (std::size_t k = 0; k < s.size(); ++k)
+    offset_[k] = 0.5 * (of_points.offset_[static_cast<std::size_t>(s.ends[k][0])] +
+                        of_points.offset_[static_cast<std::size_t>(s.ends[k][1])]);
 }
 
-void MaterialStates::advance(cloud::PointCloud& c, std::span<const Tensor> velocity_gradient, double dt,
-                             bool jaumann) const {
+PointState MaterialStates::at(std::size_t i, double dt) const {
+  return {std::span<const double>(values_).subspan(i * size_, size_), dt, named_.empty() ? static_cast<int>(i) : named_[i]};
+}
+
+template <class Fields>
+void MaterialStates::advance_fields(Fields& c, std::span<const Tensor> velocity_gradient, double dt, bool jaumann) const {
   if (size_ == 0) return;
   std::vector<double> next(values_.size());
   // Each rank its share of the points (a UMAT's call each), then sent to all.
@@ -115,6 +151,16 @@ void MaterialStates::advance(cloud::PointCloud& c, std::span<const Tensor> veloc
   });
   solve::gather_on_all_ranks(next, static_cast<int>(size_), mine);
   scatter(variables_, size_, next, c);
+}
+
+void MaterialStates::advance(cloud::PointCloud& c, std::span<const Tensor> velocity_gradient, double dt,
+                             bool jaumann) const {
+  advance_fields(c, velocity_gradient, dt, jaumann);
+}
+
+void MaterialStates::advance(cloud::StressPointFields& s, std::span<const Tensor> velocity_gradient, double dt,
+                             bool jaumann) const {
+  advance_fields(s, velocity_gradient, dt, jaumann);
 }
 
 AnalysisTime analysis_time(const RunState& s) {

@@ -24,7 +24,10 @@ class MaterialStates {
   // Gathers the state of every point from the cloud's fields (std::logic_error when one is missing), and
   // the nonlocal void ratio's offset where the cloud has the field e_nl.
   MaterialStates(const Material& m, const cloud::PointCloud& c);
-  // What the law sees of point i in a step of length dt.
+  // Of the cloud's stress points (cloud::StressPointFields, their own fields), the nonlocal offset of an
+  // edge the mean of its ends' in of_points.
+  MaterialStates(const Material& m, const cloud::StressPointFields& s, const MaterialStates& of_points);
+  // What the law sees of point i (or stress point i, named by its first end) in a step of length dt.
   PointState at(std::size_t i, double dt) const;
   // The void ratio the law is handed at point i when the point's own is e: e itself, or with a
   // regularisation length e + (e_nl - e) at the step's start, the offset frozen over the step
@@ -37,13 +40,19 @@ class MaterialStates {
   // ranks each computes its share (own_share) and sends it to all; the law's failure on one is thrown on
   // every rank (told_to_every_rank). velocity_gradient: of every point. Collective.
   void advance(cloud::PointCloud& c, std::span<const Tensor> velocity_gradient, double dt, bool jaumann) const;
+  // The same at the stress points, velocity_gradient of every edge.
+  void advance(cloud::StressPointFields& s, std::span<const Tensor> velocity_gradient, double dt, bool jaumann) const;
 
  private:
+  template <class Fields>
+  void advance_fields(Fields& c, std::span<const Tensor> velocity_gradient, double dt, bool jaumann) const;
+
   const Material& material_;
   std::vector<StateVariable> variables_;  // the law's own, without the void ratio
-  std::size_t size_ = 0;                  // per point
+  std::size_t size_ = 0;                  // per point (or stress point)
   std::vector<double> values_;            // size_ per point, point after point
   std::vector<double> offset_;            // e_nl - e per point at the gathering; empty: the local law
+  std::vector<int> named_;                // the point a stress point's messages name (its first end)
 };
 
 // Where a step of the run is in the analysis (a UMAT's TIME, JSTEP(1), KINC): the phase and step about

@@ -27,7 +27,7 @@ Eigen::Matrix<double, 9, 1> components(const Tensor& t) {
 void equation_rows(const cloud::PointCloud& cloud, const Discretisation& ops, std::span<const PointConditions> conditions,
                    std::span<const Tensor> stress, std::span<const Tensor> gradient, const Vector3& gravity, bool affine,
                    double kinematic_scale, double dt, int stride, const OwnedPoints& owned, const Eigen::VectorXd& x,
-                   Eigen::VectorXd& r) {
+                   Eigen::VectorXd& r, std::span<const Vector3> staggered) {
   using Balance = PointConditions::Balance;
   const auto& rows = Discretisation::gradient_rows;
   r = Eigen::VectorXd::Zero(x.size());
@@ -38,9 +38,13 @@ void equation_rows(const cloud::PointCloud& cloud, const Discretisation& ops, st
     if (pc.balance == Balance::momentum) {
       const wmls::Stencil& s = ops.stencils[i];
       Vector3 div = Vector3::Zero();  // (div T)_a = sum_c d T_ac / d x_c
-      for (int jj = 0; jj < s.size(); ++jj) {
-        const Tensor& tj = stress[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(jj)])];
-        for (int c = 0; c < 3; ++c) div += s.coefficients(rows[static_cast<std::size_t>(c)], jj) * tj.col(c);
+      if (!staggered.empty() && !std::isnan(staggered[i][0])) {
+        div = staggered[i];
+      } else {
+        for (int jj = 0; jj < s.size(); ++jj) {
+          const Tensor& tj = stress[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(jj)])];
+          for (int c = 0; c < 3; ++c) div += s.coefficients(rows[static_cast<std::size_t>(c)], jj) * tj.col(c);
+        }
       }
       const double rho = cloud.density[i];
       ri = affine ? Vector3(cloud.smoothing_length[i] * (rho / dt * (vi - cloud.velocity[i]) - div - rho * gravity))  // (6.1), (5.2)
@@ -118,8 +122,8 @@ Eigen::SparseMatrix<double, Eigen::RowMajor, int> condition_rotation(std::span<c
 void step_residual(const cloud::PointCloud& cloud, const Discretisation& ops, std::span<const PointConditions> conditions,
                    std::span<const Tensor> stress, std::span<const Tensor> gradient, const Vector3& gravity,
                    double kinematic_scale, double dt, int stride, const OwnedPoints& owned, const Eigen::VectorXd& x,
-                   Eigen::VectorXd& r) {
-  equation_rows(cloud, ops, conditions, stress, gradient, gravity, true, kinematic_scale, dt, stride, owned, x, r);
+                   Eigen::VectorXd& r, std::span<const Vector3> staggered) {
+  equation_rows(cloud, ops, conditions, stress, gradient, gravity, true, kinematic_scale, dt, stride, owned, x, r, staggered);
 }
 
 double largest_equation_residual(std::span<const PointConditions> conditions, int stride, int border,
@@ -140,7 +144,7 @@ double largest_equation_residual(std::span<const PointConditions> conditions, in
 void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& ops,
                          std::span<const PointConditions> conditions, std::span<const StressByGradient> stress_by_gradient,
                          double kinematic_scale, double dt, int stride, const OwnedPoints& owned,
-                         const Eigen::VectorXd& x, Eigen::VectorXd& y) {
+                         const Eigen::VectorXd& x, Eigen::VectorXd& y, const StaggeredChange& staggered) {
   const std::size_t n = cloud.size();
   auto velocity = [&](std::size_t k) -> Vector3 { return x.segment<3>(stride * static_cast<Eigen::Index>(k)); };
   std::vector<Tensor> gradient_change(n), stress_change(n);
@@ -151,8 +155,9 @@ void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& o
     for (int a = 0; a < 3; ++a)
       for (int c = 0; c < 3; ++c) stress_change[j](a, c) = dt9[3 * a + c];
   }
+  const std::vector<Vector3> divergence = staggered ? staggered(x, gradient_change) : std::vector<Vector3>{};
   equation_rows(cloud, ops, conditions, stress_change, gradient_change, Vector3::Zero(), false, kinematic_scale, dt, stride,
-                owned, x, y);
+                owned, x, y, divergence);
 }
 
 solve::Rows equation_points(std::size_t points) {

@@ -106,11 +106,12 @@ Eigen::SparseMatrix<double, Eigen::RowMajor, int> condition_rotation(std::span<c
 // r = R(x) at the rows of owned.equations (0 elsewhere) for stress[j] = T^{n+1}_j and gradient[j] = L_j
 // at the points of owned.states (the scheme's, from the velocity part of x). stride: unknowns per point
 // (3: v; 4: v and FPM's eps, whose rows r gets 0 in); r has x's size, rows beyond the points' (a
-// border) 0.
+// border) 0. staggered: where not empty, the divergence of the momentum rows that take it from the
+// stress points (scenario::StaggeredBalance), NaN at the others.
 void step_residual(const cloud::PointCloud& cloud, const Discretisation& ops, std::span<const PointConditions> conditions,
                    std::span<const Tensor> stress, std::span<const Tensor> gradient, const Vector3& gravity,
                    double kinematic_scale, double dt, int stride, const OwnedPoints& owned, const Eigen::VectorXd& x,
-                   Eigen::VectorXd& r);
+                   Eigen::VectorXd& r, std::span<const Vector3> staggered = {});
 
 // The largest equation row of r in kPa (not the prescribed rows, satisfied exactly from the start, nor
 // rows beyond the first three of a point), and its point; the `border` rows after the points' count as
@@ -118,10 +119,15 @@ void step_residual(const cloud::PointCloud& cloud, const Discretisation& ops, st
 double largest_equation_residual(std::span<const PointConditions> conditions, int stride, int border,
                                  const Eigen::VectorXd& r, wmls::PointIndex* where = nullptr);
 
-// y = J x at the rows of owned.equations (0 elsewhere), stress_by_gradient given at owned.states.
+// The change of the staggered rows' divergence (as step_residual's `staggered`) for a change x of the
+// unknowns whose points' velocity gradients change by the second argument (at owned.states).
+using StaggeredChange = std::function<std::vector<Vector3>(const Eigen::VectorXd&, std::span<const Tensor>)>;
+
+// y = J x at the rows of owned.equations (0 elsewhere), stress_by_gradient given at owned.states;
+// staggered, where set, the change of the rows that take their divergence from the stress points.
 void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& ops,
                          std::span<const PointConditions> conditions, std::span<const StressByGradient> stress_by_gradient,
                          double kinematic_scale, double dt, int stride, const OwnedPoints& owned,
-                         const Eigen::VectorXd& x, Eigen::VectorXd& y);
+                         const Eigen::VectorXd& x, Eigen::VectorXd& y, const StaggeredChange& staggered = {});
 
 }  // namespace mfsoil::scenario

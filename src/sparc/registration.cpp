@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "scenario/scheme_registry.hpp"
+#include "scenario/staggered_balance.hpp"
 #include "sparc/sparc.hpp"
 
 namespace mfsoil::sparc {
@@ -23,6 +24,7 @@ std::unique_ptr<scenario::Scheme> make_sparc(const Material& material, const sce
     s.max_halvings = static_cast<int>(t.number("max_halvings", s.max_halvings,
                                                [](double x) { return x >= 0 && x <= 50 && x == std::floor(x); },
                                                "must be a whole number in [0, 50]"));
+    s.staggered = scenario::read_staggered_balance(t, s.staggered);
   }
   s.solver = std::move(solver);
   return std::make_unique<Sparc>(material, s);

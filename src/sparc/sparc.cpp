@@ -8,7 +8,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iterator>
 #include <memory>
+#include <optional>
 #include <span>
 #include <utility>
 #include <vector>
@@ -17,6 +19,7 @@
 #include "scenario/kinematics.hpp"
 #include "scenario/material_fields.hpp"
 #include "scenario/nonlinear_step.hpp"
+#include "scenario/staggered_balance.hpp"
 #include "scenario/step_jacobian.hpp"
 #include "solve/row_fill.hpp"
 #include "scenario/point_conditions.hpp"
@@ -41,6 +44,9 @@ Matrix99 stress_derivative(const Jacobian6& dh_dd, const Tensor& t, double dt, b
   return dt * scenario::stress_rate_by_velocity_gradient(dh_dd, t, jaumann);
 }
 
+// e^{n+1} from e^n and tr L^{n+1}: the mass balance with div v^{n+1} = tr L^{n+1} (Sect. 6.1).
+double next_void_ratio(double e, double trace, double dt) { return e + dt * (1.0 + e) * trace; }
+
 // Which derivatives an evaluation keeps: none (a line-search trial), dT_j/dL_j of every point (enough
 // for the Jacobian's action and the compact matrix, O(N)), or also dT_j/dv_k for every neighbour k
 // (the assembled exact Jacobian, O(N x neighbours) 9 x 3 blocks).
@@ -53,6 +59,7 @@ struct Iterate {
   std::vector<Tensor> stress;             // T_i^{n+1}(v)
   std::vector<Matrix93> stress_by_velocity;  // dT_j/dv_k for k in the stencil of j (CSR by offsets)
   std::vector<Matrix99> stress_by_gradient;  // dT_j/dL_j
+  scenario::EdgeIterate edges;            // at the stress points, with settings.staggered
   Eigen::VectorXd residual;               // 3 rows per point, in the point's condition directions
 };
 
@@ -68,6 +75,14 @@ class Step {
     for (std::size_t i = 0; i < n_; ++i) conditions_.push_back(scenario::point_conditions(cloud, i, bc));
     centring_ = scenario::Centring(cloud, conditions_);
     owned_ = scenario::owned_points(ops, 3, centring_.size(), whole);
+    if (settings.staggered) {
+      balance_.emplace(material, cloud, ops, conditions_, states_, owned_, dt, settings.jaumann,
+                       scenario::VoidRatioRule{next_void_ratio, false});
+      std::vector<std::size_t> states;
+      std::set_union(owned_.states.begin(), owned_.states.end(), balance_->points_read().begin(),
+                     balance_->points_read().end(), std::back_inserter(states));
+      owned_.states = std::move(states);
+    }
     offsets_.assign(n_ + 1, 0);
     for (std::size_t i = 0; i < n_; ++i) offsets_[i + 1] = offsets_[i] + ops.stencils[i].neighbours.size();
     stress_scale_ = scenario::stress_scale(cloud, bc);
@@ -93,6 +108,7 @@ class Step {
   Eigen::Index unknowns() const { return 3 * static_cast<Eigen::Index>(n_) + centring_.size(); }
   const scenario::MaterialStates& material_states() const { return states_; }
   const scenario::OwnedPoints& owned() const { return owned_; }
+  const std::optional<scenario::StaggeredBalance>& balance() const { return balance_; }
 
   // dT_i/dv_k for neighbour kk of i, from dT_i/dL_i and i's gradient stencil.
   Matrix93 stress_by_neighbour(const Iterate& it, std::size_t i, int kk) const {
@@ -143,6 +159,7 @@ class Step {
         }
       }
     }
+    if (balance_) balance_->evaluate(v, 3, it.velocity_gradient, derivatives != Derivatives::none, it.edges);
     residual(v, it);
   }
 
@@ -204,7 +221,9 @@ class Step {
                 }
             }
           }
-          for (int jj = 0; !compact && jj < si.size(); ++jj) {
+          const bool staggered = !compact && balance_ && balance_->staggered(i);
+          if (staggered) balance_->add_divergence_derivative(i, it.edges, hi, row);
+          for (int jj = 0; !compact && !staggered && jj < si.size(); ++jj) {
             const auto j = static_cast<std::size_t>(si.neighbours[static_cast<std::size_t>(jj)]);
             const Vector3 sij = scenario::gradient_weights(si, jj);
             const wmls::Stencil& sj = ops_.stencils[j];
@@ -261,7 +280,13 @@ class Step {
   // neighbours) time and O(N) memory, where the assembled rows reach the neighbours' neighbours.
   // x and y: velocities only, or with the centring's reactions and rows after them (the bordered system).
   void apply_jacobian(const Iterate& it, const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-    scenario::apply_step_jacobian(cloud_, ops_, conditions_, it.stress_by_gradient, kinematic_scale_, dt_, 3, owned_, x, y);
+    scenario::StaggeredChange staggered;
+    if (balance_)
+      staggered = [&](const Eigen::VectorXd& dx, std::span<const Tensor> dl) {
+        return balance_->divergence_change(it.edges, dx, 3, dl);
+      };
+    scenario::apply_step_jacobian(cloud_, ops_, conditions_, it.stress_by_gradient, kinematic_scale_, dt_, 3, owned_, x, y,
+                                  staggered);
     if (x.size() == unknowns()) centring_.add_to_residual(x, conditions_, kinematic_scale_, 3, y);
   }
 
@@ -274,7 +299,7 @@ class Step {
  private:
   void residual(const Eigen::VectorXd& v, Iterate& it) const {
     scenario::step_residual(cloud_, ops_, conditions_, it.stress, it.velocity_gradient, bc_.gravity, kinematic_scale_, dt_, 3,
-                            owned_, v, it.residual);
+                            owned_, v, it.residual, it.edges.divergence);
     centring_.add_to_residual(v, conditions_, kinematic_scale_, 3, it.residual);
   }
 
@@ -289,6 +314,7 @@ class Step {
   std::vector<PointConditions> conditions_;
   scenario::Centring centring_;
   scenario::OwnedPoints owned_;
+  std::optional<scenario::StaggeredBalance> balance_;
   std::vector<std::size_t> offsets_;
   double stress_scale_ = 1.0;
   double kinematic_scale_ = 1.0;
@@ -523,6 +549,8 @@ StepLinearisation step_amplification(const Material& material, const SparcSettin
   const std::size_t n = cloud.size();
   const auto points = static_cast<Eigen::Index>(n);
   const Eigen::Index states = kStateEntries * points;
+  if (settings.staggered)
+    throw std::invalid_argument("step_amplification: of the collocated balance only (the state is the points')");
   const Step step(material, settings, cloud, operators, bc, dt, true);
   // The converged velocities with the reactions at 0: their share of the residual is scale * lambda,
   // which a perturbation of the state changes only through the kinematic scale, by 1e-7 kPa times that.
@@ -638,10 +666,11 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
     const double div_v = gradient[i].trace();
     cloud.velocity[i] = v.segment<3>(3 * static_cast<Eigen::Index>(i));
     cloud.stress[i] = 0.5 * (stress[i] + stress[i].transpose());
-    cloud.void_ratio[i] += dt * (1.0 + cloud.void_ratio[i]) * div_v;
+    cloud.void_ratio[i] = next_void_ratio(cloud.void_ratio[i], div_v, dt);
     cloud.density[i] -= dt * cloud.density[i] * div_v;
     stretching_field[i] = stretching(gradient[i]);
   }
+  if (step.balance()) step.balance()->accept(cloud, it.edges);
   if (!direct) reuse_.accepted(step.unknowns(), set_up, report.linear_iterations, report.iterations);
   return report;
 }

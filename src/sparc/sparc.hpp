@@ -35,6 +35,11 @@ struct SparcSettings {
   // Newton step at least by half): at most this many backtracks; a step still not accepted ends the
   // step with StepFailure.
   int max_halvings = 10;
+  // The interior momentum rows: the divergence of the stresses kept at the stress points, the midpoints
+  // of the edges between close points (scenario::StaggeredBalance), or of the points' own stresses, each
+  // from the point's central velocity gradient (the paper's collocation, blind to a velocity that
+  // alternates point by point: docs/sparc.md, "The staggered balance").
+  bool staggered = false;
   // The linear solves (the scenario's [solver] table): a direct one (a sparse LU) of the assembled exact
   // Jacobian, or an iterative one on the exact Jacobian as an operator (never assembled), preconditioned
   // from the compact matrix with the rigid-body motions as its near-null space, to Newton's forcing
@@ -76,6 +81,7 @@ StepSystem step_system(const Material& material, const SparcSettings& settings, 
 // converged velocity, with each stress component moved by perturbation times the stress scale and e by
 // perturbation; the velocity's response then comes from one solve with the Jacobian, exactly as
 // Newton's last step would find it.
+// Of the collocated balance only (std::invalid_argument with settings.staggered): the state is the points'.
 inline constexpr int kStateEntries = 7;
 struct StepLinearisation {
   Eigen::MatrixXd amplification;  // d(state at the end) / d(state at the start)
@@ -99,7 +105,8 @@ class Sparc final : public scenario::Scheme {
   double step_memory(double points) const override;
   // A direct solve's step assembles, checks and factors the exact Jacobian whole on every rank; an
   // iterative one reads only its rows' operators.
-  bool reads_every_operator(std::size_t points) const override { return solver_->direct(points); }
+  // The stress points' edges join points whose operators a rank's rows would not otherwise read.
+  bool reads_every_operator(std::size_t points) const override { return settings_.staggered || solver_->direct(points); }
 
   scenario::StepReport step(cloud::PointCloud& cloud, const scenario::Discretisation& operators,
                             const scenario::BoundaryConditions& bc, double dt) override;

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <numeric>
 #include <random>
 #include <stdexcept>
@@ -79,6 +80,36 @@ TEST(PointCloud, PermuteMovesEveryFieldOfAPointTogether) {
   std::shuffle(order.begin(), order.end(), std::mt19937(3));
   c.permute(order);
   for (std::size_t i = 0; i < 10; ++i) expect_point_is(c, i, order[i]);
+}
+
+// Each edge's state is labelled by its ends' original numbers (100 a + b), so that renumbering is traced.
+void add_labelled_edges(PointCloud& c, const std::vector<std::array<int, 2>>& ends) {
+  StressPointFields& e = c.stress_points;
+  e.ends = ends;
+  for (const auto& [a, b] : ends) {
+    e.stress.push_back((100.0 * a + b) * Tensor::Identity());
+    e.void_ratio.push_back(100.0 * a + b);
+    e.scalar_fields["bonding"].push_back(100.0 * a + b);
+  }
+}
+
+TEST(PointCloud, RenumberingThePointsCarriesTheStressPointsAlongAndDropsThoseOfPointsRemoved) {
+  PointCloud c = labelled_cloud(6);
+  add_labelled_edges(c, {{0, 1}, {0, 4}, {1, 2}, {2, 5}, {3, 4}});
+  c.permute({5, 4, 3, 2, 1, 0});  // new i = old 5 - i: every edge's ends swap and the order is reversed
+  c.check_consistent();
+  const std::vector<std::array<int, 2>> reversed{{0, 3}, {1, 2}, {1, 5}, {3, 4}, {4, 5}};
+  EXPECT_EQ(c.stress_points.ends, reversed);
+  EXPECT_EQ(c.stress_points.void_ratio, (std::vector<double>{205, 304, 4, 102, 1}));
+  EXPECT_EQ(c.stress_points.scalar_fields.at("bonding")[2], 4.0);
+  EXPECT_EQ(c.stress_points.stress[0], 205.0 * Tensor::Identity());
+  c.select({4, 0, 3, 2});  // keeps old 1, 5, 2, 3 (in the first numbering): edges (1, 2) and (2, 5)
+  c.check_consistent();
+  EXPECT_EQ(c.stress_points.ends, (std::vector<std::array<int, 2>>{{0, 2}, {1, 2}}));
+  EXPECT_EQ(c.stress_points.void_ratio, (std::vector<double>{102, 205}));
+  c.resize(2);  // drops point 2, and with it both edges
+  c.check_consistent();
+  EXPECT_EQ(c.stress_points.size(), 0u);
 }
 
 TEST(PointCloud, PermuteRejectsWhatIsNotAPermutation) {

@@ -55,7 +55,10 @@ TEST(FpmRoughPlates, TheDefectCorrectionsAloneStall) {
                                   "--set time.max_step_halvings=0",
                               dir);
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("does not reduce the residual"), std::string::npos) << r.err;
+  // Stalled: |R| no longer halved in six corrections, or a correction that no longer reduces it.
+  EXPECT_TRUE(r.err.find("the corrections stalled") != std::string::npos ||
+              r.err.find("does not reduce the residual") != std::string::npos)
+      << r.err;
 }
 
 }  // namespace

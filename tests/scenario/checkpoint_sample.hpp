@@ -33,6 +33,13 @@ inline Checkpoint sample_checkpoint() {
   c.cloud.add_scalar_field("pressure")[7] = 1.5;
   c.cloud.add_vector_field("previous_velocity")[3] = Vector3(1, 2, 3);
   c.cloud.add_tensor_field("stretching")[5] = Tensor::Identity();
+  // Two stress points with a state variable of each kind (a staggered balance's).
+  cloud::StressPointFields& e = c.cloud.stress_points;
+  e.ends = {{0, 1}, {0, 5}};
+  e.stress = {-50.0 * Tensor::Identity(), -60.0 * Tensor::Identity()};
+  e.void_ratio = {0.8, 0.81};
+  e.scalar_fields["bonding"] = {0.5, 0.25};
+  e.tensor_fields["intergranular_strain"] = {Tensor::Zero(), 1e-4 * Tensor::Identity()};
   c.state.step = 3;
   c.state.time = 0.3;
   c.state.top = 0.0999;

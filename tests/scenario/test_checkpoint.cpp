@@ -35,6 +35,30 @@ TEST(Checkpoint, ReadsBackBitForBit) {
   EXPECT_EQ(back.input.overrides, c.input.overrides);
   EXPECT_EQ(back.state.rows, c.state.rows);
   EXPECT_EQ(back.cloud.tensor_fields.at("stretching")[5], Tensor::Identity());
+  EXPECT_EQ(back.cloud.stress_points.ends, c.cloud.stress_points.ends);
+  EXPECT_EQ(back.cloud.stress_points.void_ratio, c.cloud.stress_points.void_ratio);
+  EXPECT_EQ(back.cloud.stress_points.stress[1], c.cloud.stress_points.stress[1]);
+  EXPECT_EQ(back.cloud.stress_points.scalar_fields.at("bonding"), c.cloud.stress_points.scalar_fields.at("bonding"));
+  EXPECT_EQ(back.cloud.stress_points.tensor_fields.at("intergranular_strain")[1], 1e-4 * Tensor::Identity());
+}
+
+// An edge whose end is not a point of the cloud (a forged file that passes the checksum) is refused.
+TEST(Checkpoint, AStressPointBeyondTheCloudIsRefused) {
+  const auto dir = test::scratch_dir("ckpt-edges");
+  Checkpoint c = sample_checkpoint();
+  c.cloud.stress_points.ends[1] = {0, static_cast<int>(c.cloud.size())};
+  EXPECT_THROW(write_checkpoint(dir / "a.bin", c), std::logic_error);
+  c.cloud.stress_points.ends[1] = {0, 5};
+  write_checkpoint(dir / "a.bin", c);
+  std::string bytes = bytes_of(dir / "a.bin");
+  // The second edge's second end: the ends array follows its own and the edge count's lengths.
+  const std::string ends(reinterpret_cast<const char*>(c.cloud.stress_points.ends.data()), 4 * sizeof(int));
+  const auto at = bytes.rfind(ends);
+  ASSERT_NE(at, std::string::npos);
+  const int beyond = static_cast<int>(c.cloud.size());
+  bytes.replace(at + 3 * sizeof(int), sizeof(int), reinterpret_cast<const char*>(&beyond), sizeof(int));
+  write_bytes(dir / "b.bin", with_checksum(bytes));
+  EXPECT_NE(refusal(dir / "b.bin").find("edge 1 joins points 0 and"), std::string::npos) << refusal(dir / "b.bin");
 }
 
 TEST(Checkpoint, CRC32IsTheStandardOne) {

@@ -40,12 +40,14 @@ Curve run(const std::string& method, std::vector<std::pair<std::string, std::str
   return curve;
 }
 
-Curve run(const std::string& method, const std::string& jitter, const std::string& seed) {
+// balance: the [sparc] or [fpm] table's `balance` ("collocated", "staggered").
+Curve run(const std::string& method, const std::string& jitter, const std::string& seed,
+          const std::string& balance = "\"collocated\"") {
   // Dense sand (the example's e0 = 0.67), 50 steps; under the sanitizers 5 steps of 1e-3.
   const std::string eps1_max = test::plain_or_sanitize<const char*>("0.01", "0.005");
   const std::string increment = test::plain_or_sanitize<const char*>("2e-4", "1e-3");
   return run(method, {{"geometry.jitter", jitter}, {"geometry.seed", seed}, {"loading.eps1_max", eps1_max},
-                      {"time.strain_increment", increment}});
+                      {"time.strain_increment", increment}, {method + ".balance", balance}});
 }
 
 // Largest relative difference of q and absolute of eps_v between two curves of the same steps.
@@ -66,16 +68,18 @@ std::pair<double, double> apart(const Curve& a, const Curve& b) {
 // the radial direction by at most 0.0035 rad (the jitter's axial draw times 0.01) put q 3e-3 off the
 // regular cloud's and the field 0.13 off its affine fit with seed 1, and stop both methods at step 17
 // with seed 2. The runs must also take the same steps (no step halved).
-void expect_the_regular_clouds_curve(const std::string& method) {
-  const Curve regular = run(method, "0", "1");
+// The same bars hold with the staggered balance (scenario::StaggeredBalance), whose edge gradient is
+// exact for a linear velocity too: measured q within 4.2e-9 (SPARC) and ... (FPM), eps_v within ...
+void expect_the_regular_clouds_curve(const std::string& method, const std::string& balance = "\"collocated\"") {
+  const Curve regular = run(method, "0", "1", balance);
   ASSERT_GT(regular.q.size(), 2u);
   for (const std::string seed : {"1", "2"}) {
-    const Curve jittered = run(method, "0.35", seed);
+    const Curve jittered = run(method, "0.35", seed, balance);
     ASSERT_EQ(jittered.q.size(), regular.q.size()) << seed;
     const auto [dq, dv] = apart(jittered, regular);
-    std::printf("%s, jitter 0.35, seed %s: q within %.2e of the regular cloud's, eps_v within %.2e, velocity off "
+    std::printf("%s, %s balance, jitter 0.35, seed %s: q within %.2e of the regular cloud's, eps_v within %.2e, velocity off "
                 "its affine field by at most %.2e of the largest\n",
-                method.c_str(), seed.c_str(), dq, dv, jittered.deviation);
+                method.c_str(), balance.c_str(), seed.c_str(), dq, dv, jittered.deviation);
     EXPECT_LT(dq, 1e-5) << seed;
     EXPECT_LT(dv, 1e-7) << seed;
     EXPECT_LT(jittered.deviation, 1e-4) << seed;
@@ -119,6 +123,34 @@ TEST(BlueNoiseTriaxial, FpmKeepsTheHomogeneousFieldToEps1OfATenth) {
 
 TEST(JitteredTriaxial, SparcGivesTheRegularCloudsCurveBetweenSmoothPlates) { expect_the_regular_clouds_curve("sparc"); }
 TEST(JitteredTriaxial, FpmGivesTheRegularCloudsCurveBetweenSmoothPlates) { expect_the_regular_clouds_curve("fpm"); }
+TEST(JitteredTriaxial, SparcWithTheStaggeredBalanceGivesTheRegularCloudsCurve) {
+  expect_the_regular_clouds_curve("sparc", "\"staggered\"");
+}
+TEST(JitteredTriaxial, FpmWithTheStaggeredBalanceGivesTheRegularCloudsCurve) {
+  expect_the_regular_clouds_curve("fpm", "\"staggered\"");
+}
+
+// Past the peak, where the collocated balance's odd-even mode grows on a lattice jittered by 0.35: dense
+// sand, seed 2, the example's step of 2.5e-4, to eps1 = 0.075 (SPARC's collocated balance stops at
+// 0.0625 with a failed line search at a plate point, docs/sparc.md). With the staggered balance the run
+// completes on the regular cloud's curve: measured ... . Not under the sanitizers (300 steps).
+TEST(JitteredTriaxial, SparcWithTheStaggeredBalanceRunsPastThePeakOnTheRegularCloudsCurve) {
+  if (test::kSanitize) GTEST_SKIP() << "300 steps of 273 points: too long under the sanitizers";
+  const std::vector<std::pair<std::string, std::string>> sets{{"loading.eps1_max", "0.075"},
+                                                              {"sparc.balance", "\"staggered\""}};
+  const Curve regular = run("sparc", sets);
+  auto jittered_sets = sets;
+  jittered_sets.emplace_back("geometry.jitter", "0.35");
+  jittered_sets.emplace_back("geometry.seed", "2");
+  const Curve jittered = run("sparc", jittered_sets);
+  ASSERT_EQ(jittered.q.size(), regular.q.size());
+  const auto [dq, dv] = apart(jittered, regular);
+  std::printf("sparc, staggered balance, jitter 0.35, seed 2, to eps1 = 0.075: q within %.2e of the regular cloud's, "
+              "eps_v within %.2e, velocity off its affine field by at most %.2e of the largest\n",
+              dq, dv, jittered.deviation);
+  EXPECT_LT(dq, 1e-5);
+  EXPECT_LT(dv, 1e-7);
+}
 
 }  // namespace
 }  // namespace mfsoil

@@ -24,6 +24,7 @@ using namespace mfsoil;
 struct Case {
   scenario::Plates plates;
   bool jaumann;
+  bool staggered = false;  // the interior rows from the stress points (scenario::StaggeredBalance)
 };
 
 class SparcJacobian : public ::testing::TestWithParam<Case> {};
@@ -36,6 +37,7 @@ TEST_P(SparcJacobian, AgreesWithCentralFiniteDifferences) {
   const auto m = make_material("hostun");
   sparc::SparcSettings settings;
   settings.jaumann = GetParam().jaumann;
+  settings.staggered = GetParam().staggered;
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const double dt = 0.5;
@@ -69,6 +71,7 @@ TEST_P(SparcJacobian, ActionEqualsTheAssembledJacobian) {
   const auto m = make_material("hostun");
   sparc::SparcSettings settings;
   settings.jaumann = GetParam().jaumann;
+  settings.staggered = GetParam().staggered;
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Eigen::VectorXd v(3 * static_cast<Eigen::Index>(s.cloud.size()));
@@ -89,10 +92,12 @@ TEST_P(SparcJacobian, ActionEqualsTheAssembledJacobian) {
 
 INSTANTIATE_TEST_SUITE_P(Conditions, SparcJacobian,
                          ::testing::Values(Case{scenario::Plates::smooth, true}, Case{scenario::Plates::rough, true},
-                                           Case{scenario::Plates::smooth, false}),
+                                           Case{scenario::Plates::smooth, false}, Case{scenario::Plates::smooth, true, true},
+                                           Case{scenario::Plates::rough, true, true}),
                          [](const auto& param_info) {
                            return std::string(param_info.param.plates == scenario::Plates::smooth ? "Smooth" : "Rough") +
-                                  (param_info.param.jaumann ? "Jaumann" : "NoJaumann");
+                                  (param_info.param.jaumann ? "Jaumann" : "NoJaumann") +
+                                  (param_info.param.staggered ? "Staggered" : "");
                          });
 
 // scenario::rigid_body_modes are the near-null space that the AMG preconditioner deflates: between

@@ -46,6 +46,7 @@ Probed probe(std::vector<std::pair<std::string, std::string>> sets, double at) {
   auto material = s.make_material();
   sparc::SparcSettings settings;
   settings.jaumann = s.jaumann;
+  settings.staggered = false;  // the spectrum is of the collocated balance, whose state is the points'
   Probed out;
   auto scheme = std::make_unique<sparc::SpectrumProbe>(
       std::make_unique<sparc::Sparc>(*material, settings), std::vector<double>{at},

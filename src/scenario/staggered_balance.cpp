@@ -1,0 +1,268 @@
+#include "scenario/staggered_balance.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <utility>
+
+#include "wmls/differential_operator.hpp"
+
+namespace mfsoil::scenario {
+namespace {
+
+// cloud::make_stress_points's floor of edges a point: the stress points are remade when a point has
+// fewer (a point added or merged by point management).
+constexpr std::size_t kFewestEdges = 14;
+
+Eigen::Matrix<double, 9, 1> components(const Tensor& t) {
+  Eigen::Matrix<double, 9, 1> out;
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 3; ++c) out[3 * a + c] = t(a, c);
+  return out;
+}
+Tensor from_components(const Eigen::Matrix<double, 9, 1>& v) {
+  Tensor t;
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 3; ++c) t(a, c) = v[3 * a + c];
+  return t;
+}
+
+// The cloud's stress points, or new ones on the current neighbours when it has none or a point has
+// fewer than the floor of edges: an edge that stays keeps its state, a new one takes the mean of its
+// ends' (stress, void ratio, the law's state variables).
+cloud::StressPointFields current_stress_points(const Material& material, const cloud::PointCloud& c,
+                                               const Discretisation& ops) {
+  const cloud::StressPointFields& old = c.stress_points;
+  if (ops.stencils.size() != c.size()) throw std::logic_error("the staggered balance needs the stencils of every point");
+  std::vector<std::size_t> count(c.size(), 0);
+  for (const auto& e : old.ends) ++count[static_cast<std::size_t>(e[0])], ++count[static_cast<std::size_t>(e[1])];
+  if (old.size() > 0 && *std::min_element(count.begin(), count.end()) >= kFewestEdges) return old;
+
+  // The operators' neighbours where they have them (the framework's), else a search within h.
+  const cloud::NeighbourLists neighbours =
+      ops.neighbours.size() == c.size() ? ops.neighbours : cloud::NeighbourSearch(c.position).radius_all(c.smoothing_length);
+  const cloud::StressPoints made = cloud::make_stress_points(c.position, neighbours, 1.5, kFewestEdges);
+  std::map<std::array<int, 2>, std::size_t> kept;
+  for (std::size_t k = 0; k < old.size(); ++k) kept.emplace(old.ends[k], k);
+  cloud::StressPointFields s;
+  const std::size_t m = made.size();
+  s.ends.assign(m, {});
+  s.stress.assign(m, Tensor::Zero());
+  s.void_ratio.assign(m, 0.0);
+  for (const StateVariable& v : material.own_state_variables()) {
+    if (v.kind == StateVariable::Kind::scalar)
+      s.scalar_fields[v.name].resize(m);
+    else
+      s.tensor_fields[v.name].resize(m);
+  }
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::array<int, 2> ends{made.ends[k][0], made.ends[k][1]};
+    s.ends[k] = ends;
+    const auto found = kept.find(ends);
+    const auto a = static_cast<std::size_t>(ends[0]), b = static_cast<std::size_t>(ends[1]);
+    const auto take = [&](const auto& from_old, const auto& from_point, auto& to) {
+      to[k] = found != kept.end() ? from_old[found->second] : 0.5 * (from_point[a] + from_point[b]);
+    };
+    take(old.stress, c.stress, s.stress);
+    take(old.void_ratio, c.void_ratio, s.void_ratio);
+    for (auto& [name, f] : s.scalar_fields) {
+      const auto o = old.scalar_fields.find(name);
+      if (found != kept.end() && o != old.scalar_fields.end())
+        f[k] = o->second[found->second];
+      else
+        f[k] = 0.5 * (c.scalar_fields.at(name)[a] + c.scalar_fields.at(name)[b]);
+    }
+    for (auto& [name, f] : s.tensor_fields) {
+      const auto o = old.tensor_fields.find(name);
+      if (found != kept.end() && o != old.tensor_fields.end())
+        f[k] = o->second[found->second];
+      else
+        f[k] = 0.5 * (c.tensor_fields.at(name)[a] + c.tensor_fields.at(name)[b]);
+    }
+  }
+  return s;
+}
+
+cloud::StressPoints geometry_of(const cloud::StressPointFields& s, std::span<const Vector3> x) {
+  cloud::StressPoints g;
+  g.ends.reserve(s.size());
+  g.of_point.resize(x.size());
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    g.ends.push_back({s.ends[k][0], s.ends[k][1]});
+    g.of_point[static_cast<std::size_t>(s.ends[k][0])].push_back(static_cast<wmls::PointIndex>(k));
+    g.of_point[static_cast<std::size_t>(s.ends[k][1])].push_back(static_cast<wmls::PointIndex>(k));
+  }
+  cloud::move_stress_points(x, g);
+  return g;
+}
+
+}  // namespace
+
+bool read_staggered_balance(const io::Config& table, bool fallback) {
+  const std::string balance = table.string("balance", fallback ? "staggered" : "collocated");
+  if (balance != "staggered" && balance != "collocated") table.fail("balance", "must be \"staggered\" or \"collocated\"");
+  return balance == "staggered";
+}
+
+StaggeredBalance::StaggeredBalance(const Material& material, const cloud::PointCloud& cloud, const Discretisation& ops,
+                                   std::span<const PointConditions> conditions, const MaterialStates& point_states,
+                                   const OwnedPoints& owned, double dt, bool jaumann, VoidRatioRule void_ratio)
+    : material_(material), ops_(ops), dt_(dt), jaumann_(jaumann), void_ratio_(void_ratio), fields_(current_stress_points(material, cloud, ops)),
+      geometry_(geometry_of(fields_, cloud.position)), states_(material, fields_, point_states), own_(owned.own) {
+  const std::size_t n = cloud.size(), m = fields_.size();
+  d_.resize(m);
+  for (std::size_t k = 0; k < m; ++k)
+    d_[k] = cloud.position[static_cast<std::size_t>(fields_.ends[k][1])] - cloud.position[static_cast<std::size_t>(fields_.ends[k][0])];
+  row_.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    row_[i] = conditions[i].balance == PointConditions::Balance::momentum && conditions[i].kinematic < 3;
+  std::vector<char> at(n, 0);
+  for (const std::size_t i : owned.equations) at[i] = row_[i];
+  using wmls::DifferentialOperator;
+  wmls::StencilBuilder builder =
+      ops.fit.builder({DifferentialOperator::first(0), DifferentialOperator::first(1), DifferentialOperator::first(2)});
+  try {
+    divergence_ = cloud::stress_point_stencils(builder, cloud.position, geometry_, at);
+  } catch (const wmls::StencilError& e) {
+    throw StepFailure(e.point(), fmt::format("the divergence over the stress points of point {}: {}", e.point(), e.what()));
+  }
+  // The edges of this rank's staggered rows, and those whose first end it owns (sent to the others).
+  edge_read_.assign(m, 0);
+  for (const std::size_t i : owned.equations)
+    if (at[i])
+      for (const wmls::PointIndex k : geometry_.of_point[i]) edge_read_[static_cast<std::size_t>(k)] = 1;
+  const auto [first, last] = owned_edges();
+  for (std::size_t k = first; k < last; ++k) edge_read_[k] = 1;
+  std::vector<char> read(n, 0);
+  for (std::size_t k = 0; k < m; ++k)
+    if (edge_read_[k]) read[static_cast<std::size_t>(fields_.ends[k][0])] = read[static_cast<std::size_t>(fields_.ends[k][1])] = 1;
+  for (std::size_t i = 0; i < n; ++i)
+    if (read[i]) points_read_.push_back(i);
+}
+
+std::pair<std::size_t, std::size_t> StaggeredBalance::owned_edges() const {
+  const auto first_end_below = [&](Eigen::Index point) {
+    return static_cast<std::size_t>(std::lower_bound(fields_.ends.begin(), fields_.ends.end(), point,
+                                                     [](const std::array<int, 2>& e, Eigen::Index p) { return e[0] < p; }) -
+                                    fields_.ends.begin());
+  };
+  return {first_end_below(own_.begin), first_end_below(own_.end)};
+}
+
+void StaggeredBalance::evaluate(const Eigen::VectorXd& x, int stride, std::span<const Tensor> point_gradient,
+                                bool derivatives, EdgeIterate& it) const {
+  const std::size_t m = fields_.size();
+  const auto velocity = [&](int k) -> Vector3 { return x.segment<3>(stride * static_cast<Eigen::Index>(k)); };
+  it.velocity_gradient.resize(m);
+  it.stress.resize(m);
+  if (derivatives) it.stress_by_gradient.resize(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    if (!edge_read_[k]) continue;
+    const auto [i, j] = fields_.ends[k];
+    const Tensor l = cloud::edge_velocity_gradient(point_gradient[static_cast<std::size_t>(i)],
+                                                   point_gradient[static_cast<std::size_t>(j)], velocity(i), velocity(j), d_[k]);
+    const Tensor& t = fields_.stress[k];
+    double e = fields_.void_ratio[k];
+    if (void_ratio_.law_at_end) {
+      e = void_ratio_.next(e, l.trace(), dt_);
+      if (!(e > 0.0))
+        throw StepFailure(i, fmt::format("the void ratio would fall to {:.3g} at the stress point between points {} and {} "
+                                         "(step too long?)", e, i, j));
+    }
+    Jacobian6 dh_dd;
+    const Tensor rate =
+        material_stress_rate(material_, t, l, states_.law_void_ratio(k, e), states_.at(k, dt_), jaumann_, &dh_dd);
+    it.velocity_gradient[k] = l;
+    it.stress[k] = t + dt_ * rate;
+    if (!it.stress[k].allFinite())
+      throw StepFailure(i, fmt::format("non-finite stress at the stress point between points {} and {}", i, j));
+    if (derivatives) it.stress_by_gradient[k] = dt_ * stress_rate_by_velocity_gradient(dh_dd, t, jaumann_);
+  }
+  it.divergence = divergence_of(it.stress);
+}
+
+std::vector<Vector3> StaggeredBalance::divergence_of(std::span<const Tensor> t) const {
+  std::vector<Vector3> div(divergence_.size(), Vector3::Constant(std::nan("")));
+  for (std::size_t i = 0; i < divergence_.size(); ++i) {
+    const wmls::Stencil& s = divergence_[i];
+    if (s.neighbours.empty()) continue;
+    Vector3 sum = Vector3::Zero();  // (div T)_a = sum_c d T_ac / d x_c
+    for (int kk = 0; kk < s.size(); ++kk) {
+      const Tensor& tk = t[static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(kk)])];
+      for (int c = 0; c < 3; ++c) sum += s.coefficients(c, kk) * tk.col(c);
+    }
+    div[i] = sum;
+  }
+  return div;
+}
+
+std::vector<Vector3> StaggeredBalance::divergence_change(const EdgeIterate& it, const Eigen::VectorXd& x, int stride,
+                                                         std::span<const Tensor> point_gradient_change) const {
+  const auto velocity = [&](int k) -> Vector3 { return x.segment<3>(stride * static_cast<Eigen::Index>(k)); };
+  std::vector<Tensor> change(fields_.size(), Tensor::Zero());
+  for (std::size_t k = 0; k < fields_.size(); ++k) {
+    if (!edge_read_[k]) continue;
+    const auto [i, j] = fields_.ends[k];
+    const Tensor dl = cloud::edge_velocity_gradient(point_gradient_change[static_cast<std::size_t>(i)],
+                                                    point_gradient_change[static_cast<std::size_t>(j)], velocity(i),
+                                                    velocity(j), d_[k]);
+    change[k] = from_components(it.stress_by_gradient[k] * components(dl));
+  }
+  return divergence_of(change);
+}
+
+void StaggeredBalance::add_divergence_derivative(std::size_t i, const EdgeIterate& it, double scale,
+                                                 BlockRow<Tensor>& row) const {
+  const wmls::Stencil& s = divergence_[i];
+  for (int kk = 0; kk < s.size(); ++kk) {
+    const auto k = static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(kk)]);
+    const Vector3 weight{s.coefficients(0, kk), s.coefficients(1, kk), s.coefficients(2, kk)};
+    const StressByGradient& mk = it.stress_by_gradient[k];
+    // dL_k(a, b) / dv_p(g) = delta_ag w_p(b) (cloud::edge_velocity_gradient), so that
+    // d(div)_a / dv_p(g) = sum_c weight_c sum_b dT_k(a, c) / dL(g, b) w_p(b).
+    const auto add = [&](std::size_t p, const Vector3& w) {
+      Tensor& block = row.at(p);
+      for (int a = 0; a < 3; ++a)
+        for (int g = 0; g < 3; ++g) {
+          double sum = 0.0;
+          for (int c = 0; c < 3; ++c)
+            for (int b = 0; b < 3; ++b) sum += weight[c] * mk(3 * a + c, 3 * g + b) * w[b];
+          block(a, g) -= scale * sum;
+        }
+    };
+    const Vector3& d = d_[k];
+    const Tensor across = Tensor::Identity() - d * d.transpose() / d.squaredNorm();
+    for (const int end : fields_.ends[k]) {
+      const wmls::Stencil& se = ops_.stencils[static_cast<std::size_t>(end)];
+      for (int q = 0; q < se.size(); ++q)
+        add(static_cast<std::size_t>(se.neighbours[static_cast<std::size_t>(q)]), 0.5 * across * gradient_weights(se, q));
+    }
+    add(static_cast<std::size_t>(fields_.ends[k][1]), d / d.squaredNorm());
+    add(static_cast<std::size_t>(fields_.ends[k][0]), -d / d.squaredNorm());
+  }
+}
+
+void StaggeredBalance::accept(cloud::PointCloud& cloud, EdgeIterate it) const {
+  const auto [first, last] = owned_edges();
+  const solve::Rows mine{static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(last)};
+  gather_points(it.velocity_gradient, mine);
+  gather_points(it.stress, mine);
+  cloud::StressPointFields next = fields_;
+  states_.advance(next, it.velocity_gradient, dt_, jaumann_);
+  for (std::size_t k = 0; k < next.size(); ++k) {
+    next.stress[k] = 0.5 * (it.stress[k] + it.stress[k].transpose());
+    next.void_ratio[k] = void_ratio_.next(next.void_ratio[k], it.velocity_gradient[k].trace(), dt_);
+  }
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (!row_[i] || geometry_.of_point[i].empty()) continue;
+    Tensor sum = Tensor::Zero();
+    for (const wmls::PointIndex k : geometry_.of_point[i]) sum += next.stress[static_cast<std::size_t>(k)];
+    cloud.stress[i] = sum / static_cast<double>(geometry_.of_point[i].size());
+  }
+  cloud.stress_points = std::move(next);
+}
+
+}  // namespace mfsoil::scenario
