@@ -6,6 +6,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <Eigen/Dense>
+
 namespace mfsoil::scenario {
 
 cloud::SampleShape sample_shape(const Apparatus& a) {
@@ -169,6 +171,62 @@ Measurement measure(const cloud::PointCloud& c, const Apparatus& a, const Refere
   m.eps_v = (ref.volume0 - m.volume) / ref.volume0;
   m.eps_v_geometry = (ref.surface_volume0 - m.surface_volume) / ref.surface_volume0;
   return m;
+}
+
+BarrelProfile barrel_profile(const cloud::PointCloud& c) {
+  std::vector<std::size_t> membrane;
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (c.surfaces[i] & cloud::surface::membrane) membrane.push_back(i);
+  BarrelProfile b;
+  if (membrane.size() < 2) return b;
+  std::sort(membrane.begin(), membrane.end(),
+            [&](std::size_t i, std::size_t j) { return c.position[i][0] < c.position[j][0]; });
+  const auto x = [&](std::size_t k) { return c.position[membrane[k]][0]; };
+  double widest = 0;
+  for (std::size_t k = 1; k < membrane.size(); ++k) widest = std::max(widest, x(k) - x(k - 1));
+  // Each layer's first and last point in the sorted order, [first, last].
+  std::vector<std::pair<std::size_t, std::size_t>> span{{0, 0}};
+  for (std::size_t k = 1; k < membrane.size(); ++k) {
+    if (x(k) - x(k - 1) > 0.5 * widest) span.push_back({k, k});
+    else span.back().second = k;
+  }
+  double spread = 0, narrowest = widest;
+  for (std::size_t l = 0; l < span.size(); ++l) {
+    spread = std::max(spread, x(span[l].second) - x(span[l].first));
+    if (l > 0) narrowest = std::min(narrowest, x(span[l].first) - x(span[l - 1].second));
+  }
+  if (span.size() < 2 || narrowest <= spread) return b;
+  for (const auto& [first, last] : span) {
+    MembraneLayer layer;
+    for (std::size_t k = first; k <= last; ++k) {
+      const Vector3& p = c.position[membrane[k]];
+      layer.x += p[0];
+      layer.radius += std::hypot(p[1], p[2]);
+    }
+    layer.points = static_cast<int>(last - first + 1);
+    layer.x /= layer.points;
+    layer.radius /= layer.points;
+    b.layers.push_back(layer);
+  }
+  const std::size_t n = b.layers.size();
+  b.layer_distance = (b.layers.back().x - b.layers.front().x) / double(n - 1);
+  if (n < 6) return b;
+  // The quadratic in x1 about the inner layers' middle, scaled by the layer distance (a well-conditioned
+  // 3-column least-squares problem).
+  const auto inner = static_cast<Eigen::Index>(n - 2);
+  const double middle = 0.5 * (b.layers[1].x + b.layers[n - 2].x);
+  Eigen::MatrixXd a(inner, 3);
+  Eigen::VectorXd r(inner);
+  for (Eigen::Index k = 0; k < inner; ++k) {
+    const MembraneLayer& l = b.layers[static_cast<std::size_t>(k + 1)];
+    const double t = (l.x - middle) / b.layer_distance;
+    a.row(k) << 1.0, t, t * t;
+    r(k) = l.radius;
+  }
+  b.residual = (r - a * a.colPivHouseholderQr().solve(r)).cwiseAbs().maxCoeff();
+  b.bulge = r.maxCoeff() - 0.5 * (b.layers.front().radius + b.layers.back().radius);
+  if (b.bulge > kLeastBulge * b.layer_distance) b.zig_zag = b.residual / b.bulge;
+  return b;
 }
 
 }  // namespace mfsoil::scenario

@@ -98,4 +98,34 @@ Measurement measure(const cloud::PointCloud& cloud, const Apparatus& apparatus, 
 // eps_v and eps_v_geometry differing by more than this are reported (progress line, summary.json).
 inline constexpr double kVolumeStrainMismatch = 1e-3;
 
+// The triaxial sample's barrel layer by layer: on a cylinder lattice the membrane's points (the mantle,
+// rims included: surface::membrane) lie on layers of one axial position x1 each. The layers are found
+// on the current positions: the membrane points' x1 sorted, a gap wider than half the widest gap between
+// consecutive values starts a new layer. On a lattice the widest gap is one layer's distance to the
+// next and the gaps within a layer are zero, so a layer keeps its points while their x1 spread by less
+// than about half that distance (a layer that tilts or bends a little, a point moved off it). The
+// layers are kept only when they are clearly apart, every gap between two layers wider than every
+// layer's own spread in x1; on a jittered or blue-noise cloud, which has no layers, they are not.
+struct MembraneLayer {
+  double x = 0;       // the mean x1 of its membrane points, m
+  double radius = 0;  // their mean sqrt(x2^2 + x3^2), m
+  int points = 0;
+};
+// The zig-zag: a quadratic r(x1) fitted by least squares to the inner layers (all but the first and
+// the last, the rims on the plates, which a rough plate holds at the initial radius), residual the
+// largest |r - fit| over them, bulge the largest inner layer's radius minus the mean of the two rims'
+// radii (between rough plates the largest radius minus R0). A smooth barrel leaves the fit's own error
+// in the residual, an odd-even mode of the layers its amplitude; zig_zag = residual / bulge. It is not
+// computed (empty) where it would mean nothing: a straight membrane (smooth plates), whose bulge is no
+// more than kLeastBulge of the layers' mean distance, is the fit's error over rounding; and fewer than
+// four inner layers, through which a quadratic passes exactly.
+struct BarrelProfile {
+  std::vector<MembraneLayer> layers;  // bottom to top; empty where the membrane has no layers (above)
+  double layer_distance = 0;          // (x of the last layer - x of the first) / (layers - 1), m
+  double residual = 0, bulge = 0;     // m
+  std::optional<double> zig_zag;
+};
+inline constexpr double kLeastBulge = 0.01;
+BarrelProfile barrel_profile(const cloud::PointCloud& cloud);
+
 }  // namespace mfsoil::scenario

@@ -246,6 +246,14 @@ void Summary::write(const Simulation& s, const std::string& status, const std::s
                 {"eps_v", m.eps_v},       {"eps_v_geometry", m.eps_v_geometry}, {"sigma1", m.sigma1},
                 {"sigma1_virial", m.sigma1_virial}, {"sigma1_mean", m.sigma1_mean}, {"sigma2", m.sigma2}, {"sigma3", m.sigma3},
                 {"q", m.q},               {"p", m.p},                 {"e", m.e}};
+  if (s.scenario().test == TestKind::triaxial) {
+    const BarrelProfile b = barrel_profile(s.cloud());
+    o["barrel"] = b.layers.empty() ? Json(nullptr)
+                                   : Json{{"layers", b.layers.size()},
+                                          {"bulge", b.bulge},
+                                          {"residual", b.residual},
+                                          {"zig_zag", b.zig_zag ? Json(*b.zig_zag) : Json(nullptr)}};
+  }
   o["warnings"] = warnings(s);
   o["convention"] = "compression positive: eps1 = dh/h0, eps_v = -dV/V0, sigma = -T in kPa";
   io::AtomicFile f(path_);

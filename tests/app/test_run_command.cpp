@@ -496,6 +496,10 @@ checkpoint_interval = 0
   std::printf("homogeneous triaxial vs element test: q %.3e of q(0.04), eps_v %.3e\n", q_error, v_error);
   EXPECT_LT(q_error, 0.02);  // explicit Euler with 5e-4 strain steps plus the interpolation, observed below 1 %
   EXPECT_LT(v_error, 5e-4);
+  // summary.json's barrel: the membrane's 5 layers, straight, so no zig-zag.
+  const nlohmann::json barrel = nlohmann::json::parse(slurp(dir / "out" / "summary.json"))["barrel"];
+  EXPECT_EQ(barrel["layers"], 5);
+  EXPECT_EQ(barrel["zig_zag"], nullptr);
 }
 
 }  // namespace
@@ -695,6 +699,7 @@ TEST(RunCommand, TheSummaryReadsBackAsJson) {
   const test::Csv csv = read_csv(dir / "out" / "curves.csv");
   EXPECT_EQ(s["final"]["eps_v_geometry"].get<double>(), csv.rows.back()[csv.column("eps_v_geometry")]);
   EXPECT_EQ(s["configuration"]["geometry"]["spacing"], 0.025);
+  EXPECT_FALSE(s.contains("barrel"));  // the oedometer's walls do not barrel
 }
 
 }  // namespace

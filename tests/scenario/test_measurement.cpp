@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include "io/config.hpp"
 #include "scenario/measurement.hpp"
@@ -217,6 +218,88 @@ TEST(Measurement, TheLateralStressIsTheMembranesNotTheRims) {
   const Measurement m = measure(s.cloud, s.apparatus, s.reference, *s.material);
   EXPECT_NEAR(m.sigma3, s3, 1e-11 * s3);
   EXPECT_NEAR(m.sigma2, s3, 1e-11 * s3);
+}
+
+// ---- The barrel's layer profile ----
+
+// The 273-point cylinder's membrane has 7 layers of 19 points (the rims among them), dx = 0.1 / 6 apart.
+constexpr std::size_t kLayers = 7;
+
+// r -> r (1 + a 4 s (1 - s)), s = x1 / h: a parabola in x1 through the rims, which stay at R0; its
+// bulge is a R0 at mid-height (a layer). Its layers' radii lie on a quadratic, so the fit's residual is
+// rounding: the zig-zag is 0 (1e-12 of the bulge allowed).
+TEST(BarrelProfile, AParabolicBarrelHasNoZigZag) {
+  Sample s = sample(kTriaxial);
+  const double a = 0.03, h = s.apparatus.height0, r0 = s.apparatus.radius0;
+  deform(s, 0.04, [&](double x1) { return a * 4 * (x1 / h) * (1 - x1 / h); }, 400, 100);
+  const BarrelProfile b = barrel_profile(s.cloud);
+  ASSERT_EQ(b.layers.size(), kLayers);
+  for (const MembraneLayer& l : b.layers) EXPECT_EQ(l.points, 19);
+  EXPECT_NEAR(b.layer_distance, h * (1 - 0.04) / 6, 1e-15);
+  EXPECT_NEAR(b.bulge, a * r0, 1e-15);
+  ASSERT_TRUE(b.zig_zag);
+  EXPECT_LT(*b.zig_zag, 1e-12);
+}
+
+// The same barrel with the inner layers moved out and in by d = 0.01 R0 alternately (-d on layers 1, 3,
+// 5; +d on 2, 4): the odd-even mode. About the least-squares quadratic over five equally spaced
+// layers, the pattern (-1, 1, -1, 1, -1) d leaves the residuals (-0.23, 0.91, -1.37, 0.91, -0.23) d, the
+// largest 48/35 d at mid-height; the bulge is the second layer's, (8/9 a + 0.01) R0. So the zig-zag is
+// (48/35) 0.01 / (8/9 0.03 + 0.01) = 0.374, exactly (1e-9 for the rounding of the positions).
+TEST(BarrelProfile, AnOddEvenModeOfTheLayersIsAZigZag) {
+  Sample s = sample(kTriaxial);
+  const double a = 0.03, d = 0.01, h = s.apparatus.height0, r0 = s.apparatus.radius0, dx = h / 6;
+  deform(s, 0.0, [&](double x1) {
+    const long layer = std::lround(x1 / dx);
+    const double mode = layer == 0 || layer == 6 ? 0.0 : layer % 2 ? -d : d;
+    return a * 4 * (x1 / h) * (1 - x1 / h) + mode;
+  }, 400, 100);
+  const BarrelProfile b = barrel_profile(s.cloud);
+  ASSERT_EQ(b.layers.size(), kLayers);
+  EXPECT_NEAR(b.residual, 48.0 / 35.0 * d * r0, 1e-9 * r0);
+  EXPECT_NEAR(b.bulge, (8.0 / 9.0 * a + d) * r0, 1e-12 * r0);
+  ASSERT_TRUE(b.zig_zag);
+  EXPECT_NEAR(*b.zig_zag, (48.0 / 35.0 * d) / (8.0 / 9.0 * a + d), 1e-9);
+}
+
+// One membrane point of some inner layers moved along x1 (a layer that bends a little): on layers 1 and
+// 2 by 0.2 dx towards each other, on layer 4 by 0.4 dx up, on the sample compressed by 5 %. Each still
+// falls into its own layer, which keeps its 19 points. (The rule joins two points less than half a
+// layer distance apart: two layers' points moved towards each other by 0.25 dx each would join.)
+TEST(BarrelProfile, PointsMovedOffTheirLayerStayInIt) {
+  Sample s = sample(kTriaxial);
+  const double h = s.apparatus.height0, dx = h / 6;
+  const double by_layer[kLayers] = {0, 0.2, -0.2, 0, 0.4, 0, 0};
+  std::vector<bool> moved(kLayers, false);
+  std::vector<double> shift(s.cloud.size(), 0.0);
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+    const auto layer = static_cast<std::size_t>(std::lround(s.cloud.position[i][0] / dx));
+    if (s.cloud.tag[i] != cloud::BoundaryTag::membrane || moved[layer]) continue;
+    moved[layer] = true;
+    shift[i] = by_layer[layer] * dx * (1 - 0.05);
+  }
+  deform(s, 0.05, [&](double x1) { return 0.03 * 4 * (x1 / h) * (1 - x1 / h); }, 400, 100);
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) s.cloud.position[i][0] += shift[i];
+  const BarrelProfile b = barrel_profile(s.cloud);
+  ASSERT_EQ(b.layers.size(), kLayers);
+  for (const MembraneLayer& l : b.layers) EXPECT_EQ(l.points, 19);
+}
+
+// A straight membrane (the homogeneous deformation of smooth plates: every layer at 1.025 R0) has no
+// bulge, and its zig-zag is not computed; a cloud without layers (jittered by 0.35 dx, blue noise) has
+// no profile.
+TEST(BarrelProfile, NoZigZagOfAStraightMembraneNorOfACloudWithoutLayers) {
+  Sample s = sample(kTriaxial);
+  deform(s, 0.04, [](double) { return 0.025; }, 400, 100);
+  const BarrelProfile b = barrel_profile(s.cloud);
+  ASSERT_EQ(b.layers.size(), kLayers);
+  EXPECT_NEAR(b.bulge, 0, 1e-15);
+  EXPECT_FALSE(b.zig_zag);
+  for (const char* cloud : {"jitter = 0.35", "cloud = \"blue-noise\""}) {
+    std::string text = kTriaxial;
+    text.insert(text.find("[initial]"), std::string(cloud) + "\n");
+    EXPECT_TRUE(barrel_profile(sample(text.c_str()).cloud).layers.empty()) << cloud;
+  }
 }
 
 }  // namespace
