@@ -401,6 +401,14 @@ std::optional<Simulation::Failure> Simulation::advance(const Observers& observer
       if (before) restore(*before);
       if (halve_time_step(e.what(), talk)) continue;
       return Failure{state_.step + 1, e.point(), e.what()};
+    } catch (const std::runtime_error& e) {
+      // Not the step's numerical failure but an error of its work (PETSc's, a stencil that cannot be
+      // built, a broken surface), which a shorter step would meet again: the run stops at this step, from
+      // the state before it, as after a failure.
+      agree(true);
+      if (before) restore(*before);
+      const auto* stencil = dynamic_cast<const wmls::StencilError*>(&e);
+      return Failure{state_.step + 1, stencil ? stencil->point() : -1, e.what()};
     }
     agree(false);
     halvings_ = std::max(0, halvings_ - 1);
@@ -430,7 +438,8 @@ RunResult Simulation::run(const RunOptions& options) {
   };
   const auto failure = [&](const Failure& f) {
     return result(RunStatus::failed,
-                  fmt::format("step {}{}: {}; last good checkpoint: step {} in {}; curves up to step {} in {}", f.step,
+                  fmt::format("step {} ({} eps1 = {:.6g}){}: {}; last good checkpoint: step {} in {}; curves up to step {} in {}",
+                              f.step, f.step > state_.step ? "from" : "at", last_.eps1,
                               point_description(cloud_, f.point), f.why, checkpoints.last_step(),
                               (out_ / "checkpoints").string(), state_.step, (out_ / "curves.incomplete.csv").string()));
   };
@@ -454,7 +463,7 @@ RunResult Simulation::run(const RunOptions& options) {
                           signal));
       if (state_.step >= scenario_.time.max_steps)
         return end(failure(
-            {state_.step, -1, fmt::format("the program is not done after time.max_steps = {} steps", scenario_.time.max_steps)}));
+            {state_.step + 1, -1, fmt::format("the program is not done after time.max_steps = {} steps", scenario_.time.max_steps)}));
       // -log_view: the first step of this process (from rest, unless resumed) apart from the later ones.
       const solve::ProfiledStage stage(state_.step == first_step ? "First step" : "Later steps");
       if (const auto f = advance(observers, talk)) return end(failure(*f));
@@ -462,8 +471,9 @@ RunResult Simulation::run(const RunOptions& options) {
     return end(result(RunStatus::complete, fmt::format("{} steps, eps1 = {:.5f}, sigma1 = {:.2f} kPa, e = {:.5f}", state_.step,
                                                        last_.eps1, last_.sigma1, last_.e)));
   } catch (const std::runtime_error& e) {
-    // An output that could not be written (a full disk, a folder taken away): the run fails, naming it,
-    // and says so in the summary if that can still be written.
+    // An output that could not be written (a full disk, a folder taken away): the run fails at the step
+    // whose outputs they were, naming it, and says so in the summary if that can still be written. (An
+    // error within a step is that step's failure: advance.)
     const RunResult r = failure({state_.step, -1, e.what()});
     try {
       if (solve::first_rank()) {

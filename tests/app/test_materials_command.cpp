@@ -252,7 +252,7 @@ TEST(UmatRun, BadInputAndFailuresOfAUmatInARun) {
   const auto b = mfsoil("run " + write(dir, kTriaxial + nan).string() + " --quiet --out " + (dir / "b").string(), dir);
   EXPECT_EQ(b.exit_code, 1) << b.err;
   EXPECT_EQ(lines(b.err), 1) << b.err;
-  EXPECT_TRUE(contains(b.err, "mfsoil: failed: step 1, point ") && contains(b.err, library("nan_c")) &&
+  EXPECT_TRUE(contains(b.err, "mfsoil: failed: step 1 (from eps1 = 0), point ") && contains(b.err, library("nan_c")) &&
               contains(b.err, "returned a non-finite STRESS"))
       << b.err;
   EXPECT_TRUE(contains(slurp(dir / "b" / "summary.json"), "\"status\": \"failed\""));

@@ -243,7 +243,7 @@ TEST(RunCommand, AFailingStepStopsWithStepAndPointAndKeepsTheGoodStateWithoutNaN
   const auto r = mfsoil("run " + write_config(dir, text).string() + " --quiet --out " + (dir / "out").string(), dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find("step 9, point "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("step 9 (from eps1 = 0.4), point "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("void ratio"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("last good checkpoint: step 8"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "out" / "curves.csv"));
@@ -291,7 +291,7 @@ TEST(RunCommand, SparcStopsBeforeTheVoidRatioPassesZero) {
   const auto r = mfsoil("run " + write_config(dir, text).string() + " --quiet --method sparc --out " + (dir / "out").string(), dir);
   EXPECT_EQ(r.exit_code, 1) << r.err;
   // (1 + e0)(1 - eps1) - 1 < 0 from eps1 = 0.444: the 9th step of 0.05.
-  EXPECT_NE(r.err.find("step 9, point "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("step 9 (from eps1 = 0.4), point "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("the void ratio e = -0.01 is not positive"), std::string::npos) << r.err;
   const test::Csv csv = read_csv(dir / "out" / "curves.incomplete.csv");
   EXPECT_EQ(csv.rows.size(), 9u);

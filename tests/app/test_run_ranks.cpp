@@ -209,7 +209,7 @@ TEST(RunOnTwoRanks, ALawThatRefusesAPointOfTheSecondRankAloneFailsTheStepOnBothA
   };
   const std::vector<std::string> expected = step_lines(one.err);
   ASSERT_FALSE(expected.empty()) << one.err;
-  EXPECT_NE(expected.back().find("step 1, point 1044 (top_plate"), std::string::npos) << one.err;
+  EXPECT_NE(expected.back().find("step 1 (from eps1 = 0), point 1044 (top_plate"), std::string::npos) << one.err;
   EXPECT_NE(expected.back().find("reached a state the law cannot take: umat"), std::string::npos) << one.err;
   EXPECT_EQ(step_lines(two.err), expected) << two.err;
   EXPECT_NE(test::slurp(dir / "two" / "summary.json").find("\"status\": \"failed\""), std::string::npos);
