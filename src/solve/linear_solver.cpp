@@ -74,6 +74,33 @@ std::vector<OptionsText> option_texts(System system, Role role, const SolverSett
   return texts;
 }
 
+// The options that watch a Krylov solve, not change it: its monitors, its converged reason and rate,
+// its views.
+bool watches_a_krylov_solve(std::string_view name) {
+  return name.starts_with("ksp_monitor") || name.starts_with("ksp_view") || name.starts_with("ksp_converged_reason") ||
+         name.starts_with("ksp_converged_rate");
+}
+
+// The Newton steps' Krylov solve (Role::newton) is where the step's linear work is done when it runs:
+// SPARC's centred solve, which takes only the system solver's preconditioner (so the system's own
+// Krylov solve never runs and never reports), FPM's Newton-Krylov steps. A user who types
+// -ksp_converged_reason wants to see the solve that runs, so the options that watch a Krylov solve,
+// given without the prefix, reach this one too (under the prefix, in the database in force), and count
+// as used; given with the prefix too, the prefixed one is taken. The options that change a solve (-ksp_type,
+// -ksp_rtol, -pc_type, ...) stay the system's: the Newton steps' solve takes its own only under the
+// prefix, its preconditioner being the system's.
+void watch_under(const std::string& prefix) {
+  for (const auto& [name, value] : petsc::options_in_force()) {
+    if (!watches_a_krylov_solve(name)) continue;
+    const std::string plain = "-" + name, prefixed = "-" + prefix + name;
+    PetscBool given = PETSC_FALSE;
+    check(PetscOptionsHasName(nullptr, nullptr, prefixed.c_str(), &given));
+    if (given) continue;
+    check(PetscOptionsSetValue(nullptr, prefixed.c_str(), value.empty() ? nullptr : value.c_str()));
+    check(PetscOptionsHasName(nullptr, nullptr, plain.c_str(), &given));  // counts as used
+  }
+}
+
 // A copy of S a (a square, S = diag(sign), sign a PETSc vector of a's rows) in PETSc's compressed rows
 // (AIJ), with the point's unknowns as a block; on several ranks each rank copies its own rows
 // (petsc::owned_rows) of the a it holds (whose other rows it may have left empty). PETSc's copy is the
@@ -301,6 +328,7 @@ struct Engine {
     check(KSPSetPCSide(ksp, PC_RIGHT));
     if (role == Role::newton) {
       check(KSPSetOptionsPrefix(ksp, "newton_"));
+      watch_under("newton_");
       PC pc = nullptr;
       check(KSPGetPC(ksp, &pc));
       check(PCSetType(pc, PCSHELL));

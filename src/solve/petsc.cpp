@@ -9,6 +9,7 @@
 #include <exception>
 #include <filesystem>
 #include <map>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <system_error>
@@ -421,6 +422,19 @@ Vec new_vector(MPI_Comm comm, PetscInt rows, int block) {
     throw;
   }
   return v;
+}
+
+std::vector<std::pair<std::string, std::string>> options_in_force() {
+  char* all = nullptr;
+  check(PetscOptionsGetAll(nullptr, &all));
+  std::istringstream text(all);
+  PetscFree(all);
+  std::vector<std::pair<std::string, std::string>> out;
+  for (std::string word; text >> word;) {
+    if (is_option(word.c_str())) out.emplace_back(word.substr(1), "");
+    else if (!out.empty() && is_value(word.c_str())) out.back().second = word;
+  }
+  return out;
 }
 
 Options::Options(const std::vector<OptionsText>& texts, bool with_command_line, bool count_usage)

@@ -8,6 +8,7 @@
 #include <exception>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "solve/petsc.hpp"
@@ -71,6 +72,10 @@ struct OptionsText {
   std::string text;
   std::string origin;
 };
+
+// Every option of the database in force (the Options in scope, else the program's): its name without
+// the dash, and its value ("" for none), in the order PETSc holds them.
+std::vector<std::pair<std::string, std::string>> options_in_force();
 
 // The options database of one solver: its texts in order (a later one wins), then the options PETSc
 // read at its start (the command line's, PETSC_OPTIONS), which win over all, unless left out (to tell

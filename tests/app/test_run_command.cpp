@@ -442,6 +442,32 @@ TEST(RunCommand, PetscOptionsReachTheSolverAndUnusedOnesAreReported) {
   EXPECT_EQ(r.err.find("-ksp_converged_reason"), std::string::npos) << r.err;
 }
 
+// Between the triaxial test's plates SPARC's step is solved by its centred Krylov solve (prefix newton_),
+// which takes only the preconditioner of the system's solve: the options that watch a Krylov solve,
+// typed plain, reach it (its converged reason on stdout) and are not reported unused. Before they
+// reached only the system's solve, which never ran: nothing was printed and the option was reported.
+TEST(RunCommand, PetscOptionsThatWatchASolveReachTheCentredSolve) {
+  const auto dir = scratch("run-petsc-watch");
+  const std::string text = R"(test = "triaxial"
+method = "sparc"
+[geometry]
+spacing = 0.025
+[initial]
+e0 = 0.67
+[loading]
+sigma_c = 100
+eps1_max = 0.01
+[solver]
+preset = "gamg"
+)";
+  const auto r = mfsoil("run " + write_config(dir, text).string() + " --stop-after-steps 1 --quiet --out " +
+                            (dir / "out").string() + " -ksp_converged_reason",
+                        dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("Linear newton_ solve converged due to CONVERGED_RTOL"), std::string::npos) << r.out;
+  EXPECT_EQ(r.err.find("not used"), std::string::npos) << r.err;
+}
+
 TEST(RunCommand, RestartWithoutCheckpointOrWithOverridesIsBadInput) {
   const auto dir = scratch("run-bad-restart");
   fs::create_directories(dir / "empty");
