@@ -654,10 +654,11 @@ Fpm::Fpm(const Material& material, FpmSettings settings)
   }
 }
 
-// Measured on examples/triaxial.toml at 1 045 and 2 655 points, GAMG's growth to the two first steps of
-// 104 244 points (docs/scenarios.md, "Resources").
+// Measured on examples/triaxial.toml at 1 045 and 2 655 points; GAMG's (its preconditioner kept by the
+// second step) at 1 045 points and its growth to the first step of 104 244, checked at 2 655, 9 984 and
+// 32 742 (docs/scenarios.md, "Resources").
 double Fpm::step_memory(double points) const {
-  constexpr scenario::StepMemoryBySolve kMemory{{329e3, 1.39}, {246e3, 1.40}, {115e3, 1.11}};
+  constexpr scenario::StepMemoryBySolve kMemory{{329e3, 1.39}, {246e3, 1.40}, {85e3, 1.105}};
   return kMemory(points, linear_solver(scenario::point_count(points)));
 }
 

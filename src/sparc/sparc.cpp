@@ -609,7 +609,7 @@ Sparc::Sparc(const Material& material, SparcSettings settings)
 
 // Measured on examples/triaxial.toml at 1 045 and 2 655 points (docs/scenarios.md, "Resources").
 double Sparc::step_memory(double points) const {
-  constexpr scenario::StepMemoryBySolve kMemory{{285e3, 1.34}, {72e3, 1.35}, {41e3, 1.0}};
+  constexpr scenario::StepMemoryBySolve kMemory{{285e3, 1.34}, {72e3, 1.35}, {33e3, 1.0}};
   return kMemory(points, linear_solver(scenario::point_count(points)));
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "checkpoint_sample.hpp"
+#include "fpm/fpm.hpp"
 #include "homogeneous/homogeneous_scheme.hpp"
 #include "io/config.hpp"
 #include "scenario/resources.hpp"
@@ -39,9 +40,9 @@ program = {}
                      geometry, program, time);
 }
 
-std::string triaxial(const std::string& geometry) {
+std::string triaxial(const std::string& geometry, const std::string& method = "sparc") {
   return fmt::format(R"(test = "triaxial"
-method = "sparc"
+method = "{}"
 [geometry]
 {}
 [initial]
@@ -50,14 +51,19 @@ e0 = 0.67
 sigma_c = 100
 eps1_max = 0.1
 )",
-                     geometry);
+                     method, geometry);
 }
 
-// The estimate for the scenario's own scheme (SPARC or the homogeneous one), SPARC with the [solver]
-// preset `preset`.
+// The estimate for the scenario's own scheme (SPARC, FPM or the homogeneous one), SPARC and FPM with
+// the [solver] preset `preset`.
 ResourceEstimate estimate_resources(const Scenario& s, const std::string& preset = "auto") {
   const auto material = s.make_material();
   if (s.method == "homogeneous") return scenario::estimate_resources(s, homogeneous::HomogeneousScheme(*material));
+  if (s.method == "fpm") {
+    fpm::FpmSettings settings;
+    settings.solver.preset = preset;
+    return scenario::estimate_resources(s, fpm::Fpm(*material, settings));
+  }
   sparc::SparcSettings settings;
   settings.solver.preset = preset;
   return scenario::estimate_resources(s, sparc::Sparc(*material, settings));
@@ -187,6 +193,40 @@ TEST(Resources, TheMemoryFollowsTheSolveTheCloudGets) {
   EXPECT_EQ(direct.linear_solver, "preonly + lu (superlu)");
   EXPECT_GT(direct.memory_bytes, machine.memory_bytes);
   EXPECT_GT(direct.memory_bytes, 5 * at_large.memory_bytes);
+}
+
+// The iterative solves' estimates against the peaks measured (two steps of examples/triaxial.toml,
+// /usr/bin/time's maximum resident size, the larger of smooth and rough plates; docs/scenarios.md,
+// "Resources"). At 9 984 points FPM's GAMG peaks at 1 039 MB: the estimate is within 10 % above it (it
+// was 1.51 GB, 45 % above, before the preconditioner was kept from the first step to the second), so a
+// machine with 1.25 GiB available runs it, and refuses the direct solve (7.4 GB). Beyond, it holds no
+// less than measured: 3 660 MB at 32 742 points, 14.3 GB in the first step of 104 244. SPARC's GAMG
+// (linear in the points, 33 kB a point at 1 045 points, less beyond): no less than its 293 MB at 9 984
+// points, 856 MB at 32 742 and 2 719 MB at 104 244, and within 35 % above them.
+TEST(Resources, AnIterativeSolveIsEstimatedNoLessThanMeasuredAndNotFarAbove) {
+  const Scenario fpm = scenario(triaxial("spacing = 0.0044", "fpm"));
+  const ResourceEstimate at_1e4 = estimate_resources(fpm);
+  ASSERT_EQ(at_1e4.points, 9984);
+  EXPECT_EQ(at_1e4.linear_solver, "gmres + gamg");
+  EXPECT_GE(at_1e4.memory_bytes, 1039e6);
+  EXPECT_LE(at_1e4.memory_bytes, 1.1 * 1039e6);
+  const MachineResources machine{1.25 * (1ull << 30), 1e15};
+  EXPECT_EQ(refusal(fpm, machine), "accepted");
+  try {
+    check_resources(fpm, estimate_resources(fpm, "direct"), machine, false);
+    ADD_FAILURE() << "FPM's direct solve at 9 984 points accepted in 1.25 GiB";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("fpm with preonly + lu"), std::string::npos) << e.what();
+  }
+  EXPECT_GE(estimate_resources(scenario(triaxial("spacing = 0.003", "fpm"))).memory_bytes, 3660e6);
+  EXPECT_GE(estimate_resources(scenario(triaxial("spacing = 0.002", "fpm"))).memory_bytes, 14.3e9);
+  const std::pair<const char*, double> sparc_peaks[] = {{"spacing = 0.0044", 293e6}, {"spacing = 0.003", 856e6},
+                                                       {"spacing = 0.002", 2719e6}};
+  for (const auto& [spacing, peak] : sparc_peaks) {
+    const double estimate = estimate_resources(scenario(triaxial(spacing))).memory_bytes;
+    EXPECT_GE(estimate, peak) << spacing;
+    EXPECT_LE(estimate, 1.35 * peak) << spacing;
+  }
 }
 
 TEST(Resources, ACloudBeyondTheOrderingOfPointsIsRefusedEvenWhenAllowed) {
