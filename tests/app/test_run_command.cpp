@@ -243,7 +243,7 @@ TEST(RunCommand, AFailingStepStopsWithStepAndPointAndKeepsTheGoodStateWithoutNaN
   const auto r = mfsoil("run " + write_config(dir, text).string() + " --quiet --out " + (dir / "out").string(), dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find("step 9, point "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("step 9 (from eps1 = 0.4), point "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("void ratio"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("last good checkpoint: step 8"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "out" / "curves.csv"));
@@ -291,7 +291,7 @@ TEST(RunCommand, SparcStopsBeforeTheVoidRatioPassesZero) {
   const auto r = mfsoil("run " + write_config(dir, text).string() + " --quiet --method sparc --out " + (dir / "out").string(), dir);
   EXPECT_EQ(r.exit_code, 1) << r.err;
   // (1 + e0)(1 - eps1) - 1 < 0 from eps1 = 0.444: the 9th step of 0.05.
-  EXPECT_NE(r.err.find("step 9, point "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("step 9 (from eps1 = 0.4), point "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("the void ratio e = -0.01 is not positive"), std::string::npos) << r.err;
   const test::Csv csv = read_csv(dir / "out" / "curves.incomplete.csv");
   EXPECT_EQ(csv.rows.size(), 9u);
@@ -442,6 +442,32 @@ TEST(RunCommand, PetscOptionsReachTheSolverAndUnusedOnesAreReported) {
   EXPECT_EQ(r.err.find("-ksp_converged_reason"), std::string::npos) << r.err;
 }
 
+// Between the triaxial test's plates SPARC's step is solved by its centred Krylov solve (prefix newton_),
+// which takes only the preconditioner of the system's solve: the options that watch a Krylov solve,
+// typed plain, reach it (its converged reason on stdout) and are not reported unused. Before they
+// reached only the system's solve, which never ran: nothing was printed and the option was reported.
+TEST(RunCommand, PetscOptionsThatWatchASolveReachTheCentredSolve) {
+  const auto dir = scratch("run-petsc-watch");
+  const std::string text = R"(test = "triaxial"
+method = "sparc"
+[geometry]
+spacing = 0.025
+[initial]
+e0 = 0.67
+[loading]
+sigma_c = 100
+eps1_max = 0.01
+[solver]
+preset = "gamg"
+)";
+  const auto r = mfsoil("run " + write_config(dir, text).string() + " --stop-after-steps 1 --quiet --out " +
+                            (dir / "out").string() + " -ksp_converged_reason",
+                        dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("Linear newton_ solve converged due to CONVERGED_RTOL"), std::string::npos) << r.out;
+  EXPECT_EQ(r.err.find("not used"), std::string::npos) << r.err;
+}
+
 TEST(RunCommand, RestartWithoutCheckpointOrWithOverridesIsBadInput) {
   const auto dir = scratch("run-bad-restart");
   fs::create_directories(dir / "empty");
@@ -496,6 +522,10 @@ checkpoint_interval = 0
   std::printf("homogeneous triaxial vs element test: q %.3e of q(0.04), eps_v %.3e\n", q_error, v_error);
   EXPECT_LT(q_error, 0.02);  // explicit Euler with 5e-4 strain steps plus the interpolation, observed below 1 %
   EXPECT_LT(v_error, 5e-4);
+  // summary.json's barrel: the membrane's 5 layers, straight, so no zig-zag.
+  const nlohmann::json barrel = nlohmann::json::parse(slurp(dir / "out" / "summary.json"))["barrel"];
+  EXPECT_EQ(barrel["layers"], 5);
+  EXPECT_EQ(barrel["zig_zag"], nullptr);
 }
 
 }  // namespace
@@ -695,6 +725,7 @@ TEST(RunCommand, TheSummaryReadsBackAsJson) {
   const test::Csv csv = read_csv(dir / "out" / "curves.csv");
   EXPECT_EQ(s["final"]["eps_v_geometry"].get<double>(), csv.rows.back()[csv.column("eps_v_geometry")]);
   EXPECT_EQ(s["configuration"]["geometry"]["spacing"], 0.025);
+  EXPECT_FALSE(s.contains("barrel"));  // the oedometer's walls do not barrel
 }
 
 }  // namespace
