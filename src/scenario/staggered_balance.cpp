@@ -122,10 +122,23 @@ StaggeredBalance::StaggeredBalance(const Material& material, const cloud::PointC
   std::vector<char> at(n, 0);
   for (const std::size_t i : owned.equations) at[i] = row_[i];
   using wmls::DifferentialOperator;
-  wmls::StencilBuilder builder =
-      ops.fit.builder({DifferentialOperator::first(0), DifferentialOperator::first(1), DifferentialOperator::first(2)});
+  const std::vector<DifferentialOperator> divergence{DifferentialOperator::first(0), DifferentialOperator::first(1),
+                                                     DifferentialOperator::first(2)};
+  wmls::StencilBuilder builder = ops.fit.builder(divergence);
   try {
     divergence_ = cloud::stress_point_stencils(builder, cloud.position, geometry_, at);
+    // A fit the edges' midpoints condition badly (beyond the run's bound, as a gradient stencil would be
+    // grown; a point that point management put into a hole had 8e11) is made linear there: first order
+    // at that point, where the quadratic one amplified rounding above Newton's target.
+    std::vector<char> poor(n, 0);
+    bool any = false;
+    for (std::size_t i = 0; i < n; ++i) any |= poor[i] = at[i] && divergence_[i].condition > ops.fit.condition_bound;
+    if (any) {
+      wmls::StencilBuilder linear = ops.fit.builder(divergence, 1);
+      std::vector<wmls::Stencil> redone = cloud::stress_point_stencils(linear, cloud.position, geometry_, poor);
+      for (std::size_t i = 0; i < n; ++i)
+        if (poor[i]) divergence_[i] = std::move(redone[i]);
+    }
   } catch (const wmls::StencilError& e) {
     throw StepFailure(e.point(), fmt::format("the divergence over the stress points of point {}: {}", e.point(), e.what()));
   }

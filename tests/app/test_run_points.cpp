@@ -84,6 +84,30 @@ TEST(RunPoints, RestartAcrossPointManagementMatchesTheUninterruptedRunBitForBit)
   EXPECT_NE(slurp(dir / "whole" / "fields_000008.vtu").find("Name=\"point_id\""), std::string::npos);
 }
 
+// The same with SPARC's staggered balance, whose stress points are made again where the cloud changed
+// (docs/cloud.md, "Stress points"): steps of 0.0025 (SPARC's Newton does not carry the 0.01 above), the
+// cloud changing after steps 88, 117, 128 and 142 (points added; 40 merged at 128), a restart at step
+// 100 between them repeats the uninterrupted run bit for bit.
+TEST(RunPoints, WithTheStaggeredBalanceARestartAcrossPointManagementMatchesBitForBit) {
+  const auto dir = scratch("run-points-staggered");
+  std::string config_text = std::regex_replace(kTriaxial, std::regex("method = \"homogeneous\""), "method = \"sparc\"");
+  config_text = std::regex_replace(config_text, std::regex("strain_increment = 0.01"), "strain_increment = 0.0025");
+  config_text = std::regex_replace(config_text, std::regex("field_interval = 5"), "field_interval = 40");
+  config_text = std::regex_replace(config_text, std::regex("checkpoint_interval = 7"), "checkpoint_interval = 30");
+  config_text += "[sparc]\nbalance = \"staggered\"\n";
+  const auto config = write_config(dir, config_text).string();
+  const auto whole = mfsoil("run " + config + " --out " + (dir / "whole").string(), dir);
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+  EXPECT_NE(whole.err.find("after step 88: 2 points added"), std::string::npos) << whole.err;
+  EXPECT_NE(whole.err.find("after step 128:"), std::string::npos) << whole.err;
+  const auto stop = mfsoil("run " + config + " --quiet --stop-after-steps 100 --out " + (dir / "split").string(), dir);
+  ASSERT_EQ(stop.exit_code, 0) << stop.err;
+  const auto cont = mfsoil("run --quiet --restart " + (dir / "split").string(), dir);
+  ASSERT_EQ(cont.exit_code, 0) << cont.err;
+  for (const std::string f : {"curves.csv", "fields.pvd"})
+    EXPECT_TRUE(slurp(dir / "whole" / f) == slurp(dir / "split" / f)) << f << " differs";
+}
+
 // Where the cloud changes, eps_v (mass balance: sum V_s (1 + e) kept exactly), eps_v_geometry (the
 // surface's reference carried over) and sigma1 continue as without management: the sample deforms
 // homogeneously, so the run without [points] is the reference. Tolerances: the mass balance to round-off
