@@ -68,20 +68,17 @@ cloud::StressPointFields current_stress_points(const Material& material, const c
     };
     take(old.stress, c.stress, s.stress);
     take(old.void_ratio, c.void_ratio, s.void_ratio);
-    for (auto& [name, f] : s.scalar_fields) {
-      const auto o = old.scalar_fields.find(name);
-      if (found != kept.end() && o != old.scalar_fields.end())
-        f[k] = o->second[found->second];
-      else
-        f[k] = 0.5 * (c.scalar_fields.at(name)[a] + c.scalar_fields.at(name)[b]);
-    }
-    for (auto& [name, f] : s.tensor_fields) {
-      const auto o = old.tensor_fields.find(name);
-      if (found != kept.end() && o != old.tensor_fields.end())
-        f[k] = o->second[found->second];
-      else
-        f[k] = 0.5 * (c.tensor_fields.at(name)[a] + c.tensor_fields.at(name)[b]);
-    }
+    const auto carry = [&](auto& fields, const auto& old_fields, const auto& point_fields) {
+      for (auto& [name, f] : fields) {
+        const auto o = old_fields.find(name);
+        if (found != kept.end() && o != old_fields.end())
+          f[k] = o->second[found->second];
+        else
+          f[k] = 0.5 * (point_fields.at(name)[a] + point_fields.at(name)[b]);
+      }
+    };
+    carry(s.scalar_fields, old.scalar_fields, c.scalar_fields);
+    carry(s.tensor_fields, old.tensor_fields, c.tensor_fields);
   }
   return s;
 }

@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "../sample_profile.hpp"
+#include "scenario/measurement.hpp"
 
 namespace mfsoil {
 namespace {
@@ -48,8 +50,34 @@ void expect_a_smooth_barrel(const std::string& method) {
   EXPECT_LT(zig_zag, 0.25);
 }
 
+// The same run with the staggered balance, measured as the summary does (scenario::barrel_profile: the
+// largest distance of an inner layer's mean radius from the quadratic through the inner layers, over the
+// bulge): SPARC and FPM 0.081 (q 1 075.0 and 1 075.1 kPa); the collocated balance gives 0.272 on this
+// measure (SPARC), above the bar of a quarter of the bulge.
+void expect_a_quadratic_barrel_with_the_staggered_balance(const std::string& method) {
+#ifdef MFSOIL_SANITIZE
+  GTEST_SKIP() << "225 steps of 273 points: too long under the sanitizers";
+#endif
+  std::optional<scenario::BarrelProfile> barrel;
+  const scenario::RunResult r = test_support::run_example_in_process(
+      method, "triaxial.toml",
+      {{"loading.plates", "rough"}, {"loading.eps1_max", "0.045"}, {method + ".balance", "\"staggered\""}},
+      [&](const scenario::Simulation& s) { barrel = scenario::barrel_profile(s.cloud()); });
+  ASSERT_EQ(r.status, scenario::RunStatus::complete) << r.message;
+  ASSERT_TRUE(barrel && barrel->zig_zag);
+  std::printf("%s, staggered balance, rough plates, eps1 = 0.045: %zu layers, residual %.3g m of a bulge of %.3g m: %.3f\n",
+              method.c_str(), barrel->layers.size(), barrel->residual, barrel->bulge, *barrel->zig_zag);
+  EXPECT_LT(*barrel->zig_zag, 0.25);
+}
+
 TEST(RoughPlatesBarrel, WithSparcTheMembraneLayersFollowASmoothProfile) { expect_a_smooth_barrel("sparc"); }
+TEST(RoughPlatesBarrel, WithSparcsStaggeredBalanceTheInnerLayersFollowTheirQuadratic) {
+  expect_a_quadratic_barrel_with_the_staggered_balance("sparc");
+}
 TEST(RoughPlatesBarrel, WithFpmTheMembraneLayersFollowASmoothProfile) { expect_a_smooth_barrel("fpm"); }
+TEST(RoughPlatesBarrel, WithFpmsStaggeredBalanceTheInnerLayersFollowTheirQuadratic) {
+  expect_a_quadratic_barrel_with_the_staggered_balance("fpm");
+}
 
 }  // namespace
 }  // namespace mfsoil
