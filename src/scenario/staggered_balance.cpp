@@ -128,9 +128,8 @@ StaggeredBalance::StaggeredBalance(const Material& material, const cloud::PointC
     // grown; a point that point management put into a hole had 8e11) is made linear there: first order
     // at that point, where the quadratic one amplified rounding above Newton's target.
     std::vector<char> poor(n, 0);
-    bool any = false;
-    for (std::size_t i = 0; i < n; ++i) any |= poor[i] = at[i] && divergence_[i].condition > ops.fit.condition_bound;
-    if (any) {
+    for (std::size_t i = 0; i < n; ++i) poor[i] = at[i] && divergence_[i].condition > ops.fit.condition_bound;
+    if (std::find(poor.begin(), poor.end(), 1) != poor.end()) {
       wmls::StencilBuilder linear = ops.fit.builder(divergence, 1);
       std::vector<wmls::Stencil> redone = cloud::stress_point_stencils(linear, cloud.position, geometry_, poor);
       for (std::size_t i = 0; i < n; ++i)

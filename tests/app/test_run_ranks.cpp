@@ -141,7 +141,8 @@ TEST_P(RunOnTwoRanks, GivesTheOneRankCurvesWithOneSetOfOutputsAndOneLineOfEach) 
   EXPECT_GE(progress, 1) << two.err;
   // The run on two ranks says which solver it shares out.
   const bool gamg = c.name.ends_with("_gamg");
-  const std::string solver = gamg ? "gmres + gamg" : c.name == "sparc_direct" ? "preonly + lu (mumps)" : "";
+  const bool direct = c.name == "sparc_direct" || c.name == "staggered_direct";
+  const std::string solver = gamg ? "gmres + gamg" : direct ? "preonly + lu (mumps)" : "";
   EXPECT_NE(two.err.find("linear solver " + solver), std::string::npos) << two.err;
   fs::remove_all(dir);
 }
@@ -151,14 +152,20 @@ TEST_P(RunOnTwoRanks, GivesTheOneRankCurvesWithOneSetOfOutputsAndOneLineOfEach) 
 // computing the rows it owns of the residuals, actions and assembled matrices, SPARC's ranks building
 // only the operators those read) with both methods, and with a law that has state variables
 // (hypoplasticity's intergranular strain, each rank updating its share of the points). Every run prints
-// the progress line of its last step, however short.
+// the progress line of its last step, however short. With the staggered balance (its stress points' state
+// computed on each rank for its rows and sent to all: the edges whose first end a rank owns) the direct
+// solve and, with hypoplasticity, the iterative one with the law's state at the edges.
 INSTANTIATE_TEST_SUITE_P(Cases, RunOnTwoRanks,
                          testing::Values(RanksCase{"sparc_direct", "--stop-after-steps 5"},
                                          RanksCase{"fpm", "--method fpm --stop-after-steps 5"},
                                          RanksCase{"sparc_gamg", "--set geometry.spacing=0.0098 --stop-after-steps 3"},
                                          RanksCase{"fpm_gamg", "--method fpm --set geometry.spacing=0.0098 --stop-after-steps 2"},
                                          RanksCase{"hypoplastic_gamg", "--set material.name=hypoplasticity-hostun "
-                                                                       "--set geometry.spacing=0.0098 --stop-after-steps 3"}),
+                                                                       "--set geometry.spacing=0.0098 --stop-after-steps 3"},
+                                         RanksCase{"staggered_direct", "--set sparc.balance='\"staggered\"' --stop-after-steps 5"},
+                                         RanksCase{"staggered_hypoplastic_gamg",
+                                                   "--set sparc.balance='\"staggered\"' --set material.name=hypoplasticity-hostun "
+                                                   "--set geometry.spacing=0.0098 --stop-after-steps 3"}),
                          [](const testing::TestParamInfo<RanksCase>& p) { return p.param.name; });
 
 TEST(RunOnTwoRanks, ACheckpointOfOneRankContinuesOnTwo) {
