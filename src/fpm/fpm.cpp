@@ -834,6 +834,9 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   scenario::gather_points(gradient, step.owned().own);
   scenario::gather_points(stress, step.owned().own);
   scenario::gather_points(void_ratio, step.owned().own);
+  // The stress points' state first: it may still refuse the step.
+  std::optional<cloud::StressPointFields> edges;
+  if (step.balance()) edges = step.balance()->advanced(state->edges);
   step.material_states().advance(cloud, gradient, dt, settings_.jaumann);
   auto& gradient_field = cloud.add_tensor_field(kVelocityGradient);
   auto& mu_field = cloud.add_scalar_field("shear_modulus");
@@ -850,7 +853,7 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
     c_field[i] = step.linearisation()[i].c;
     eps_field[i] = x[4 * static_cast<Eigen::Index>(i) + 3];
   }
-  if (step.balance()) step.balance()->accept(cloud, state->edges);
+  if (edges) step.balance()->accept(cloud, std::move(*edges));
   report.seconds["update"] = seconds_since(start);
   if (!direct) reuse_.accepted(size, set_up, report.linear_iterations, report.iterations);
   return report;

@@ -177,7 +177,7 @@ void StaggeredBalance::evaluate(const Eigen::VectorXd& x, int stride, std::span<
     double e = fields_.void_ratio[k];
     if (void_ratio_.law_at_end) {
       e = void_ratio_.next(e, l.trace(), dt_);
-      if (!(e > 0.0))
+      if (!(e > 0.0 && std::isfinite(e)))
         throw StepFailure(i, fmt::format("the void ratio would fall to {:.3g} at the stress point between points {} and {} "
                                          "(step too long?)", e, i, j));
     }
@@ -254,7 +254,7 @@ void StaggeredBalance::add_divergence_derivative(std::size_t i, const EdgeIterat
   }
 }
 
-void StaggeredBalance::accept(cloud::PointCloud& cloud, EdgeIterate it) const {
+cloud::StressPointFields StaggeredBalance::advanced(EdgeIterate it) const {
   const auto [first, last] = owned_edges();
   const solve::Rows mine{static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(last)};
   gather_points(it.velocity_gradient, mine);
@@ -264,14 +264,22 @@ void StaggeredBalance::accept(cloud::PointCloud& cloud, EdgeIterate it) const {
   for (std::size_t k = 0; k < next.size(); ++k) {
     next.stress[k] = 0.5 * (it.stress[k] + it.stress[k].transpose());
     next.void_ratio[k] = void_ratio_.next(next.void_ratio[k], it.velocity_gradient[k].trace(), dt_);
+    if (!(next.void_ratio[k] > 0.0 && std::isfinite(next.void_ratio[k])))
+      throw StepFailure(next.ends[k][0], fmt::format("the void ratio would be {:.3g} at the stress point between points {} "
+                                                     "and {} (step too long?)",
+                                                     next.void_ratio[k], next.ends[k][0], next.ends[k][1]));
   }
+  return next;
+}
+
+void StaggeredBalance::accept(cloud::PointCloud& cloud, cloud::StressPointFields advanced) const {
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     if (!row_[i] || geometry_.of_point[i].empty()) continue;
     Tensor sum = Tensor::Zero();
-    for (const wmls::PointIndex k : geometry_.of_point[i]) sum += next.stress[static_cast<std::size_t>(k)];
+    for (const wmls::PointIndex k : geometry_.of_point[i]) sum += advanced.stress[static_cast<std::size_t>(k)];
     cloud.stress[i] = sum / static_cast<double>(geometry_.of_point[i].size());
   }
-  cloud.stress_points = std::move(next);
+  cloud.stress_points = std::move(advanced);
 }
 
 }  // namespace mfsoil::scenario

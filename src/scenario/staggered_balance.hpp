@@ -80,11 +80,15 @@ class StaggeredBalance {
   // and their stencils' points): the assembled Jacobian of a direct solve.
   void add_divergence_derivative(std::size_t i, const EdgeIterate& it, double scale, BlockRow<Tensor>& row) const;
 
-  // At the end of an accepted step, it the converged iterate's (computed at the edges of this rank's
-  // rows): the edges' T^{n+1} (symmetrised), e^{n+1} (the VoidRatioRule's) and law state into
-  // cloud.stress_points, and the interior points' stress the mean of their edges'. Each rank sends the
-  // others the edges whose first end it owns (OwnedPoints::own). Collective on several ranks.
-  void accept(cloud::PointCloud& cloud, EdgeIterate it) const;
+  // The stress points' state at the end of an accepted step, it the converged iterate's (computed at the
+  // edges of this rank's rows): T^{n+1} (symmetrised), e^{n+1} (the VoidRatioRule's) and the law's
+  // state. Each rank sends the others the edges whose first end it owns (OwnedPoints::own). Throws
+  // StepFailure at an edge whose void ratio is not positive, and the law's refusal; before the scheme
+  // changes the cloud. Collective on several ranks.
+  cloud::StressPointFields advanced(EdgeIterate it) const;
+  // Keeps them in the cloud (cloud.stress_points) and makes each interior point's stress the mean of
+  // its edges'.
+  void accept(cloud::PointCloud& cloud, cloud::StressPointFields advanced) const;
 
  private:
   // The edges whose first end is one of this rank's own points: [first, last) (the edges are sorted).

@@ -659,7 +659,9 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
   scenario::gather_points(stress, step.owned().own);
 
   // x is moved by the framework; the law's state variables, v, T, e and rho here, with div v^{n+1} = tr L^{n+1}
-  // (Sect. 6.1).
+  // (Sect. 6.1). The stress points' state first: it may still refuse the step.
+  std::optional<cloud::StressPointFields> edges;
+  if (step.balance()) edges = step.balance()->advanced(it.edges);
   step.material_states().advance(cloud, gradient, dt, settings_.jaumann);
   auto& stretching_field = cloud.add_tensor_field("stretching");
   for (std::size_t i = 0; i < cloud.size(); ++i) {
@@ -670,7 +672,7 @@ scenario::StepReport Sparc::step(cloud::PointCloud& cloud, const scenario::Discr
     cloud.density[i] -= dt * cloud.density[i] * div_v;
     stretching_field[i] = stretching(gradient[i]);
   }
-  if (step.balance()) step.balance()->accept(cloud, it.edges);
+  if (edges) step.balance()->accept(cloud, std::move(*edges));
   if (!direct) reuse_.accepted(step.unknowns(), set_up, report.linear_iterations, report.iterations);
   return report;
 }
