@@ -69,7 +69,8 @@ std::pair<double, double> apart(const Curve& a, const Curve& b) {
 // regular cloud's and the field 0.13 off its affine fit with seed 1, and stop both methods at step 17
 // with seed 2. The runs must also take the same steps (no step halved).
 // The same bars hold with the staggered balance (scenario::StaggeredBalance), whose edge gradient is
-// exact for a linear velocity too: measured q within 4.2e-9 (SPARC) and ... (FPM), eps_v within ...
+// exact for a linear velocity too: measured q within 1.1e-7 (SPARC) and 7.9e-8 (FPM), eps_v
+// within 1.2e-11, the velocity within 1.1e-6 of its affine field.
 void expect_the_regular_clouds_curve(const std::string& method, const std::string& balance = "\"collocated\"") {
   const Curve regular = run(method, "0", "1", balance);
   ASSERT_GT(regular.q.size(), 2u);
@@ -131,11 +132,12 @@ TEST(JitteredTriaxial, FpmWithTheStaggeredBalanceGivesTheRegularCloudsCurve) {
 }
 
 // Past the peak, where the collocated balance's odd-even mode grows on a lattice jittered by 0.35: dense
-// sand, seed 2, the example's step of 2.5e-4, to eps1 = 0.075 (SPARC's collocated balance stops at
-// 0.0625 with a failed line search at a plate point, docs/sparc.md). With the staggered balance the run
-// completes on the regular cloud's curve: measured ... . Not under the sanitizers (300 steps).
+// sand, seed 2, the example's step of 2e-4, to eps1 = 0.075 (SPARC's collocated balance stops at
+// 0.0616 with a failed line search at a plate point, docs/sparc.md). With the staggered balance the run
+// completes on the regular cloud's curve: measured q within 3.8e-8, eps_v within 4.1e-12 (the bars as
+// above). Not under the sanitizers (375 steps).
 TEST(JitteredTriaxial, SparcWithTheStaggeredBalanceRunsPastThePeakOnTheRegularCloudsCurve) {
-  if (test::kSanitize) GTEST_SKIP() << "300 steps of 273 points: too long under the sanitizers";
+  if (test::kSanitize) GTEST_SKIP() << "375 steps of 273 points: too long under the sanitizers";
   const std::vector<std::pair<std::string, std::string>> sets{{"loading.eps1_max", "0.075"},
                                                               {"sparc.balance", "\"staggered\""}};
   const Curve regular = run("sparc", sets);
