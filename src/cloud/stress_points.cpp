@@ -70,14 +70,29 @@ Eigen::Matrix3d edge_velocity_gradient(const Eigen::Matrix3d& li, const Eigen::M
 }
 
 std::vector<wmls::Stencil> stress_point_stencils(wmls::StencilBuilder& builder, std::span<const Eigen::Vector3d> x,
-                                                 const StressPoints& s, const std::vector<char>& at) {
+                                                 const StressPoints& s, const std::vector<char>& at,
+                                                 wmls::StencilBuilder* fallback, double condition_bound) {
   std::vector<wmls::Stencil> out(x.size());
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!at[i]) continue;
     const std::vector<PointIndex>& sites = s.of_point[i];
     double farthest = 0.0;
     for (const PointIndex k : sites) farthest = std::max(farthest, (s.midpoint[static_cast<std::size_t>(k)] - x[i]).norm());
-    builder.build(s.midpoint, x[i], static_cast<PointIndex>(i), sites, 1.2 * farthest, out[i]);
+    const auto build = [&](wmls::StencilBuilder& b) {
+      b.build(s.midpoint, x[i], static_cast<PointIndex>(i), sites, 1.2 * farthest, out[i]);
+    };
+    if (!fallback) {
+      build(builder);
+      continue;
+    }
+    bool poor = false;
+    try {
+      build(builder);
+      poor = out[i].condition > condition_bound;
+    } catch (const wmls::StencilError&) {
+      poor = true;
+    }
+    if (poor) build(*fallback);
   }
   return out;
 }

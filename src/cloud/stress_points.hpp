@@ -50,8 +50,10 @@ Eigen::Matrix3d edge_velocity_gradient(const Eigen::Matrix3d& li, const Eigen::M
 
 // For every point with at[i] set, the builder's operators at x_i from the midpoints of its own edges, the
 // weight's support 1.2 times the farthest of them; empty stencils elsewhere. Stencil::neighbours index
-// the stress points. Throws wmls::StencilError naming the point.
+// the stress points. With a fallback (e.g. a lower degree), a point whose fit is degenerate or
+// conditioned beyond condition_bound gets the fallback's. Throws wmls::StencilError naming the point.
 std::vector<wmls::Stencil> stress_point_stencils(wmls::StencilBuilder& builder, std::span<const Eigen::Vector3d> positions,
-                                                 const StressPoints& s, const std::vector<char>& at);
+                                                 const StressPoints& s, const std::vector<char>& at,
+                                                 wmls::StencilBuilder* fallback = nullptr, double condition_bound = 0.0);
 
 }  // namespace mfsoil::cloud

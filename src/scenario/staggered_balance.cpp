@@ -121,20 +121,13 @@ StaggeredBalance::StaggeredBalance(const Material& material, const cloud::PointC
   using wmls::DifferentialOperator;
   const std::vector<DifferentialOperator> divergence{DifferentialOperator::first(0), DifferentialOperator::first(1),
                                                      DifferentialOperator::first(2)};
-  wmls::StencilBuilder builder = ops.fit.builder(divergence);
+  // A fit the edges' midpoints condition badly (beyond the run's bound, as a gradient stencil would be
+  // grown) or not at all is made linear there: first order at that point. A point that point
+  // management put into a hole had 8e11 (3e12, degenerate, in the sanitizers' build), and Newton stalled
+  // on the quadratic fit's rounding above its target.
+  wmls::StencilBuilder builder = ops.fit.builder(divergence), linear = ops.fit.builder(divergence, 1);
   try {
-    divergence_ = cloud::stress_point_stencils(builder, cloud.position, geometry_, at);
-    // A fit the edges' midpoints condition badly (beyond the run's bound, as a gradient stencil would be
-    // grown; a point that point management put into a hole had 8e11) is made linear there: first order
-    // at that point, where the quadratic one amplified rounding above Newton's target.
-    std::vector<char> poor(n, 0);
-    for (std::size_t i = 0; i < n; ++i) poor[i] = at[i] && divergence_[i].condition > ops.fit.condition_bound;
-    if (std::find(poor.begin(), poor.end(), 1) != poor.end()) {
-      wmls::StencilBuilder linear = ops.fit.builder(divergence, 1);
-      std::vector<wmls::Stencil> redone = cloud::stress_point_stencils(linear, cloud.position, geometry_, poor);
-      for (std::size_t i = 0; i < n; ++i)
-        if (poor[i]) divergence_[i] = std::move(redone[i]);
-    }
+    divergence_ = cloud::stress_point_stencils(builder, cloud.position, geometry_, at, &linear, ops.fit.condition_bound);
   } catch (const wmls::StencilError& e) {
     throw StepFailure(e.point(), fmt::format("the divergence over the stress points of point {}: {}", e.point(), e.what()));
   }

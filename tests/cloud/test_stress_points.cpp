@@ -144,6 +144,39 @@ TEST(StressPoints, TheDivergenceOverStressPointsIsExactForAQuadraticStress) {
 // across: where a neighbourhood is cut by the membrane the fit of a mode no quadratic reproduces leans a
 // little); the axial edges between them give it its full 2 / dx. On a cylinder twice the example's
 // height: 7 such layers.
+// Midpoints on a sphere about the point make a quadratic fit degenerate (x^2 + y^2 + z^2 is constant
+// there, as the constant monomial), a linear one not: with a linear fallback the point gets a fit that
+// reproduces a linear field's derivatives, without one the quadratic fit is refused.
+TEST(StressPoints, APointWhoseQuadraticFitIsDegenerateGetsTheFallbacksFit) {
+  std::vector<Eigen::Vector3d> x{Eigen::Vector3d::Zero()};
+  StressPoints s;
+  s.of_point.resize(1);
+  for (int k = 0; k < 20; ++k) {
+    const double z = -0.95 + 1.9 * k / 19.0, phi = 2.4 * k;  // a spiral over the sphere of radius 2
+    x.emplace_back(2.0 * std::sqrt(1 - z * z) * std::cos(phi), 2.0 * std::sqrt(1 - z * z) * std::sin(phi), 2.0 * z);
+    s.ends.push_back({0, static_cast<PointIndex>(k + 1)});
+    s.of_point[0].push_back(k);
+    s.of_point.emplace_back(std::vector<PointIndex>{static_cast<PointIndex>(k)});
+  }
+  move_stress_points(x, s);
+  using wmls::DifferentialOperator;
+  const std::vector<DifferentialOperator> gradient{DifferentialOperator::first(0), DifferentialOperator::first(1),
+                                                   DifferentialOperator::first(2)};
+  wmls::StencilBuilder quadratic(wmls::MonomialBasis(3, 2), gradient), linear(wmls::MonomialBasis(3, 1), gradient);
+  std::vector<char> at(x.size(), 0);
+  at[0] = 1;
+  EXPECT_THROW(stress_point_stencils(quadratic, x, s, at), wmls::StencilError);
+  const std::vector<wmls::Stencil> fits = stress_point_stencils(quadratic, x, s, at, &linear, 1e4);
+  ASSERT_EQ(fits[0].size(), 20);
+  const Eigen::Vector3d g(0.3, -1.2, 2.5);  // f = 4 + g . x
+  for (int c = 0; c < 3; ++c) {
+    double derivative = 0.0;
+    for (int kk = 0; kk < fits[0].size(); ++kk)
+      derivative += fits[0].coefficients(c, kk) * (4.0 + g.dot(s.midpoint[static_cast<std::size_t>(fits[0].neighbours[kk])]));
+    EXPECT_NEAR(derivative, g[c], 1e-10) << c;
+  }
+}
+
 TEST(StressPoints, TheEdgesSeeTheLayersOddEvenModeThatCentralGradientsSkip) {
   using wmls::DifferentialOperator;
   const double height = 0.2, dx = height / 12;
