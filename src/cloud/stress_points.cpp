@@ -45,14 +45,18 @@ StressPoints make_stress_points(std::span<const Eigen::Vector3d> x, const Neighb
         ++count[j];
       }
     }
+  std::vector<std::array<PointIndex, 2>> ends;
+  ends.reserve(edges.size());
+  for (const auto& [i, j] : edges) ends.push_back({i, j});
+  return stress_points_of(x, ends);
+}
+
+StressPoints stress_points_of(std::span<const Eigen::Vector3d> x, std::span<const std::array<PointIndex, 2>> ends) {
   StressPoints s;
-  s.of_point.resize(n);
-  for (const auto& [i, j] : edges) {
-    const auto k = static_cast<PointIndex>(s.ends.size());
-    s.ends.push_back({i, j});
-    s.of_point[static_cast<std::size_t>(i)].push_back(k);
-    s.of_point[static_cast<std::size_t>(j)].push_back(k);
-  }
+  s.ends.assign(ends.begin(), ends.end());
+  s.of_point.resize(x.size());
+  for (std::size_t k = 0; k < s.ends.size(); ++k)
+    for (const PointIndex end : s.ends[k]) s.of_point[static_cast<std::size_t>(end)].push_back(static_cast<PointIndex>(k));
   move_stress_points(x, s);
   return s;
 }

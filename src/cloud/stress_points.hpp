@@ -37,6 +37,10 @@ struct StressPoints {
 StressPoints make_stress_points(std::span<const Eigen::Vector3d> positions, const NeighbourLists& neighbours,
                                 double factor = 1.5, std::size_t fewest = 14);
 
+// The stress points of given edges (each with the smaller index first): their points' edge lists and
+// the midpoints.
+StressPoints stress_points_of(std::span<const Eigen::Vector3d> positions, std::span<const std::array<PointIndex, 2>> ends);
+
 // The midpoints after the points moved (the edges stay).
 void move_stress_points(std::span<const Eigen::Vector3d> positions, StressPoints& s);
 

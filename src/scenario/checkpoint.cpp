@@ -302,8 +302,9 @@ Checkpoint read_checkpoint(const std::filesystem::path& path) {
     if (static_cast<int>(p.tag[i]) >= cloud::kTagCount || (p.surfaces[i] & ~kSurfaceBits))
       r.fail(fmt::format("point {} has an unknown boundary tag", i));
   // Named fields: a name that is not a field name (PointCloud::add_*_field refuses it) is refused.
-  const auto named = [&](auto add, std::uint64_t bytes_each) {
-    for (std::uint64_t k = 0, m = r.count(sizeof(std::uint64_t) + bytes_each * n, 1000); k < m; ++k) {
+  // Of `items` values each (the points', the stress points').
+  const auto named = [&](auto add, std::uint64_t bytes_each, std::size_t items) {
+    for (std::uint64_t k = 0, m = r.count(sizeof(std::uint64_t) + bytes_each * items, 1000); k < m; ++k) {
       const std::string field = r.text();
       decltype(&add(field)) values = nullptr;
       try {
@@ -311,25 +312,19 @@ Checkpoint read_checkpoint(const std::filesystem::path& path) {
       } catch (const std::invalid_argument& e) {
         r.fail(e.what());
       }
-      r.array(*values, n);
+      r.array(*values, items);
     }
   };
-  named([&](const std::string& f) -> auto& { return p.add_scalar_field(f); }, sizeof(double));
-  named([&](const std::string& f) -> auto& { return p.add_vector_field(f); }, sizeof(Vector3));
-  named([&](const std::string& f) -> auto& { return p.add_tensor_field(f); }, sizeof(Tensor));
+  named([&](const std::string& f) -> auto& { return p.add_scalar_field(f); }, sizeof(double), n);
+  named([&](const std::string& f) -> auto& { return p.add_vector_field(f); }, sizeof(Vector3), n);
+  named([&](const std::string& f) -> auto& { return p.add_tensor_field(f); }, sizeof(Tensor), n);
   cloud::StressPointFields& e = p.stress_points;
   const std::size_t edges = r.count(sizeof(e.ends[0]) + sizeof(Tensor) + sizeof(double));
   r.array(e.ends, edges);
   r.array(e.stress, edges);
   r.array(e.void_ratio, edges);
-  const auto named_at_edges = [&](auto& fields, std::uint64_t bytes_each) {
-    for (std::uint64_t k = 0, m = r.count(sizeof(std::uint64_t) + bytes_each * edges, 1000); k < m; ++k) {
-      const std::string field = r.text();
-      r.array(fields[field], edges);
-    }
-  };
-  named_at_edges(e.scalar_fields, sizeof(double));
-  named_at_edges(e.tensor_fields, sizeof(Tensor));
+  named([&](const std::string& f) -> auto& { return e.scalar_fields[f]; }, sizeof(double), edges);
+  named([&](const std::string& f) -> auto& { return e.tensor_fields[f]; }, sizeof(Tensor), edges);
   try {
     p.check_consistent();
   } catch (const std::logic_error& err) {

@@ -37,6 +37,21 @@ Tensor velocity_gradient(const wmls::Stencil& s, VelocityOf&& velocity_of) {
 // n' = -L^T n + (n . L n) n: the rate of the unit normal of a material surface under L (Sect. 6.2).
 inline Vector3 normal_rate(const Tensor& l, const Vector3& n) { return -l.transpose() * n + n.dot(l * n) * n; }
 
+// The 9 components of a second-order tensor in the order (3a + c) of stress_rate_by_velocity_gradient's
+// rows and columns, and the tensor of such components.
+inline Eigen::Matrix<double, 9, 1> nine_components(const Tensor& t) {
+  Eigen::Matrix<double, 9, 1> out;
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 3; ++c) out[3 * a + c] = t(a, c);
+  return out;
+}
+inline Tensor from_nine_components(const Eigen::Matrix<double, 9, 1>& v) {
+  Tensor t;
+  for (int a = 0; a < 3; ++a)
+    for (int c = 0; c < 3; ++c) t(a, c) = v[3 * a + c];
+  return t;
+}
+
 // d(W T - T W + H)(a, c) / dL(p, q), entry (3a + c, 3p + q), from the material's dH/dD (six independent
 // components of D) at stress T; jaumann = false leaves out the spin terms.
 inline Eigen::Matrix<double, 9, 9> stress_rate_by_velocity_gradient(const Jacobian6& dh_dd, const Tensor& t,

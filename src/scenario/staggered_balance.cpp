@@ -17,19 +17,6 @@ namespace {
 // fewer (a point added or merged by point management).
 constexpr std::size_t kFewestEdges = 14;
 
-Eigen::Matrix<double, 9, 1> components(const Tensor& t) {
-  Eigen::Matrix<double, 9, 1> out;
-  for (int a = 0; a < 3; ++a)
-    for (int c = 0; c < 3; ++c) out[3 * a + c] = t(a, c);
-  return out;
-}
-Tensor from_components(const Eigen::Matrix<double, 9, 1>& v) {
-  Tensor t;
-  for (int a = 0; a < 3; ++a)
-    for (int c = 0; c < 3; ++c) t(a, c) = v[3 * a + c];
-  return t;
-}
-
 // The cloud's stress points, or new ones on the current neighbours when it has none or a point has
 // fewer than the floor of edges: an edge that stays keeps its state, a new one takes the mean of its
 // ends' (stress, void ratio, the law's state variables).
@@ -83,19 +70,6 @@ cloud::StressPointFields current_stress_points(const Material& material, const c
   return s;
 }
 
-cloud::StressPoints geometry_of(const cloud::StressPointFields& s, std::span<const Vector3> x) {
-  cloud::StressPoints g;
-  g.ends.reserve(s.size());
-  g.of_point.resize(x.size());
-  for (std::size_t k = 0; k < s.size(); ++k) {
-    g.ends.push_back({s.ends[k][0], s.ends[k][1]});
-    g.of_point[static_cast<std::size_t>(s.ends[k][0])].push_back(static_cast<wmls::PointIndex>(k));
-    g.of_point[static_cast<std::size_t>(s.ends[k][1])].push_back(static_cast<wmls::PointIndex>(k));
-  }
-  cloud::move_stress_points(x, g);
-  return g;
-}
-
 }  // namespace
 
 bool read_staggered_balance(const io::Config& table, bool fallback) {
@@ -108,7 +82,7 @@ StaggeredBalance::StaggeredBalance(const Material& material, const cloud::PointC
                                    std::span<const PointConditions> conditions, const MaterialStates& point_states,
                                    const OwnedPoints& owned, double dt, bool jaumann, VoidRatioRule void_ratio)
     : material_(material), ops_(ops), dt_(dt), jaumann_(jaumann), void_ratio_(void_ratio), fields_(current_stress_points(material, cloud, ops)),
-      geometry_(geometry_of(fields_, cloud.position)), states_(material, fields_, point_states), own_(owned.own) {
+      geometry_(cloud::stress_points_of(cloud.position, fields_.ends)), states_(material, fields_, point_states), own_(owned.own) {
   const std::size_t n = cloud.size(), m = fields_.size();
   d_.resize(m);
   for (std::size_t k = 0; k < m; ++k)
@@ -211,7 +185,7 @@ std::vector<Vector3> StaggeredBalance::divergence_change(const EdgeIterate& it, 
     const Tensor dl = cloud::edge_velocity_gradient(point_gradient_change[static_cast<std::size_t>(i)],
                                                     point_gradient_change[static_cast<std::size_t>(j)], velocity(i),
                                                     velocity(j), d_[k]);
-    change[k] = from_components(it.stress_by_gradient[k] * components(dl));
+    change[k] = from_nine_components(it.stress_by_gradient[k] * nine_components(dl));
   }
   return divergence_of(change);
 }

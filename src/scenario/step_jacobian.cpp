@@ -13,14 +13,6 @@
 namespace mfsoil::scenario {
 namespace {
 
-// The 9 components of a second-order tensor in the order (3a + c) of stress_rate_by_velocity_gradient.
-Eigen::Matrix<double, 9, 1> components(const Tensor& t) {
-  Eigen::Matrix<double, 9, 1> out;
-  for (int a = 0; a < 3; ++a)
-    for (int c = 0; c < 3; ++c) out[3 * a + c] = t(a, c);
-  return out;
-}
-
 // The rows at every point from the stress T_j and velocity gradient L_j of every point and the velocity
 // part of x. affine: the residual, with its constant terms (v^n, gravity, the cell pressure, the
 // prescribed velocities); otherwise the same rows' linear part, the Jacobian's action for T = dT, L = dL.
@@ -151,9 +143,7 @@ void apply_step_jacobian(const cloud::PointCloud& cloud, const Discretisation& o
   for (const std::size_t j : owned.states) {
     const Tensor dl = velocity_gradient(ops.stencils[j], velocity);
     gradient_change[j] = dl;
-    const Eigen::Matrix<double, 9, 1> dt9 = stress_by_gradient[j] * components(dl);
-    for (int a = 0; a < 3; ++a)
-      for (int c = 0; c < 3; ++c) stress_change[j](a, c) = dt9[3 * a + c];
+    stress_change[j] = from_nine_components(stress_by_gradient[j] * nine_components(dl));
   }
   const std::vector<Vector3> divergence = staggered ? staggered(x, gradient_change) : std::vector<Vector3>{};
   equation_rows(cloud, ops, conditions, stress_change, gradient_change, Vector3::Zero(), false, kinematic_scale, dt, stride,
