@@ -19,3 +19,7 @@ target_link_libraries(step_spectrum PRIVATE mfsoil_all fmt::fmt mfsoil_warnings)
 # the composed, compact and staggered (stress at edge midpoints) forms (staggered_study.cpp).
 add_executable(staggered_study staggered_study.cpp)
 target_link_libraries(staggered_study PRIVATE mfsoil_all fmt::fmt mfsoil_warnings)
+# Nor this: an axisymmetric finite-element reference for the triaxial test between rough plates, with the
+# project's law and SPARC's step, to judge the meshfree balances against (fe_reference.cpp).
+add_executable(fe_reference fe_reference.cpp)
+target_link_libraries(fe_reference PRIVATE mfsoil_all fmt::fmt mfsoil_warnings)
