@@ -1,5 +1,5 @@
 // fe_reference [--nr N] [--nz N] [--plates rough|smooth] [--bbar] [--e0 E] [--strain-increment DE]
-//              [--eps1-max E] [--out FILE.csv]
+//              [--eps1-max E] [--out FILE.csv] [--fields FILE.csv]
 //
 // A program for developers, not a benchmark: an independent reference for the drained triaxial test of
 // the shipped example (a cylinder 0.1 m high, 0.1 m across, barodesy "hostun", cell pressure 100 kPa)
@@ -63,7 +63,7 @@ using Gradient = Eigen::Matrix<double, 9, 18>;
 
 constexpr const char* kUsage =
     "fe_reference [--nr N] [--nz N] [--plates rough|smooth] [--bbar] [--e0 E] [--strain-increment DE] "
-    "[--eps1-max E] [--out FILE.csv]";
+    "[--eps1-max E] [--out FILE.csv] [--fields FILE.csv]";
 
 [[noreturn]] void usage(const std::string& why) {
   std::fprintf(stderr, "fe_reference: %s\nusage: %s\n", why.c_str(), kUsage);
@@ -99,6 +99,7 @@ struct Options {
   double strain_increment = 2e-4;
   double eps1_max = 0.1;
   std::string out = "fe_reference.csv";
+  std::string fields;  // the Gauss points' state at the last step reached, if given
 };
 
 Options read_options(int argc, char** argv) {
@@ -127,6 +128,8 @@ Options read_options(int argc, char** argv) {
       o.eps1_max = positive_number(v, a);
     } else if (a == "--out") {
       o.out = v;
+    } else if (a == "--fields") {
+      o.fields = v;
     } else {
       usage("unknown option " + a);
     }
@@ -163,11 +166,12 @@ struct Mesh {
   }
 };
 
-// One element's Gauss points on the current configuration: dL/dv (with the B-bar projection when asked)
-// and the volume 2 pi r detJ w each stands for.
+// One element's Gauss points on the current configuration: dL/dv (with the B-bar projection when asked),
+// the volume 2 pi r detJ w each stands for, and where they are.
 struct ElementKinematics {
   std::array<Gradient, 9> gradient;
   std::array<double, 9> volume;
+  std::array<Eigen::Vector2d, 9> position;
 };
 
 ElementKinematics element_kinematics(const Mesh& mesh, int element, bool bbar) {
@@ -189,13 +193,15 @@ ElementKinematics element_kinematics(const Mesh& mesh, int element, bool bbar) {
           n_eta[l] = la[ua] * db[ub];
         }
       Eigen::Matrix2d jac = Eigen::Matrix2d::Zero();  // d(r, z)/d(xi, eta)
-      double r = 0;
+      Eigen::Vector2d at = Eigen::Vector2d::Zero();
       for (std::size_t l = 0; l < 9; ++l) {
         const Eigen::Vector2d& p = mesh.x[static_cast<std::size_t>(nodes[l])];
         jac.col(0) += n_xi[l] * p;
         jac.col(1) += n_eta[l] * p;
-        r += n[l] * p.x();
+        at += n[l] * p;
       }
+      const double r = at.x();
+      k.position[static_cast<std::size_t>(g)] = at;
       const double det = jac.determinant();
       if (!(det > 0) || !(r > 0)) throw std::runtime_error(fmt::format("element {} inverted", element));
       const Eigen::Matrix2d inv = jac.inverse();  // d(xi, eta)/d(r, z)
@@ -245,37 +251,37 @@ struct Problem {
   Options options;
   Mesh mesh;
   double dt;
-  std::vector<char> prescribed;  // per degree of freedom (node n: v_r at 2n, v_z at 2n + 1)
-  std::vector<int> top, bottom;  // plate nodes
+  // Per degree of freedom (node n: v_r at 2n, v_z at 2n + 1): whether it is prescribed, and its value.
+  std::vector<char> prescribed;
+  Vec prescribed_value;
+  std::vector<int> top;  // the top plate's nodes
 
   Problem(const Material& m, const Options& o)
       : material(m), options(o), mesh(o.nr, o.nz), dt(o.strain_increment * kHeight / kPlateVelocity) {
-    const int nodes = static_cast<int>(mesh.x.size());
-    prescribed.assign(static_cast<std::size_t>(2 * nodes), 0);
+    const auto dofs = 2 * mesh.x.size();
+    prescribed.assign(dofs, 0);
+    prescribed_value = Vec::Zero(static_cast<Eigen::Index>(dofs));
+    auto prescribe = [&](int dof, double value) {
+      prescribed[static_cast<std::size_t>(dof)] = 1;
+      prescribed_value[dof] = value;
+    };
     for (int i = 0; i < mesh.columns(); ++i) {
-      bottom.push_back(mesh.node(i, 0));
+      const int bottom = mesh.node(i, 0);
       top.push_back(mesh.node(i, 2 * mesh.nz));
+      prescribe(2 * bottom + 1, 0);
+      prescribe(2 * top.back() + 1, -kPlateVelocity);
+      if (o.rough) {
+        prescribe(2 * bottom, 0);
+        prescribe(2 * top.back(), 0);
+      }
     }
-    for (int n : top) prescribed[static_cast<std::size_t>(2 * n + 1)] = 1;
-    for (int n : bottom) prescribed[static_cast<std::size_t>(2 * n + 1)] = 1;
-    if (o.rough) {
-      for (int n : top) prescribed[static_cast<std::size_t>(2 * n)] = 1;
-      for (int n : bottom) prescribed[static_cast<std::size_t>(2 * n)] = 1;
-    }
-    for (int j = 0; j <= 2 * mesh.nz; ++j) prescribed[static_cast<std::size_t>(2 * mesh.node(0, j))] = 1;
+    for (int j = 0; j <= 2 * mesh.nz; ++j) prescribe(2 * mesh.node(0, j), 0);  // the axis
   }
 
-  // The prescribed values (the plates') in a velocity vector; the free entries are left alone.
+  // The prescribed values in a velocity vector; the free entries are left alone.
   void impose(Vec& v) const {
-    for (int n : top) {
-      v[2 * n + 1] = -kPlateVelocity;
-      if (options.rough) v[2 * n] = 0;
-    }
-    for (int n : bottom) {
-      v[2 * n + 1] = 0;
-      if (options.rough) v[2 * n] = 0;
-    }
-    for (int j = 0; j <= 2 * mesh.nz; ++j) v[2 * mesh.node(0, j)] = 0;
+    for (std::size_t i = 0; i < prescribed.size(); ++i)
+      if (prescribed[i]) v[static_cast<Eigen::Index>(i)] = prescribed_value[static_cast<Eigen::Index>(i)];
   }
 
   // The cell pressure on the lateral surface r = R of the current mesh: -sigma_c n da with
@@ -398,6 +404,23 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "fe_reference: %dx%d Q9, %s plates%s, e0 %g, dt %g s, %d free unknowns\n", o.nr, o.nz,
                o.rough ? "rough" : "smooth", o.bbar ? ", B-bar" : "", o.e0, pb.dt, free_count);
 
+  // r, z, the void ratio, -T (compression positive) and q = sigma_zz - sigma_rr at every Gauss point.
+  auto write_fields = [&] {
+    if (o.fields.empty()) return;
+    std::ofstream out(o.fields);
+    out << "r,z,e,sigma_rr,sigma_tt,sigma_zz,sigma_rz,q\n";
+    for (int e = 0; e < pb.mesh.elements(); ++e) {
+      const ElementKinematics k = element_kinematics(pb.mesh, e, false);
+      for (std::size_t g = 0; g < 9; ++g) {
+        const std::size_t p = 9 * static_cast<std::size_t>(e) + g;
+        const Tensor& t = state.stress[p];
+        out << fmt::format("{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", k.position[g].x(),
+                           k.position[g].y(), state.void_ratio[p], -t(0, 0), -t(1, 1), -t(2, 2), -t(0, 2),
+                           t(0, 0) - t(2, 2));
+      }
+    }
+  };
+
   Eigen::SparseLU<Sparse> lu;
   bool analysed = false;
   const int steps = static_cast<int>(std::lround(o.eps1_max / o.strain_increment));
@@ -462,11 +485,11 @@ int main(int argc, char** argv) {
       ev = std::move(next);
       residual = residual_of(ev);
       res = scaled_residual(pb, residual, ev.scale);
-      if (std::getenv("FE_DEBUG")) std::fprintf(stderr, "  it %d alpha %g res %.3e\n", iteration, alpha, res);
     }
     if (failed) {
       std::fprintf(stderr, "fe_reference: step %d (eps1 %.4f): Newton failed, scaled residual %.3g after %d iterations\n",
                    step, step * o.strain_increment, res, iteration - 1);
+      write_fields();
       return 1;
     }
 
@@ -479,7 +502,10 @@ int main(int argc, char** argv) {
     for (std::size_t n = 0; n < pb.mesh.x.size(); ++n) pb.mesh.x[n] += pb.dt * v.segment<2>(static_cast<Eigen::Index>(2 * n));
     for (std::size_t p = 0; p < state.stress.size(); ++p)
       if (auto why = material->inadmissible(state.stress[p], state.void_ratio[p], {})) {
-        std::fprintf(stderr, "fe_reference: step %d: Gauss point %zu: %s\n", step, p, why->what());
+        const Eigen::Vector2d at = element_kinematics(pb.mesh, static_cast<int>(p / 9), false).position[p % 9];
+        std::fprintf(stderr, "fe_reference: step %d (eps1 %.4f): the Gauss point at r %.4f z %.4f: %s\n", step,
+                     step * o.strain_increment, at.x(), at.y(), why->what());
+        write_fields();
         return 1;
       }
 
@@ -505,5 +531,6 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "step %d eps1 %.4f q %.2f (mean %.2f) eps_v %.5f, %d iterations, residual %.2g\n", step, eps1,
                    q, q_mean, eps_v, iteration, res);
   }
+  write_fields();
   return 0;
 }
