@@ -368,10 +368,8 @@ double stress_scale(const State& s) {
   return std::max({largest / std::sqrt(3.0), kCellPressure, 1.0});
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const Options o = read_options(argc, argv);
+// The test to o.eps1_max: 0, or 1 when a step fails (Newton, a state the law does not admit).
+int run(const Options& o) {
   const std::unique_ptr<Material> material = make_material("hostun");
   Problem pb(*material, o);
   const auto points = static_cast<std::size_t>(9 * pb.mesh.elements());
@@ -533,4 +531,16 @@ int main(int argc, char** argv) {
   }
   write_fields();
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = read_options(argc, argv);
+  try {
+    return run(o);
+  } catch (const std::exception& e) {  // an element turned inside out, a law's error
+    std::fprintf(stderr, "fe_reference: %s\n", e.what());
+    return 1;
+  }
 }
