@@ -212,13 +212,14 @@ ElementKinematics element_kinematics(const Mesh& mesh, int element, bool bbar) {
         const double dz = n_xi[l] * inv(0, 1) + n_eta[l] * inv(1, 1);
         const auto cr = static_cast<Eigen::Index>(2 * l), cz = cr + 1;
         // (r, theta, z) are the law's axes (0, 1, 2); L(a, c) = dv_a/dx_c at row 3a + c.
-        gr(0, cr) = dr;         // dvr/dr
-        gr(2, cr) = dz;         // dvr/dz
-        gr(4, cr) = n[l] / r;   // vr/r, the hoop stretching
-        gr(6, cz) = dr;         // dvz/dr
-        gr(8, cz) = dz;         // dvz/dz
+        gr(0, cr) = dr;        // dvr/dr
+        gr(2, cr) = dz;        // dvr/dz
+        gr(4, cr) = n[l] / r;  // vr/r, the hoop stretching
+        gr(6, cz) = dr;        // dvz/dr
+        gr(8, cz) = dz;        // dvz/dz
       }
-      k.volume[static_cast<std::size_t>(g)] = 2 * std::numbers::pi * r * det * kGaussWeight[static_cast<std::size_t>(ga)] *
+      k.volume[static_cast<std::size_t>(g)] = 2 * std::numbers::pi * r * det *
+                                              kGaussWeight[static_cast<std::size_t>(ga)] *
                                               kGaussWeight[static_cast<std::size_t>(gb)];
       dilatation[static_cast<std::size_t>(g)] = gr.row(0) + gr.row(4) + gr.row(8);
       basis[static_cast<std::size_t>(g)] = Eigen::Vector3d(1, xi, eta);
@@ -346,9 +347,10 @@ struct Problem {
         out.scale.segment<2>(2 * nodes[l]) += se.segment<2>(static_cast<Eigen::Index>(2 * l));
       }
       for (std::size_t a = 0; a < 18; ++a)
-          for (std::size_t b = 0; b < 18; ++b)
-            out.jacobian.emplace_back(2 * nodes[a / 2] + static_cast<int>(a % 2), 2 * nodes[b / 2] + static_cast<int>(b % 2),
-                                      ke(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)));
+        for (std::size_t b = 0; b < 18; ++b)
+          out.jacobian.emplace_back(2 * nodes[a / 2] + static_cast<int>(a % 2),
+                                    2 * nodes[b / 2] + static_cast<int>(b % 2),
+                                    ke(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)));
     }
     return out;
   }
@@ -384,7 +386,8 @@ int run(const Options& o) {
 
   // First guess: the homogeneous axial compression; later steps start from the last step's velocity.
   Vec v = Vec::Zero(dofs);
-  for (std::size_t n = 0; n < pb.mesh.x.size(); ++n) v[static_cast<Eigen::Index>(2 * n + 1)] = -kPlateVelocity * pb.mesh.x[n].y() / kHeight;
+  for (std::size_t n = 0; n < pb.mesh.x.size(); ++n)
+    v[static_cast<Eigen::Index>(2 * n + 1)] = -kPlateVelocity * pb.mesh.x[n].y() / kHeight;
   pb.impose(v);
 
   auto volume_of = [&](const Mesh& mesh) {
@@ -485,8 +488,9 @@ int run(const Options& o) {
       res = scaled_residual(pb, residual, ev.scale);
     }
     if (failed) {
-      std::fprintf(stderr, "fe_reference: step %d (eps1 %.4f): Newton failed, scaled residual %.3g after %d iterations\n",
-                   step, step * o.strain_increment, res, iteration - 1);
+      std::fprintf(stderr,
+                   "fe_reference: step %d (eps1 %.4f): Newton failed, scaled residual %.3g after %d iterations\n", step,
+                   step * o.strain_increment, res, iteration - 1);
       write_fields();
       return 1;
     }
@@ -497,7 +501,8 @@ int run(const Options& o) {
     for (int n : pb.top) force -= residual[2 * n + 1];
     const double area = volume_of(pb.mesh) / pb.mesh.x[static_cast<std::size_t>(pb.top.front())].y();
     state = std::move(ev.end);
-    for (std::size_t n = 0; n < pb.mesh.x.size(); ++n) pb.mesh.x[n] += pb.dt * v.segment<2>(static_cast<Eigen::Index>(2 * n));
+    for (std::size_t n = 0; n < pb.mesh.x.size(); ++n)
+      pb.mesh.x[n] += pb.dt * v.segment<2>(static_cast<Eigen::Index>(2 * n));
     for (std::size_t p = 0; p < state.stress.size(); ++p)
       if (auto why = material->inadmissible(state.stress[p], state.void_ratio[p], {})) {
         const Eigen::Vector2d at = element_kinematics(pb.mesh, static_cast<int>(p / 9), false).position[p % 9];
@@ -522,12 +527,12 @@ int run(const Options& o) {
     const double q = force / area - kCellPressure;
     const double q_mean = -tzz / volume - kCellPressure;
     const double eps_v = (volume0 - volume) / volume0;
-    csv << fmt::format("{},{:.6g},{:.8g},{:.8g},{:.8g},{:.8g},{},{:.3g}\n", step, eps1, q, q_mean, eps_v, e_sum / volume,
-                       iteration, res);
+    csv << fmt::format("{},{:.6g},{:.8g},{:.8g},{:.8g},{:.8g},{},{:.3g}\n", step, eps1, q, q_mean, eps_v,
+                       e_sum / volume, iteration, res);
     csv.flush();
     if (step % 25 == 0 || step == steps)
-      std::fprintf(stderr, "step %d eps1 %.4f q %.2f (mean %.2f) eps_v %.5f, %d iterations, residual %.2g\n", step, eps1,
-                   q, q_mean, eps_v, iteration, res);
+      std::fprintf(stderr, "step %d eps1 %.4f q %.2f (mean %.2f) eps_v %.5f, %d iterations, residual %.2g\n", step,
+                   eps1, q, q_mean, eps_v, iteration, res);
   }
   write_fields();
   return 0;
