@@ -33,7 +33,13 @@
 // volume, the volume-weighted mean void ratio, Newton's iterations and scaled residual. F is the
 // converged balance's, on the step's start configuration, and A that configuration's; the rest is on
 // the end configuration (the moved nodes). V is exact for the mesh: 3 x 3 Gauss integrates r det J of
-// a Q9 map exactly.
+// a Q9 map exactly. --fields: r, z, e and the stresses of every Gauss point at the last step reached.
+//
+// What to expect between rough plates (dense sand, e0 = 0.67): q converges under refinement to about
+// eps1 = 0.03; later the plates' rims, where the membrane meets a bonded plate, concentrate the
+// dilatancy in a zone of the mesh's size, so the peak and what follows depend on the mesh, and a rim's
+// Gauss point reaches tension (the law's domain ends: exit 1) the earlier the finer the mesh (at eps1
+// 0.034 on 64 x 128 elements, 0.047 on 32 x 64). Exit 2: a malformed command line.
 #include <algorithm>
 #include <array>
 #include <cmath>
