@@ -7,9 +7,9 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
-#include <span>
 #include <limits>
 #include <optional>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -814,6 +814,23 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   if (settings_.max_corrections > 0 && !corrections.converged()) {
     if (settings_.max_newton_iterations == 0) throw scenario::StepFailure(corrections.worst_point(), corrections.failure());
     scenario::StepReport newton;  // its iterations are Newton's; the direct solve counts solves with A
+    // Newton from the better of the corrections' best iterate and the step's start (SPARC's, from v^n):
+    // where the corrections stall far from the solution, Newton from their iterate crawls. On the
+    // 273-point cloud jittered by 0.35 (seed 3) with the staggered balance they stalled at 2e3 kPa, and
+    // Newton from there took line-search steps of 0.003 for 30 iterations (its Jacobian's action within
+    // 5e-5 of central differences, its solves converged: a kink of the law's rate on the way, not the
+    // linear algebra); from the start, whose residual was 0.1 kPa, it converged and the run reached 0.1.
+    {
+      Step::State start_state;
+      Eigen::VectorXd at_start = step.initial_guess(), r;
+      double start_worst = std::numeric_limits<double>::infinity();
+      try {
+        start_worst = step.residual(at_start, step.all(), start_state, r, nullptr);
+      } catch (const scenario::StepFailure&) {
+      } catch (const MaterialError&) {
+      }
+      if (start_worst < corrections.worst()) x = std::move(at_start);
+    }
     try {
       scenario::solve_step_equations(*snes_, equations, x, "FPM", newton);
     } catch (const scenario::StepFailure& e) {
