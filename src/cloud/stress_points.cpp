@@ -70,7 +70,8 @@ void move_stress_points(std::span<const Eigen::Vector3d> x, StressPoints& s) {
 Eigen::Matrix3d edge_velocity_gradient(const Eigen::Matrix3d& li, const Eigen::Matrix3d& lj, const Eigen::Vector3d& vi,
                                        const Eigen::Vector3d& vj, const Eigen::Vector3d& d) {
   const Eigen::Matrix3d mean = 0.5 * (li + lj);
-  return mean + (vj - vi - mean * d) * d.transpose() / d.squaredNorm();
+  const Eigen::Vector3d along = (vj - vi - mean * d) / d.squaredNorm();
+  return mean + along * d.transpose() - (along.dot(d) / 3.0) * Eigen::Matrix3d::Identity();
 }
 
 std::vector<wmls::Stencil> stress_point_stencils(wmls::StencilBuilder& builder, std::span<const Eigen::Vector3d> x,

@@ -46,9 +46,14 @@ void move_stress_points(std::span<const Eigen::Vector3d> positions, StressPoints
 
 // The velocity gradient at an edge's midpoint (L(a, b) = dv_a / dx_b) from its ends' gradients L_i, L_j,
 // velocities v_i, v_j and d = x_j - x_i: the ends' mean with its component along the edge replaced by the
-// ends' difference, L = Lbar (I - d d^T / |d|^2) + (v_j - v_i) d^T / |d|^2. Exact for a quadratic
-// velocity given the ends' exact gradients (the midpoint rule: v_j - v_i = L(midpoint) d); linear in
-// (L_i, L_j, v_i, v_j), so the same function gives its change.
+// ends' difference, and then its trace the ends' mean (a B-bar):
+//   L = Lbar + u d^T - (u . d / 3) I,  u = (v_j - v_i - Lbar d) / |d|^2,  so tr L = tr Lbar.
+// The difference makes the edge see the odd-even modes that the ends' gradients skip; the trace keeps
+// the edges from constraining the volume change more than the points do (with the edge's own trace
+// some 7 edges a point each impose a volume change on 3 velocities a point: volumetric locking, seen
+// in a nearly incompressible elastic sample between rough plates, docs/sparc.md). Exact for a quadratic
+// velocity given the ends' exact gradients (the midpoint rule: v_j - v_i = L(midpoint) d, and the ends'
+// mean trace is the midpoint's); linear in (L_i, L_j, v_i, v_j), so the same function gives its change.
 Eigen::Matrix3d edge_velocity_gradient(const Eigen::Matrix3d& li, const Eigen::Matrix3d& lj, const Eigen::Vector3d& vi,
                                        const Eigen::Vector3d& vj, const Eigen::Vector3d& d);
 

@@ -197,27 +197,38 @@ void StaggeredBalance::add_divergence_derivative(std::size_t i, const EdgeIterat
     const auto k = static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(kk)]);
     const Vector3 weight{s.coefficients(0, kk), s.coefficients(1, kk), s.coefficients(2, kk)};
     const StressByGradient& mk = it.stress_by_gradient[k];
-    // dL_k(a, b) / dv_p(g) = delta_ag w_p(b) (cloud::edge_velocity_gradient), so that
-    // d(div)_a / dv_p(g) = sum_c weight_c sum_b dT_k(a, c) / dL(g, b) w_p(b).
-    const auto add = [&](std::size_t p, const Vector3& w) {
+    // L_k = Lbar + u d^T - (u . d / 3) I with u = (v_j - v_i - Lbar d) / |d|^2 (cloud::edge_velocity_gradient)
+    // and Lbar(g, b) = sum_p v_p(g) wbar_p(b), wbar_p the ends' mean gradient weights. So
+    // dL_k(a', b') / dv_p(g) = delta_a'g w_p(b') + delta_a'b' t_p(g) / 3 with, through Lbar,
+    // w_p = (I - d d^T / |d|^2) wbar_p and t_p = d (d . wbar_p) / |d|^2, and through the ends' velocities
+    // w_p = +-d / |d|^2, t_p = -+d / |d|^2 (+ for the second end); and
+    // d(div)_a / dv_p(g) = sum_c weight_c sum_a'b' dT_k(a, c) / dL(a', b') dL(a', b') / dv_p(g).
+    const auto add = [&](std::size_t p, const Vector3& w, const Vector3& t) {
       Tensor& block = row.at(p);
-      for (int a = 0; a < 3; ++a)
+      for (int a = 0; a < 3; ++a) {
+        double trace_part = 0.0;  // sum_c weight_c sum_a' dT(a, c) / dL(a', a')
+        for (int c = 0; c < 3; ++c)
+          for (int ap = 0; ap < 3; ++ap) trace_part += weight[c] * mk(3 * a + c, 3 * ap + ap);
         for (int g = 0; g < 3; ++g) {
-          double sum = 0.0;
+          double sum = trace_part * t[g] / 3.0;
           for (int c = 0; c < 3; ++c)
             for (int b = 0; b < 3; ++b) sum += weight[c] * mk(3 * a + c, 3 * g + b) * w[b];
           block(a, g) -= scale * sum;
         }
+      }
     };
     const Vector3& d = d_[k];
-    const Tensor across = Tensor::Identity() - d * d.transpose() / d.squaredNorm();
+    const double d2 = d.squaredNorm();
+    const Tensor across = Tensor::Identity() - d * d.transpose() / d2;
     for (const int end : fields_.ends[k]) {
       const wmls::Stencil& se = ops_.stencils[static_cast<std::size_t>(end)];
-      for (int q = 0; q < se.size(); ++q)
-        add(static_cast<std::size_t>(se.neighbours[static_cast<std::size_t>(q)]), 0.5 * across * gradient_weights(se, q));
+      for (int q = 0; q < se.size(); ++q) {
+        const Vector3 wbar = 0.5 * gradient_weights(se, q);
+        add(static_cast<std::size_t>(se.neighbours[static_cast<std::size_t>(q)]), across * wbar, d * (d.dot(wbar) / d2));
+      }
     }
-    add(static_cast<std::size_t>(fields_.ends[k][1]), d / d.squaredNorm());
-    add(static_cast<std::size_t>(fields_.ends[k][0]), -d / d.squaredNorm());
+    add(static_cast<std::size_t>(fields_.ends[k][1]), d / d2, -d / d2);
+    add(static_cast<std::size_t>(fields_.ends[k][0]), -d / d2, d / d2);
   }
 }
 

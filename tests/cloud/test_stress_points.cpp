@@ -97,14 +97,22 @@ TEST(StressPoints, TheEdgeGradientIsExactForAQuadraticVelocity) {
   }
 }
 
-// What defines it for any field: along the edge the ends' difference, across it the ends' mean.
-TEST(StressPoints, TheEdgeGradientTakesTheDifferenceAlongTheEdgeAndTheMeanAcross) {
+// What defines it for any field: along the edge the ends' difference, across it the ends' mean, and
+// then the volumetric part the ends' mean (so that an edge adds no constraint on the volume change of
+// its own: tr L = (tr L_i + tr L_j) / 2).
+TEST(StressPoints, TheEdgeGradientTakesTheDifferenceAlongTheEdgeTheMeanAcrossAndTheEndsVolumeChange) {
   const Eigen::Matrix3d li = Eigen::Matrix3d::Random(), lj = Eigen::Matrix3d::Random();
   const Eigen::Vector3d vi = Eigen::Vector3d::Random(), vj = Eigen::Vector3d::Random(), d(0.3, -0.2, 0.5);
+  const Eigen::Matrix3d mean = 0.5 * (li + lj);
   const Eigen::Matrix3d le = edge_velocity_gradient(li, lj, vi, vj, d);
-  EXPECT_LT((le * d - (vj - vi)).norm(), 1e-14);
+  EXPECT_LT(std::abs(le.trace() - mean.trace()), 1e-14);
+  // The same with its trace's shift undone: the difference along d, the mean across.
+  const double shift = (vj - vi - mean * d).dot(d) / (3 * d.squaredNorm());
+  const Eigen::Matrix3d unshifted = le + shift * Eigen::Matrix3d::Identity();
+  EXPECT_LT((unshifted * d - (vj - vi)).norm(), 1e-14);
   const Eigen::Vector3d across = d.cross(Eigen::Vector3d(1, 0, 0));
-  EXPECT_LT((le * across - 0.5 * (li + lj) * across).norm(), 1e-14);
+  EXPECT_LT((unshifted * across - mean * across).norm(), 1e-14);
+  EXPECT_GT(std::abs(shift), 1e-3);  // the random ends do differ along the edge
 }
 
 TEST(StressPoints, TheDivergenceOverStressPointsIsExactForAQuadraticStress) {
@@ -213,7 +221,9 @@ TEST(StressPoints, TheEdgesSeeTheLayersOddEvenModeThatCentralGradientsSkip) {
     const Eigen::Vector3d d = l.cloud.position[j] - l.cloud.position[i];
     if (!middle(i) || !middle(j) || std::abs(d[0]) < 0.9 * dx || d.tail<2>().norm() > 1e-9) continue;
     const Eigen::Matrix3d le = edge_velocity_gradient(grad[i], grad[j], v[i], v[j], d);
-    EXPECT_NEAR(std::abs(le(0, 0)), 2 / dx, 1e-8 / dx) << "edge " << i << "-" << j;
+    // The mode's stretching along the edge, 2 / dx, less its volumetric third (the ends' mean, 0 here).
+    EXPECT_NEAR(std::abs(le(0, 0)), 4 / (3 * dx), 1e-8 / dx) << "edge " << i << "-" << j;
+    EXPECT_NEAR(std::abs(le(1, 1)), 2 / (3 * dx), 1e-8 / dx) << "edge " << i << "-" << j;
     ++axial;
   }
   EXPECT_GT(axial, 5);

@@ -69,8 +69,8 @@ std::pair<double, double> apart(const Curve& a, const Curve& b) {
 // regular cloud's and the field 0.13 off its affine fit with seed 1, and stop both methods at step 17
 // with seed 2. The runs must also take the same steps (no step halved).
 // The same bars hold with the staggered balance (scenario::StaggeredBalance), whose edge gradient is
-// exact for a linear velocity too: measured q within 1.1e-7 (SPARC) and 7.9e-8 (FPM), eps_v
-// within 1.2e-11, the velocity within 1.1e-6 of its affine field.
+// exact for a linear velocity too: measured q within 2.1e-7 (SPARC) and 2.0e-7 (FPM), eps_v
+// within 1.2e-11, the velocity within 4.8e-7 of its affine field.
 void expect_the_regular_clouds_curve(const std::string& method, const std::string& balance = "\"collocated\"") {
   const Curve regular = run(method, "0", "1", balance);
   ASSERT_GT(regular.q.size(), 2u);
