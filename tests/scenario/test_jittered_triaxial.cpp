@@ -154,5 +154,27 @@ TEST(JitteredTriaxial, SparcWithTheStaggeredBalanceRunsPastThePeakOnTheRegularCl
   EXPECT_LT(dv, 1e-7);
 }
 
+// FPM's Newton where its defect corrections stall far from the solution: seed 3 with the staggered
+// balance, 75 steps of 2e-4 (to eps1 = 0.015). Newton from the corrections' best iterate (2e3 kPa off)
+// crawled there with line-search steps of about 0.003 and stopped at step 56; from the better of that
+// and the step's own start (docs/fpm.md) the run follows the regular cloud's curve: measured q within
+// 2.4e-8, eps_v within 1.2e-11 (the bars as above). Not under the sanitizers (150 steps of FPM).
+TEST(JitteredTriaxial, FpmWithTheStaggeredBalanceGoesOnWhereItsCorrectionsStallFarFromTheSolution) {
+  if (test::kSanitize) GTEST_SKIP() << "150 FPM steps of 273 points: too long under the sanitizers";
+  const std::vector<std::pair<std::string, std::string>> sets{{"loading.eps1_max", "0.015"},
+                                                              {"fpm.balance", "\"staggered\""}};
+  const Curve regular = run("fpm", sets);
+  auto jittered_sets = sets;
+  jittered_sets.emplace_back("geometry.jitter", "0.35");
+  jittered_sets.emplace_back("geometry.seed", "3");
+  const Curve jittered = run("fpm", jittered_sets);
+  ASSERT_EQ(jittered.q.size(), regular.q.size());
+  const auto [dq, dv] = apart(jittered, regular);
+  std::printf("fpm, staggered balance, jitter 0.35, seed 3, to eps1 = 0.015: q within %.2e of the regular cloud's, "
+              "eps_v within %.2e\n", dq, dv);
+  EXPECT_LT(dq, 1e-5);
+  EXPECT_LT(dv, 1e-7);
+}
+
 }  // namespace
 }  // namespace mfsoil
