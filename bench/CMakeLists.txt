@@ -23,3 +23,8 @@ target_link_libraries(staggered_study PRIVATE mfsoil_all fmt::fmt mfsoil_warning
 # project's law and SPARC's step, to judge the meshfree balances against (fe_reference.cpp).
 add_executable(fe_reference fe_reference.cpp)
 target_link_libraries(fe_reference PRIVATE mfsoil_all fmt::fmt mfsoil_warnings)
+if(MFSOIL_BUILD_TESTS)
+  add_test(NAME Bench.FeReference
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_fe_reference.py $<TARGET_FILE:fe_reference>
+                   $<TARGET_FILE:mfsoil> -v)
+endif()
