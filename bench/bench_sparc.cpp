@@ -21,11 +21,12 @@ using namespace mfsoil;
 // points, "gamg" with its fallback to "gmres-lu"), 1 "direct" (SuperLU of the assembled exact
 // Jacobian), 2 "gamg" and 3 "gmres-lu" (the matrix-free exact Jacobian, preconditioned by GAMG or the
 // LU of the compact matrix).
-void BM_SparcStep(benchmark::State& state) {
+void step(benchmark::State& state, bool staggered) {
   constexpr double dt = 0.1;
   const double spacing = static_cast<double>(state.range(0)) * 1e-4;
   sparc::SparcSettings settings;
   settings.solver = bench::preset(state.range(1));
+  settings.staggered = staggered;
   const auto material = make_material("hostun");
   const cloud::PointCloud initial = bench::sample(spacing);
   const scenario::BoundaryConditions bc = bench::conditions();
@@ -56,6 +57,13 @@ void BM_SparcStep(benchmark::State& state) {
   const solve::SparseMatrix compact = bench::first_sparc_system(*material, settings_of_unit, c, d.ops, bc, dt).compact;
   figures.report(state, initial.size(), bench::search_seconds(c), rss, bench::product_seconds(compact), bench::nonzeros_per_row(compact));
 }
+void BM_SparcStep(benchmark::State& state) { step(state, false); }
 BENCHMARK(BM_SparcStep)->ArgsProduct({{95, 44, 20}, {0, 1, 2, 3}})->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// The same step with the staggered balance (docs/sparc.md, "The staggered balance"): its stress points'
+// law evaluations, divergence and Jacobian in the residual and assembly figures; in units of the same
+// compact matrix's product as the collocated case, so that the two compare directly.
+void BM_SparcStepStaggered(benchmark::State& state) { step(state, true); }
+BENCHMARK(BM_SparcStepStaggered)->ArgsProduct({{95, 44}, {0, 1, 3}})->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
