@@ -203,19 +203,15 @@ void StaggeredBalance::add_divergence_derivative(std::size_t i, const EdgeIterat
     // w_p = (I - d d^T / |d|^2) wbar_p and t_p = d (d . wbar_p) / |d|^2, and through the ends' velocities
     // w_p = +-d / |d|^2, t_p = -+d / |d|^2 (+ for the second end); and
     // d(div)_a / dv_p(g) = sum_c weight_c sum_a'b' dT_k(a, c) / dL(a', b') dL(a', b') / dv_p(g).
+    // The edge's part of every block, once: wt(a, 3g + b) = sum_c weight_c dT_k(a, c) / dL(g, b), and its
+    // trace over (g, b), which the trace term of dL_k meets.
+    Eigen::Matrix<double, 3, 9> wt = Eigen::Matrix<double, 3, 9>::Zero();
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < 3; ++c) wt.row(a) += weight[c] * mk.row(3 * a + c);
+    const Vector3 trace = wt.col(0) + wt.col(4) + wt.col(8);
     const auto add = [&](std::size_t p, const Vector3& w, const Vector3& t) {
       Tensor& block = row.at(p);
-      for (int a = 0; a < 3; ++a) {
-        double trace_part = 0.0;  // sum_c weight_c sum_a' dT(a, c) / dL(a', a')
-        for (int c = 0; c < 3; ++c)
-          for (int ap = 0; ap < 3; ++ap) trace_part += weight[c] * mk(3 * a + c, 3 * ap + ap);
-        for (int g = 0; g < 3; ++g) {
-          double sum = trace_part * t[g] / 3.0;
-          for (int c = 0; c < 3; ++c)
-            for (int b = 0; b < 3; ++b) sum += weight[c] * mk(3 * a + c, 3 * g + b) * w[b];
-          block(a, g) -= scale * sum;
-        }
-      }
+      for (int g = 0; g < 3; ++g) block.col(g) -= scale * (wt.middleCols<3>(3 * g) * w + trace * (t[g] / 3.0));
     };
     const Vector3& d = d_[k];
     const double d2 = d.squaredNorm();
