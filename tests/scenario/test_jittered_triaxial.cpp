@@ -131,6 +131,26 @@ TEST(JitteredTriaxial, FpmWithTheStaggeredBalanceGivesTheRegularCloudsCurve) {
   expect_the_regular_clouds_curve("fpm", "\"staggered\"");
 }
 
+// A run with `sets` (the regular cloud) and again jittered by 0.35 with `seed`: the jittered one must
+// take the same steps and give the regular cloud's curve (the bars of expect_the_regular_clouds_curve).
+void expect_the_regular_clouds_curve_with(const std::string& method, const std::string& seed,
+                                          const std::vector<std::pair<std::string, std::string>>& sets) {
+  const Curve regular = run(method, sets);
+  auto jittered_sets = sets;
+  jittered_sets.emplace_back("geometry.jitter", "0.35");
+  jittered_sets.emplace_back("geometry.seed", seed);
+  const Curve jittered = run(method, jittered_sets);
+  ASSERT_EQ(jittered.q.size(), regular.q.size());
+  const auto [dq, dv] = apart(jittered, regular);
+  std::string how;
+  for (const auto& [key, value] : sets) how += " " + key + "=" + value;
+  std::printf("%s,%s, jitter 0.35, seed %s: q within %.2e of the regular cloud's, eps_v within %.2e, velocity off "
+              "its affine field by at most %.2e of the largest\n",
+              method.c_str(), how.c_str(), seed.c_str(), dq, dv, jittered.deviation);
+  EXPECT_LT(dq, 1e-5);
+  EXPECT_LT(dv, 1e-7);
+}
+
 // Past the peak, where the collocated balance's odd-even mode grows on a lattice jittered by 0.35: dense
 // sand, seed 2, the example's step of 2e-4, to eps1 = 0.075 (SPARC's collocated balance stops at
 // 0.0616 with a failed line search at a plate point, docs/sparc.md). With the staggered balance the run
@@ -138,20 +158,7 @@ TEST(JitteredTriaxial, FpmWithTheStaggeredBalanceGivesTheRegularCloudsCurve) {
 // above). Not under the sanitizers (375 steps).
 TEST(JitteredTriaxial, SparcWithTheStaggeredBalanceRunsPastThePeakOnTheRegularCloudsCurve) {
   if (test::kSanitize) GTEST_SKIP() << "375 steps of 273 points: too long under the sanitizers";
-  const std::vector<std::pair<std::string, std::string>> sets{{"loading.eps1_max", "0.075"},
-                                                              {"sparc.balance", "\"staggered\""}};
-  const Curve regular = run("sparc", sets);
-  auto jittered_sets = sets;
-  jittered_sets.emplace_back("geometry.jitter", "0.35");
-  jittered_sets.emplace_back("geometry.seed", "2");
-  const Curve jittered = run("sparc", jittered_sets);
-  ASSERT_EQ(jittered.q.size(), regular.q.size());
-  const auto [dq, dv] = apart(jittered, regular);
-  std::printf("sparc, staggered balance, jitter 0.35, seed 2, to eps1 = 0.075: q within %.2e of the regular cloud's, "
-              "eps_v within %.2e, velocity off its affine field by at most %.2e of the largest\n",
-              dq, dv, jittered.deviation);
-  EXPECT_LT(dq, 1e-5);
-  EXPECT_LT(dv, 1e-7);
+  expect_the_regular_clouds_curve_with("sparc", "2", {{"loading.eps1_max", "0.075"}, {"sparc.balance", "\"staggered\""}});
 }
 
 // FPM's Newton where its defect corrections stall far from the solution: seed 3 with the staggered
@@ -161,19 +168,7 @@ TEST(JitteredTriaxial, SparcWithTheStaggeredBalanceRunsPastThePeakOnTheRegularCl
 // 2.4e-8, eps_v within 1.2e-11 (the bars as above). Not under the sanitizers (150 steps of FPM).
 TEST(JitteredTriaxial, FpmWithTheStaggeredBalanceGoesOnWhereItsCorrectionsStallFarFromTheSolution) {
   if (test::kSanitize) GTEST_SKIP() << "150 FPM steps of 273 points: too long under the sanitizers";
-  const std::vector<std::pair<std::string, std::string>> sets{{"loading.eps1_max", "0.015"},
-                                                              {"fpm.balance", "\"staggered\""}};
-  const Curve regular = run("fpm", sets);
-  auto jittered_sets = sets;
-  jittered_sets.emplace_back("geometry.jitter", "0.35");
-  jittered_sets.emplace_back("geometry.seed", "3");
-  const Curve jittered = run("fpm", jittered_sets);
-  ASSERT_EQ(jittered.q.size(), regular.q.size());
-  const auto [dq, dv] = apart(jittered, regular);
-  std::printf("fpm, staggered balance, jitter 0.35, seed 3, to eps1 = 0.015: q within %.2e of the regular cloud's, "
-              "eps_v within %.2e\n", dq, dv);
-  EXPECT_LT(dq, 1e-5);
-  EXPECT_LT(dv, 1e-7);
+  expect_the_regular_clouds_curve_with("fpm", "3", {{"loading.eps1_max", "0.015"}, {"fpm.balance", "\"staggered\""}});
 }
 
 }  // namespace
