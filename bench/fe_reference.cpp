@@ -56,6 +56,7 @@
 
 #include "material/material.hpp"
 #include "scenario/kinematics.hpp"
+#include "study_options.hpp"
 #include "tensor/tensor.hpp"
 
 namespace {
@@ -71,20 +72,12 @@ constexpr const char* kUsage =
     "fe_reference [--nr N] [--nz N] [--plates rough|smooth] [--bbar] [--e0 E] [--strain-increment DE] "
     "[--eps1-max E] [--out FILE.csv] [--fields FILE.csv]";
 
-[[noreturn]] void usage(const std::string& why) {
-  std::fprintf(stderr, "fe_reference: %s\nusage: %s\n", why.c_str(), kUsage);
-  std::exit(2);
-}
+[[noreturn]] void usage(const std::string& why) { bench::usage_error("fe_reference", kUsage, why); }
 
+// The developer programs' number (bench::study_number, >= 0), here also finite and not 0.
 double positive_number(const std::string& text, const std::string& what) {
-  std::size_t used = 0;
-  double x = 0;
-  try {
-    x = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !(x > 0) || !std::isfinite(x)) usage(what + " '" + text + "' is not a number > 0");
+  const double x = bench::study_number("fe_reference", kUsage, text, what);
+  if (!(x > 0) || !std::isfinite(x)) usage(what + " '" + text + "' is not a number > 0");
   return x;
 }
 
