@@ -70,7 +70,7 @@ using Gradient = Eigen::Matrix<double, 9, 18>;
 
 constexpr const char* kUsage =
     "fe_reference [--nr N] [--nz N] [--plates rough|smooth] [--bbar] [--e0 E] [--strain-increment DE] "
-    "[--eps1-max E] [--out FILE.csv] [--fields FILE.csv]";
+    "[--eps1-max E] [--law NAME [--E KPA] [--nu NU]] [--out FILE.csv] [--fields FILE.csv]";
 
 [[noreturn]] void usage(const std::string& why) { bench::usage_error("fe_reference", kUsage, why); }
 
@@ -99,6 +99,8 @@ struct Options {
   double eps1_max = 0.1;
   std::string out = "fe_reference.csv";
   std::string fields;  // the Gauss points' state at the last step reached, if given
+  std::string law = "hostun";  // a law or preset of the registry (mfsoil materials)
+  Parameters parameters;       // --E, --nu: a linear-elastic law's Young's modulus and Poisson's ratio
 };
 
 Options read_options(int argc, char** argv) {
@@ -125,6 +127,10 @@ Options read_options(int argc, char** argv) {
       o.strain_increment = positive_number(v, a);
     } else if (a == "--eps1-max") {
       o.eps1_max = positive_number(v, a);
+    } else if (a == "--law") {
+      o.law = v;
+    } else if (a == "--E" || a == "--nu") {
+      o.parameters[a.substr(2)] = bench::study_number("fe_reference", kUsage, v, a);
     } else if (a == "--out") {
       o.out = v;
     } else if (a == "--fields") {
@@ -370,8 +376,8 @@ double stress_scale(const State& s) {
 }
 
 // The test to o.eps1_max: 0, or 1 when a step fails (Newton, a state the law does not admit).
-int run(const Options& o) {
-  const std::unique_ptr<Material> material = make_material("hostun");
+int run(const Options& o, const Material& law) {
+  const Material* const material = &law;
   Problem pb(*material, o);
   const auto points = static_cast<std::size_t>(9 * pb.mesh.elements());
   State state{std::vector<Tensor>(points, -kCellPressure * Tensor::Identity()), std::vector<double>(points, o.e0)};
@@ -541,8 +547,14 @@ int run(const Options& o) {
 
 int main(int argc, char** argv) {
   const Options o = read_options(argc, argv);
+  std::unique_ptr<Material> law;
   try {
-    return run(o);
+    law = make_material(o.law, o.parameters);
+  } catch (const MaterialError& e) {
+    usage(e.what());
+  }
+  try {
+    return run(o, *law);
   } catch (const std::exception& e) {  // an element turned inside out, a law's error
     std::fprintf(stderr, "fe_reference: %s\n", e.what());
     return 1;

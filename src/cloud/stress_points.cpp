@@ -68,10 +68,11 @@ void move_stress_points(std::span<const Eigen::Vector3d> x, StressPoints& s) {
 }
 
 Eigen::Matrix3d edge_velocity_gradient(const Eigen::Matrix3d& li, const Eigen::Matrix3d& lj, const Eigen::Vector3d& vi,
-                                       const Eigen::Vector3d& vj, const Eigen::Vector3d& d) {
+                                       const Eigen::Vector3d& vj, const Eigen::Vector3d& d, double first_share) {
   const Eigen::Matrix3d mean = 0.5 * (li + lj);
   const Eigen::Vector3d along = (vj - vi - mean * d) / d.squaredNorm();
-  return mean + along * d.transpose() - (along.dot(d) / 3.0) * Eigen::Matrix3d::Identity();
+  const double trace_shift = (first_share - 0.5) * (li.trace() - lj.trace()) - along.dot(d);
+  return mean + along * d.transpose() + (trace_shift / 3.0) * Eigen::Matrix3d::Identity();
 }
 
 std::vector<wmls::Stencil> stress_point_stencils(wmls::StencilBuilder& builder, std::span<const Eigen::Vector3d> x,

@@ -90,6 +90,17 @@ StaggeredBalance::StaggeredBalance(const Material& material, const cloud::PointC
   row_.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i)
     row_[i] = conditions[i].balance == PointConditions::Balance::momentum && conditions[i].kinematic < 3;
+  // A point with its whole velocity prescribed (a rough plate's) has no equation with which to balance a
+  // volume change, so its one-sided trace must not constrain its edges: an edge to it takes the other
+  // end's trace alone. With the ends' mean the edges next to a bonded plate added one volume constraint
+  // per plate point and a nearly incompressible elastic sample between rough plates locked: q 52 % above
+  // the finite elements' on 273 points, 1.6 % below with the other end's trace (docs/sparc.md).
+  trace_share_.assign(m, 0.5);
+  for (std::size_t k = 0; k < m; ++k) {
+    const bool held0 = conditions[static_cast<std::size_t>(fields_.ends[k][0])].kinematic == 3;
+    const bool held1 = conditions[static_cast<std::size_t>(fields_.ends[k][1])].kinematic == 3;
+    if (held0 != held1) trace_share_[k] = held0 ? 0.0 : 1.0;
+  }
   std::vector<char> at(n, 0);
   for (const std::size_t i : owned.equations) at[i] = row_[i];
   using wmls::DifferentialOperator;
@@ -139,7 +150,8 @@ void StaggeredBalance::evaluate(const Eigen::VectorXd& x, int stride, std::span<
     if (!edge_read_[k]) continue;
     const auto [i, j] = fields_.ends[k];
     const Tensor l = cloud::edge_velocity_gradient(point_gradient[static_cast<std::size_t>(i)],
-                                                   point_gradient[static_cast<std::size_t>(j)], velocity(i), velocity(j), d_[k]);
+                                                   point_gradient[static_cast<std::size_t>(j)], velocity(i), velocity(j), d_[k],
+                                                   trace_share_[k]);
     const Tensor& t = fields_.stress[k];
     double e = fields_.void_ratio[k];
     if (void_ratio_.law_at_end) {
@@ -184,7 +196,7 @@ std::vector<Vector3> StaggeredBalance::divergence_change(const EdgeIterate& it, 
     const auto [i, j] = fields_.ends[k];
     const Tensor dl = cloud::edge_velocity_gradient(point_gradient_change[static_cast<std::size_t>(i)],
                                                     point_gradient_change[static_cast<std::size_t>(j)], velocity(i),
-                                                    velocity(j), d_[k]);
+                                                    velocity(j), d_[k], trace_share_[k]);
     change[k] = from_nine_components(it.stress_by_gradient[k] * nine_components(dl));
   }
   return divergence_of(change);
@@ -197,11 +209,13 @@ void StaggeredBalance::add_divergence_derivative(std::size_t i, const EdgeIterat
     const auto k = static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(kk)]);
     const Vector3 weight{s.coefficients(0, kk), s.coefficients(1, kk), s.coefficients(2, kk)};
     const StressByGradient& mk = it.stress_by_gradient[k];
-    // L_k = Lbar + u d^T - (u . d / 3) I with u = (v_j - v_i - Lbar d) / |d|^2 (cloud::edge_velocity_gradient)
-    // and Lbar(g, b) = sum_p v_p(g) wbar_p(b), wbar_p the ends' mean gradient weights. So
-    // dL_k(a', b') / dv_p(g) = delta_a'g w_p(b') + delta_a'b' t_p(g) / 3 with, through Lbar,
-    // w_p = (I - d d^T / |d|^2) wbar_p and t_p = d (d . wbar_p) / |d|^2, and through the ends' velocities
-    // w_p = +-d / |d|^2, t_p = -+d / |d|^2 (+ for the second end); and
+    // L_k = Lbar + u d^T - (u . d / 3) I + ((s - 1/2) (tr L_i - tr L_j) / 3) I with
+    // u = (v_j - v_i - Lbar d) / |d|^2 and s the first end's share of the trace (cloud::edge_velocity_gradient),
+    // Lbar(g, b) = sum_p v_p(g) wbar_p(b), wbar_p the ends' mean gradient weights. So
+    // dL_k(a', b') / dv_p(g) = delta_a'g w_p(b') + delta_a'b' t_p(g) / 3 with, through the ends' gradients,
+    // w_p = (I - d d^T / |d|^2) wbar_p and t_p = d (d . wbar_p) / |d|^2 +- (2 s - 1) wbar_p (+ for the
+    // first end's stencil), and through the ends' velocities w_p = +-d / |d|^2, t_p = -+d / |d|^2 (+ for
+    // the second end); and
     // d(div)_a / dv_p(g) = sum_c weight_c sum_a'b' dT_k(a, c) / dL(a', b') dL(a', b') / dv_p(g).
     // The edge's part of every block, once: wt(a, 3g + b) = sum_c weight_c dT_k(a, c) / dL(g, b), and its
     // trace over (g, b), which the trace term of dL_k meets.
@@ -216,11 +230,14 @@ void StaggeredBalance::add_divergence_derivative(std::size_t i, const EdgeIterat
     const Vector3& d = d_[k];
     const double d2 = d.squaredNorm();
     const Tensor across = Tensor::Identity() - d * d.transpose() / d2;
-    for (const int end : fields_.ends[k]) {
-      const wmls::Stencil& se = ops_.stencils[static_cast<std::size_t>(end)];
+    const double unshared = 2.0 * trace_share_[k] - 1.0;
+    for (const int end : {0, 1}) {
+      const wmls::Stencil& se = ops_.stencils[static_cast<std::size_t>(fields_.ends[k][static_cast<std::size_t>(end)])];
+      const double trace_part = end == 0 ? unshared : -unshared;
       for (int q = 0; q < se.size(); ++q) {
         const Vector3 wbar = 0.5 * gradient_weights(se, q);
-        add(static_cast<std::size_t>(se.neighbours[static_cast<std::size_t>(q)]), across * wbar, d * (d.dot(wbar) / d2));
+        add(static_cast<std::size_t>(se.neighbours[static_cast<std::size_t>(q)]), across * wbar,
+            d * (d.dot(wbar) / d2) + trace_part * wbar);
       }
     }
     add(static_cast<std::size_t>(fields_.ends[k][1]), d / d2, -d / d2);

@@ -104,6 +104,7 @@ class StaggeredBalance {
   cloud::StressPointFields fields_;  // at the step's start
   cloud::StressPoints geometry_;
   std::vector<Vector3> d_;           // x_j - x_i of each edge
+  std::vector<double> trace_share_;  // the first end's share of each edge's trace (cloud::edge_velocity_gradient)
   MaterialStates states_;            // the law state of every edge
   solve::Rows own_;                  // this rank's points
   std::vector<char> row_;            // every point: whether its row is staggered (on whichever rank)

@@ -115,6 +115,27 @@ TEST(StressPoints, TheEdgeGradientTakesTheDifferenceAlongTheEdgeTheMeanAcrossAnd
   EXPECT_GT(std::abs(shift), 1e-3);  // the random ends do differ along the edge
 }
 
+// An edge to a point without an equation of its own (a rough plate's) takes its other end's trace:
+// with the first end's share w, tr L = w tr L_i + (1 - w) tr L_j, everything else as with the mean; and
+// it stays exact for a linear velocity (every point's gradient the same), whatever w.
+TEST(StressPoints, TheEdgeGradientTakesItsTraceFromTheEndsInTheGivenShares) {
+  const Eigen::Matrix3d li = Eigen::Matrix3d::Random(), lj = Eigen::Matrix3d::Random();
+  const Eigen::Vector3d vi = Eigen::Vector3d::Random(), vj = Eigen::Vector3d::Random(), d(0.3, -0.2, 0.5);
+  const Eigen::Matrix3d mean_share = edge_velocity_gradient(li, lj, vi, vj, d);
+  for (const double w : {0.0, 1.0, 0.25}) {
+    const Eigen::Matrix3d le = edge_velocity_gradient(li, lj, vi, vj, d, w);
+    EXPECT_LT(std::abs(le.trace() - (w * li.trace() + (1 - w) * lj.trace())), 1e-14) << "share " << w;
+    const Eigen::Matrix3d deviator = le - le.trace() / 3 * Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d mean_deviator = mean_share - mean_share.trace() / 3 * Eigen::Matrix3d::Identity();
+    EXPECT_LT((deviator - mean_deviator).cwiseAbs().maxCoeff(), 1e-14) << "share " << w;
+  }
+  EXPECT_GT(std::abs(li.trace() - lj.trace()), 1e-2);  // the random ends do differ in their traces
+  const Eigen::Matrix3d g = Eigen::Matrix3d::Random();
+  const Eigen::Vector3d xi(0.1, 0.2, -0.1);
+  const Eigen::Matrix3d linear = edge_velocity_gradient(g, g, g * xi, g * (xi + d), d, 1.0);
+  EXPECT_LT((linear - g).cwiseAbs().maxCoeff(), 1e-14);
+}
+
 TEST(StressPoints, TheDivergenceOverStressPointsIsExactForAQuadraticStress) {
   using wmls::DifferentialOperator;
   for (const double jitter : {0.0, 0.35}) {
