@@ -68,10 +68,10 @@ void move_stress_points(std::span<const Eigen::Vector3d> x, StressPoints& s) {
 }
 
 Eigen::Matrix3d edge_velocity_gradient(const Eigen::Matrix3d& li, const Eigen::Matrix3d& lj, const Eigen::Vector3d& vi,
-                                       const Eigen::Vector3d& vj, const Eigen::Vector3d& d, double first_share) {
+                                       const Eigen::Vector3d& vj, const Eigen::Vector3d& d, double first_share, double own) {
   const Eigen::Matrix3d mean = 0.5 * (li + lj);
   const Eigen::Vector3d along = (vj - vi - mean * d) / d.squaredNorm();
-  const double trace_shift = (first_share - 0.5) * (li.trace() - lj.trace()) - along.dot(d);
+  const double trace_shift = (first_share - 0.5) * (li.trace() - lj.trace()) - (1.0 - own) * along.dot(d);
   return mean + along * d.transpose() + (trace_shift / 3.0) * Eigen::Matrix3d::Identity();
 }
 

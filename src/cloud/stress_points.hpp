@@ -46,19 +46,23 @@ void move_stress_points(std::span<const Eigen::Vector3d> positions, StressPoints
 
 // The velocity gradient at an edge's midpoint (L(a, b) = dv_a / dx_b) from its ends' gradients L_i, L_j,
 // velocities v_i, v_j and d = x_j - x_i: the ends' mean with its component along the edge replaced by the
-// ends' difference, and then its trace the ends' mean (a B-bar), or w tr L_i + (1 - w) tr L_j with w the
-// first end's share `first_share`:
-//   L = Lbar + u d^T - (u . d / 3) I + ((w - 1/2) (tr L_i - tr L_j) / 3) I,  u = (v_j - v_i - Lbar d) / |d|^2,
-// so tr L = w tr L_i + (1 - w) tr L_j.
+// ends' difference, u d^T, and then its trace set apart from that difference: w tr L_i + (1 - w) tr L_j
+// (w the first end's share `first_share`, 1/2 the ends' mean, a B-bar) plus the share `own` of the
+// edge's own volume change u . d:
+//   L = Lbar + u d^T + (((w - 1/2) (tr L_i - tr L_j) - (1 - own) u . d) / 3) I,  u = (v_j - v_i - Lbar d) / |d|^2,
+// so tr L = w tr L_i + (1 - w) tr L_j + own u . d.
 // The difference makes the edge see the odd-even modes that the ends' gradients skip; the trace keeps
-// the edges from constraining the volume change more than the points do (with the edge's own trace
-// some 7 edges a point each impose a volume change on 3 velocities a point: volumetric locking, seen
-// in a nearly incompressible elastic sample between rough plates, docs/sparc.md). Exact for a quadratic
-// velocity given the ends' exact gradients with w = 1/2 (the midpoint rule: v_j - v_i = L(midpoint) d,
-// and the ends' mean trace is the midpoint's), for a linear one with any w; linear in (L_i, L_j, v_i,
-// v_j), so the same function gives its change.
+// the edges from constraining the volume change more than the points do (with the edge's own trace,
+// own = 1, some 7 edges a point each impose a volume change on 3 velocities a point: volumetric locking,
+// seen in a nearly incompressible elastic sample between rough plates, docs/sparc.md), and a small share
+// of the own keeps the odd-even mode's volume change from being seen by no one. u . d vanishes for a
+// quadratic velocity (the midpoint rule: v_j - v_i = L(midpoint) d), so the result is exact for a
+// quadratic velocity given the ends' exact gradients with w = 1/2 and any `own` (the ends' mean trace is
+// the midpoint's), and for a linear one with any w; linear in (L_i, L_j, v_i, v_j), so the same function
+// gives its change.
 Eigen::Matrix3d edge_velocity_gradient(const Eigen::Matrix3d& li, const Eigen::Matrix3d& lj, const Eigen::Vector3d& vi,
-                                       const Eigen::Vector3d& vj, const Eigen::Vector3d& d, double first_share = 0.5);
+                                       const Eigen::Vector3d& vj, const Eigen::Vector3d& d, double first_share = 0.5,
+                                       double own = 0.0);
 
 // For every point with at[i] set, the builder's operators at x_i from the midpoints of its own edges, the
 // weight's support 1.2 times the farthest of them; empty stencils elsewhere. Stencil::neighbours index

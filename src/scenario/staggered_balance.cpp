@@ -17,6 +17,16 @@ namespace {
 // fewer (a point added or merged by point management).
 constexpr std::size_t kFewestEdges = 14;
 
+// The share of an edge's own volume change u . d in its trace (cloud::edge_velocity_gradient). With
+// none (the ends' mean trace alone) the volume change of a velocity alternating point by point is seen
+// by no edge, since the ends' central gradients skip it: on the regular lattice a loose sample between
+// smooth plates then grew alternating layers (void ratio 0.82 to 0.89) and q left the element test
+// after eps1 = 0.045, 353 against 229 kPa at 0.1 (2e-4 a step). With a tenth it follows the element test
+// (228.875 kPa at 0.1; the element test 228.865), and the nearly incompressible elastic sample between
+// rough plates does not lock (q 294.5 kPa on 273 points, the finite elements' 296.5; the whole own trace
+// gives 520.6). u . d vanishes for quadratic velocities: the gradient stays exact for them.
+constexpr double kOwnVolumeChange = 0.1;
+
 // The cloud's stress points, or new ones on the current neighbours when it has none or a point has
 // fewer than the floor of edges: an edge that stays keeps its state, a new one takes the mean of its
 // ends' (stress, void ratio, the law's state variables).
@@ -151,7 +161,7 @@ void StaggeredBalance::evaluate(const Eigen::VectorXd& x, int stride, std::span<
     const auto [i, j] = fields_.ends[k];
     const Tensor l = cloud::edge_velocity_gradient(point_gradient[static_cast<std::size_t>(i)],
                                                    point_gradient[static_cast<std::size_t>(j)], velocity(i), velocity(j), d_[k],
-                                                   trace_share_[k]);
+                                                   trace_share_[k], kOwnVolumeChange);
     const Tensor& t = fields_.stress[k];
     double e = fields_.void_ratio[k];
     if (void_ratio_.law_at_end) {
@@ -196,7 +206,7 @@ std::vector<Vector3> StaggeredBalance::divergence_change(const EdgeIterate& it, 
     const auto [i, j] = fields_.ends[k];
     const Tensor dl = cloud::edge_velocity_gradient(point_gradient_change[static_cast<std::size_t>(i)],
                                                     point_gradient_change[static_cast<std::size_t>(j)], velocity(i),
-                                                    velocity(j), d_[k], trace_share_[k]);
+                                                    velocity(j), d_[k], trace_share_[k], kOwnVolumeChange);
     change[k] = from_nine_components(it.stress_by_gradient[k] * nine_components(dl));
   }
   return divergence_of(change);
@@ -209,13 +219,13 @@ void StaggeredBalance::add_divergence_derivative(std::size_t i, const EdgeIterat
     const auto k = static_cast<std::size_t>(s.neighbours[static_cast<std::size_t>(kk)]);
     const Vector3 weight{s.coefficients(0, kk), s.coefficients(1, kk), s.coefficients(2, kk)};
     const StressByGradient& mk = it.stress_by_gradient[k];
-    // L_k = Lbar + u d^T - (u . d / 3) I + ((s - 1/2) (tr L_i - tr L_j) / 3) I with
-    // u = (v_j - v_i - Lbar d) / |d|^2 and s the first end's share of the trace (cloud::edge_velocity_gradient),
-    // Lbar(g, b) = sum_p v_p(g) wbar_p(b), wbar_p the ends' mean gradient weights. So
-    // dL_k(a', b') / dv_p(g) = delta_a'g w_p(b') + delta_a'b' t_p(g) / 3 with, through the ends' gradients,
-    // w_p = (I - d d^T / |d|^2) wbar_p and t_p = d (d . wbar_p) / |d|^2 +- (2 s - 1) wbar_p (+ for the
-    // first end's stencil), and through the ends' velocities w_p = +-d / |d|^2, t_p = -+d / |d|^2 (+ for
-    // the second end); and
+    // L_k = Lbar + u d^T + (((s - 1/2) (tr L_i - tr L_j) - (1 - o) u . d) / 3) I with
+    // u = (v_j - v_i - Lbar d) / |d|^2, s the first end's share of the trace and o the share of the edge's
+    // own volume change (cloud::edge_velocity_gradient), Lbar(g, b) = sum_p v_p(g) wbar_p(b), wbar_p the
+    // ends' mean gradient weights. So dL_k(a', b') / dv_p(g) = delta_a'g w_p(b') + delta_a'b' t_p(g) / 3
+    // with, through the ends' gradients, w_p = (I - d d^T / |d|^2) wbar_p and
+    // t_p = (1 - o) d (d . wbar_p) / |d|^2 +- (2 s - 1) wbar_p (+ for the first end's stencil), and through
+    // the ends' velocities w_p = +-d / |d|^2, t_p = -+(1 - o) d / |d|^2 (+ for the second end); and
     // d(div)_a / dv_p(g) = sum_c weight_c sum_a'b' dT_k(a, c) / dL(a', b') dL(a', b') / dv_p(g).
     // The edge's part of every block, once: wt(a, 3g + b) = sum_c weight_c dT_k(a, c) / dL(g, b), and its
     // trace over (g, b), which the trace term of dL_k meets.
@@ -237,11 +247,12 @@ void StaggeredBalance::add_divergence_derivative(std::size_t i, const EdgeIterat
       for (int q = 0; q < se.size(); ++q) {
         const Vector3 wbar = 0.5 * gradient_weights(se, q);
         add(static_cast<std::size_t>(se.neighbours[static_cast<std::size_t>(q)]), across * wbar,
-            d * (d.dot(wbar) / d2) + trace_part * wbar);
+            d * ((1.0 - kOwnVolumeChange) * d.dot(wbar) / d2) + trace_part * wbar);
       }
     }
-    add(static_cast<std::size_t>(fields_.ends[k][1]), d / d2, -d / d2);
-    add(static_cast<std::size_t>(fields_.ends[k][0]), -d / d2, d / d2);
+    const Vector3 along = d / d2;
+    add(static_cast<std::size_t>(fields_.ends[k][1]), along, -(1.0 - kOwnVolumeChange) * along);
+    add(static_cast<std::size_t>(fields_.ends[k][0]), -along, (1.0 - kOwnVolumeChange) * along);
   }
 }
 

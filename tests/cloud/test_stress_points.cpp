@@ -81,20 +81,24 @@ TEST(StressPoints, ALatticeGetsItsAxisAndFaceDiagonalNeighboursOnceEachAndEveryP
   }
 }
 
-TEST(StressPoints, TheEdgeGradientIsExactForAQuadraticVelocity) {
-  for (const double jitter : {0.0, 0.35}) {
-    const Lattice l = lattice(jitter);
-    const StressPoints s = make_stress_points(l.cloud.position, l.neighbours);
-    double worst = 0;
-    for (std::size_t k = 0; k < s.size(); ++k) {
-      const Eigen::Vector3d& xi = l.cloud.position[static_cast<std::size_t>(s.ends[k][0])];
-      const Eigen::Vector3d& xj = l.cloud.position[static_cast<std::size_t>(s.ends[k][1])];
-      const Eigen::Matrix3d le = edge_velocity_gradient(quadratic_gradient(xi), quadratic_gradient(xj),
-                                                        quadratic_velocity(xi), quadratic_velocity(xj), xj - xi);
-      worst = std::max(worst, (le - quadratic_gradient(s.midpoint[k])).cwiseAbs().maxCoeff());
-    }
-    EXPECT_LT(worst, 1e-14) << "jitter " << jitter;
+// The largest error of the edge gradient (with the ends' mean trace and the share `own` of the edge's
+// own volume change) at the midpoints of a lattice's edges for the quadratic velocity.
+double worst_quadratic_error(double jitter, double own) {
+  const Lattice l = lattice(jitter);
+  const StressPoints s = make_stress_points(l.cloud.position, l.neighbours);
+  double worst = 0;
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    const Eigen::Vector3d& xi = l.cloud.position[static_cast<std::size_t>(s.ends[k][0])];
+    const Eigen::Vector3d& xj = l.cloud.position[static_cast<std::size_t>(s.ends[k][1])];
+    const Eigen::Matrix3d le = edge_velocity_gradient(quadratic_gradient(xi), quadratic_gradient(xj),
+                                                      quadratic_velocity(xi), quadratic_velocity(xj), xj - xi, 0.5, own);
+    worst = std::max(worst, (le - quadratic_gradient(s.midpoint[k])).cwiseAbs().maxCoeff());
   }
+  return worst;
+}
+
+TEST(StressPoints, TheEdgeGradientIsExactForAQuadraticVelocity) {
+  for (const double jitter : {0.0, 0.35}) EXPECT_LT(worst_quadratic_error(jitter, 0.0), 1e-14) << "jitter " << jitter;
 }
 
 // What defines it for any field: along the edge the ends' difference, across it the ends' mean, and
@@ -134,6 +138,22 @@ TEST(StressPoints, TheEdgeGradientTakesItsTraceFromTheEndsInTheGivenShares) {
   const Eigen::Vector3d xi(0.1, 0.2, -0.1);
   const Eigen::Matrix3d linear = edge_velocity_gradient(g, g, g * xi, g * (xi + d), d, 1.0);
   EXPECT_LT((linear - g).cwiseAbs().maxCoeff(), 1e-14);
+}
+
+// A share `own` of the edge's own volume change u . d joins the trace: tr L = tr Lbar + own u . d, the
+// deviator as without it; and u . d vanishes for a quadratic velocity, so the edge gradient stays exact
+// for one (TheEdgeGradientIsExactForAQuadraticVelocity, here with own = 0.1).
+TEST(StressPoints, AShareOfTheEdgesOwnVolumeChangeJoinsItsTrace) {
+  const Eigen::Matrix3d li = Eigen::Matrix3d::Random(), lj = Eigen::Matrix3d::Random();
+  const Eigen::Vector3d vi = Eigen::Vector3d::Random(), vj = Eigen::Vector3d::Random(), d(0.3, -0.2, 0.5);
+  const Eigen::Matrix3d mean = 0.5 * (li + lj);
+  const double own_change = (vj - vi - mean * d).dot(d) / d.squaredNorm();
+  ASSERT_GT(std::abs(own_change), 1e-2);
+  const Eigen::Matrix3d without = edge_velocity_gradient(li, lj, vi, vj, d);
+  const Eigen::Matrix3d with = edge_velocity_gradient(li, lj, vi, vj, d, 0.5, 0.1);
+  EXPECT_LT(std::abs(with.trace() - (mean.trace() + 0.1 * own_change)), 1e-14);
+  EXPECT_LT((with - without - (0.1 * own_change / 3) * Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-14);
+  for (const double jitter : {0.0, 0.35}) EXPECT_LT(worst_quadratic_error(jitter, 0.1), 1e-14) << "jitter " << jitter;
 }
 
 TEST(StressPoints, TheDivergenceOverStressPointsIsExactForAQuadraticStress) {

@@ -171,5 +171,35 @@ TEST(JitteredTriaxial, FpmWithTheStaggeredBalanceGoesOnWhereItsCorrectionsStallF
   expect_the_regular_clouds_curve_with("fpm", "3", {{"loading.eps1_max", "0.015"}, {"fpm.balance", "\"staggered\""}});
 }
 
+// On the regular lattice itself the staggered balance must not see a mode the collocated one does not:
+// loose sand (e0 = 0.9) between smooth plates, the example's step, to eps1 = 0.1, against the collocated
+// balance's curve on the same cloud (the element test's to the step's error). With an edge's trace the
+// ends' mean alone the volume change of a velocity alternating layer by layer was seen by no edge and
+// grew: q left the collocated curve after eps1 = 0.045 and was 353 kPa at 0.1 against 228.9
+// (scenario/staggered_balance.cpp, kOwnVolumeChange); with a tenth of the edge's own volume change in
+// its trace measured within 6.4e-8 (SPARC) and 7.8e-8 (FPM) in q, 1.7e-12 and 1.1e-11 in eps_v. The bars
+// as above. Not under the sanitizers (twice 500 steps).
+void expect_the_collocated_curve_on_the_lattice(const std::string& method) {
+  if (test::kSanitize) GTEST_SKIP() << "twice 500 steps of 273 points: too long under the sanitizers";
+  const std::vector<std::pair<std::string, std::string>> loose{{"initial.e0", "0.9"}};
+  auto collocated_sets = loose, staggered_sets = loose;
+  collocated_sets.emplace_back(method + ".balance", "\"collocated\"");
+  staggered_sets.emplace_back(method + ".balance", "\"staggered\"");
+  const Curve collocated = run(method, collocated_sets), staggered = run(method, staggered_sets);
+  ASSERT_EQ(staggered.q.size(), collocated.q.size());
+  const auto [dq, dv] = apart(staggered, collocated);
+  std::printf("%s, loose sand on the regular lattice to eps1 = 0.1: the staggered balance's q within %.2e of the "
+              "collocated one's, eps_v within %.2e\n", method.c_str(), dq, dv);
+  EXPECT_LT(dq, 1e-5);
+  EXPECT_LT(dv, 1e-7);
+}
+
+TEST(RegularLatticeTriaxial, SparcsStaggeredBalanceKeepsALooseSampleOnTheCollocatedCurve) {
+  expect_the_collocated_curve_on_the_lattice("sparc");
+}
+TEST(RegularLatticeTriaxial, FpmsStaggeredBalanceKeepsALooseSampleOnTheCollocatedCurve) {
+  expect_the_collocated_curve_on_the_lattice("fpm");
+}
+
 }  // namespace
 }  // namespace mfsoil

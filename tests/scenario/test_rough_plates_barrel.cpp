@@ -52,7 +52,7 @@ void expect_a_smooth_barrel(const std::string& method) {
 
 // The same run with the staggered balance, measured as the summary does (scenario::barrel_profile: the
 // largest distance of an inner layer's mean radius from the quadratic through the inner layers, over the
-// bulge): SPARC and FPM 0.101 (0.059 while an edge to a rough plate point took that point's trace into
+// bulge): SPARC and FPM 0.103 (0.059 while an edge to a rough plate point took that point's trace into
 // its mean, and the sample locked; 0.081 before an edge's trace was its ends'); the collocated balance
 // gives 0.272 on this measure (SPARC), above the bar of a quarter of the bulge.
 void expect_a_quadratic_barrel_with_the_staggered_balance(const std::string& method) {
