@@ -2,7 +2,7 @@
 //              [--eps1-max E] [--out FILE.csv] [--fields FILE.csv]
 //
 // A program for developers, not a benchmark: an independent reference for the drained triaxial test of
-// the shipped example (a cylinder 0.1 m high, 0.1 m across, barodesy "hostun", cell pressure 100 kPa)
+// the shipped example (a cylinder 0.1 m high, 0.1 m across, barodesy "hostun" or --law, cell pressure 100 kPa)
 // between rough (bonded) end plates, where the meshfree schemes' two balances disagree. It is a small
 // axisymmetric finite-element program with the project's own law and SPARC's time integration, so that
 // only the spatial discretisation differs from `mfsoil run`:
@@ -376,9 +376,8 @@ double stress_scale(const State& s) {
 }
 
 // The test to o.eps1_max: 0, or 1 when a step fails (Newton, a state the law does not admit).
-int run(const Options& o, const Material& law) {
-  const Material* const material = &law;
-  Problem pb(*material, o);
+int run(const Options& o, const Material& material) {
+  Problem pb(material, o);
   const auto points = static_cast<std::size_t>(9 * pb.mesh.elements());
   State state{std::vector<Tensor>(points, -kCellPressure * Tensor::Identity()), std::vector<double>(points, o.e0)};
 
@@ -509,7 +508,7 @@ int run(const Options& o, const Material& law) {
     for (std::size_t n = 0; n < pb.mesh.x.size(); ++n)
       pb.mesh.x[n] += pb.dt * v.segment<2>(static_cast<Eigen::Index>(2 * n));
     for (std::size_t p = 0; p < state.stress.size(); ++p)
-      if (auto why = material->inadmissible(state.stress[p], state.void_ratio[p], {})) {
+      if (auto why = material.inadmissible(state.stress[p], state.void_ratio[p], {})) {
         const Eigen::Vector2d at = element_kinematics(pb.mesh, static_cast<int>(p / 9), false).position[p % 9];
         std::fprintf(stderr, "fe_reference: step %d (eps1 %.4f): the Gauss point at r %.4f z %.4f: %s\n", step,
                      step * o.strain_increment, at.x(), at.y(), why->what());

@@ -66,6 +66,14 @@ class FeReference(unittest.TestCase):
         self.assertEqual(run.returncode, 2)
         self.assertIn("--nr '0'", run.stderr.splitlines()[0])
 
+    def test_a_law_it_does_not_know_or_a_parameter_out_of_range_is_exit_2(self):
+        for args, said in ((["--law", "nope"], "unknown material 'nope'"),
+                           (["--law", "linear-elastic", "--nu", "0.7"], "nu = 0.7"),
+                           (["--E", "5e4"], "'E'")):
+            run = subprocess.run([FE, *args], capture_output=True, text=True, timeout=60)
+            self.assertEqual(run.returncode, 2, args)
+            self.assertIn(said, run.stderr.splitlines()[0], args)
+
 
 if __name__ == "__main__":
     unittest.main(argv=[sys.argv[0], *sys.argv[3:]])

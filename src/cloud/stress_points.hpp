@@ -55,7 +55,8 @@ void move_stress_points(std::span<const Eigen::Vector3d> positions, StressPoints
 // the edges from constraining the volume change more than the points do (with the edge's own trace,
 // own = 1, some 7 edges a point each impose a volume change on 3 velocities a point: volumetric locking,
 // seen in a nearly incompressible elastic sample between rough plates, docs/sparc.md), and a small share
-// of the own keeps the odd-even mode's volume change from being seen by no one. u . d vanishes for a
+// of the edge's own lets the edges see the volume change of the odd-even mode, which the ends' central
+// gradients skip. u . d vanishes for a
 // quadratic velocity (the midpoint rule: v_j - v_i = L(midpoint) d), so the result is exact for a
 // quadratic velocity given the ends' exact gradients with w = 1/2 and any `own` (the ends' mean trace is
 // the midpoint's), and for a linear one with any w; linear in (L_i, L_j, v_i, v_j), so the same function

@@ -103,8 +103,9 @@ StaggeredBalance::StaggeredBalance(const Material& material, const cloud::PointC
   // A point with its whole velocity prescribed (a rough plate's) has no equation with which to balance a
   // volume change, so its one-sided trace must not constrain its edges: an edge to it takes the other
   // end's trace alone. With the ends' mean the edges next to a bonded plate added one volume constraint
-  // per plate point and a nearly incompressible elastic sample between rough plates locked: q 52 % above
-  // the finite elements' on 273 points, 1.6 % below with the other end's trace (docs/sparc.md).
+  // per plate point and a nearly incompressible elastic sample between rough plates locked: q 451.9 kPa
+  // on 273 points against the finite elements' 296.5, 291.8 with the other end's trace (294.5 with
+  // kOwnVolumeChange too; docs/sparc.md).
   trace_share_.assign(m, 0.5);
   for (std::size_t k = 0; k < m; ++k) {
     const bool held0 = conditions[static_cast<std::size_t>(fields_.ends[k][0])].kinematic == 3;
