@@ -51,12 +51,11 @@ void move_stress_points(std::span<const Eigen::Vector3d> positions, StressPoints
 // edge's own volume change u . d:
 //   L = Lbar + u d^T + (((w - 1/2) (tr L_i - tr L_j) - (1 - own) u . d) / 3) I,  u = (v_j - v_i - Lbar d) / |d|^2,
 // so tr L = w tr L_i + (1 - w) tr L_j + own u . d.
-// The difference makes the edge see the odd-even modes that the ends' gradients skip; the trace keeps
-// the edges from constraining the volume change more than the points do (with the edge's own trace,
-// own = 1, some 7 edges a point each impose a volume change on 3 velocities a point: volumetric locking,
-// seen in a nearly incompressible elastic sample between rough plates, docs/sparc.md), and a small share
-// of the edge's own lets the edges see the volume change of the odd-even mode, which the ends' central
-// gradients skip. u . d vanishes for a
+// The difference makes the edge see the odd-even modes that the ends' central gradients skip; the trace
+// keeps the edges from constraining the volume change more than the points do (with the edge's own
+// trace, own = 1, some 7 edges a point each impose a volume change on 3 velocities a point: volumetric
+// locking, seen in a nearly incompressible elastic sample between rough plates, docs/sparc.md), and a
+// small share of the edge's own lets the edges see those modes' volume change too. u . d vanishes for a
 // quadratic velocity (the midpoint rule: v_j - v_i = L(midpoint) d), so the result is exact for a
 // quadratic velocity given the ends' exact gradients with w = 1/2 and any `own` (the ends' mean trace is
 // the midpoint's), and for a linear one with any w; linear in (L_i, L_j, v_i, v_j), so the same function
