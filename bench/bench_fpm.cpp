@@ -25,6 +25,7 @@ void BM_FpmStep(benchmark::State& state) {
   constexpr double dt = 0.1;
   const double spacing = static_cast<double>(state.range(0)) * 1e-4;
   fpm::FpmSettings settings;
+  settings.staggered = false;  // the collocated balance, whose figures docs/benchmarks.md gives
   settings.solver = bench::preset(state.range(1));
   const auto material = make_material("hostun");
   const cloud::PointCloud initial = bench::sample(spacing);

@@ -99,13 +99,21 @@ double action_seconds(const solve::LinearOperator& a, Eigen::Index n) {
 
 enum class Scheme { sparc, fpm };
 
+template <class Settings>
+Settings collocated() {
+  Settings s;
+  s.staggered = false;
+  return s;
+}
+
 // One step's first linear system of a scheme on one cloud, with what the study measures it by.
 struct Study {
   cloud::PointCloud cloud;
   scenario::Discretisation ops;
   scenario::BoundaryConditions bc;
   std::unique_ptr<Material> material = make_material("hostun");
-  sparc::SparcSettings sparc_settings;  // kept: the action refers to it
+  // Kept: the action refers to it. The collocated balance, whose systems docs/benchmarks.md measured.
+  sparc::SparcSettings sparc_settings = collocated<sparc::SparcSettings>();
   sparc::StepSystem sparc;
   solve::SparseMatrix q;    // the rotation into the condition directions
   solve::SparseMatrix a;    // FPM: A Q, the operator; SPARC: P Q, the preconditioner's matrix
@@ -137,7 +145,7 @@ struct Study {
       }
     } else {
       sparc = {};
-      const fpm::FpmSystem f = fpm::step_system(*material, fpm::FpmSettings{}, cloud, ops, bc, dt);
+      const fpm::FpmSystem f = fpm::step_system(*material, collocated<fpm::FpmSettings>(), cloud, ops, bc, dt);
       q = f.rotation;
       a = f.matrix * q;
       b = f.rhs;

@@ -51,7 +51,7 @@ inline scenario::RunResult run_example_in_process(const std::string& method, con
   scenario::Scenario s = scenario::read_scenario(cfg);
   // The scheme's table: only its `balance` (the other keys keep their defaults here).
   const std::optional<io::Config> table = cfg.table(method);
-  const bool staggered = table && scenario::read_staggered_balance(*table, false);
+  const bool staggered = !table || scenario::read_staggered_balance(*table, true);
   cfg.check_all_keys_used();
   auto material = s.make_material();
   std::unique_ptr<scenario::Scheme> scheme;

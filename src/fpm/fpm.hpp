@@ -2,7 +2,7 @@
 // modulus mu and a compression modulus C, the velocity and the correction pressure eps found together
 // from one sparse linear system, then the stress and the void ratio updated with the full law.
 //
-// One step from t^n to t^{n+1} = t^n + dt (docs/fpm.md, method-notes.md):
+// One step from t^n to t^{n+1} = t^n + dt (our reading, docs/fpm.md):
 //   interior, (5.7):  rho (v - v^n)/dt + grad eps - div(2 eta D*) = div T^n + rho g,  eta = dt mu, D* = dev D
 //   (5.10):           div v + div((dt_virt/rho) grad eps) - 3 eps / (C dt) = 0
 //   plates, walls:    the prescribed velocity components, zero shear traction along the rest, and the
@@ -45,7 +45,7 @@ struct FpmSettings {
   // the divergence of the stresses kept at the stress points (scenario::StaggeredBalance, as SPARC's
   // `balance`), or of the points' own (the paper's collocation). A, the first solve's and the
   // preconditioner's operator, stays the points' viscous rows of (5.9) either way.
-  bool staggered = false;
+  bool staggered = true;
   // Bound mu and C from below by the largest shear and the compression stiffness of the law's tangent
   // dH/dD at the state (docs/fpm.md): with the secant moduli of (5.13)/(5.15) alone the step is unstable
   // in the quasi-static regime (the tangent is up to 4x stiffer in shear across the loading direction).

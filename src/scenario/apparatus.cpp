@@ -318,8 +318,30 @@ std::vector<bool> extend_interior_to_rough_plates(cloud::PointCloud& c, const Di
       e[i] += s.coefficients(0, k) * c.void_ratio[j];
     }
   };
+  // With stress points (the staggered balance) the edges from a plate point into the sample carry the
+  // stress next to the plate, half a spacing inside: their mean is the plate point's, no extrapolation
+  // (which from the edges' means at the points overshot at the rims: the plate's q 16 % above the
+  // sample's virial on 1 045 points, 4.7 % with the edges' mean; docs/sparc.md). A mean of admissible
+  // states is admissible (see above), so it needs no fallback.
+  std::vector<int> edges(c.size(), 0);
+  std::vector<Tensor> sum(c.size(), Tensor::Zero());
+  std::vector<double> e_sum(c.size(), 0.0);
+  for (std::size_t k = 0; k < c.stress_points.size(); ++k)
+    for (int end = 0; end < 2; ++end) {
+      const auto a = static_cast<std::size_t>(c.stress_points.ends[k][end]);
+      const auto b = static_cast<std::size_t>(c.stress_points.ends[k][1 - end]);
+      if (!on_plate(a) || on_plate(b)) continue;
+      ++edges[a];
+      sum[a] += c.stress_points.stress[k];
+      e_sum[a] += c.stress_points.void_ratio[k];
+    }
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (edges[i] > 0) {
+      stress[i] = sum[i] / edges[i];
+      e[i] = e_sum[i] / edges[i];
+    }
   for (std::size_t i = 0; i < c.size(); ++i) {
-    if (!on_plate(i)) continue;
+    if (!on_plate(i) || edges[i] > 0) continue;
     off_plate.clear();
     double reach = 0;
     for (const wmls::PointIndex j : operators.neighbours.of(i))

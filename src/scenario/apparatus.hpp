@@ -113,8 +113,9 @@ void lagrangian_update(cloud::PointCloud& cloud, const Apparatus& apparatus, dou
 // sample). Where `admissible` (if given) refuses the fit's state, the point takes the fit of degree 0
 // instead, a weighted mean of its neighbours' states with positive weights: admissible whenever theirs
 // are and the law's admissible states are a convex set, as compressive stresses and positive void ratios
-// are. Throws StepFailure naming a point without enough neighbours off the plates for the fit. Returns
-// whether each point took the fit of degree 0.
+// are. With stress points (a staggered balance's edges) a plate point with edges into the sample takes
+// their mean instead, stress and void ratio: no extrapolation. Throws StepFailure naming a point without
+// enough neighbours off the plates for the fit. Returns whether each point took the fit of degree 0.
 using AdmissibleState = std::function<bool(std::size_t point, const Tensor& stress, double void_ratio)>;
 std::vector<bool> extend_interior_to_rough_plates(cloud::PointCloud& cloud, const Discretisation& operators,
                                                   const AdmissibleState& admissible = {});

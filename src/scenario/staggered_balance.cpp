@@ -23,8 +23,10 @@ constexpr std::size_t kFewestEdges = 14;
 // smooth plates then grew alternating layers (void ratio 0.82 to 0.89) and q left the element test
 // after eps1 = 0.045, 353 against 229 kPa at 0.1 (2e-4 a step). With a tenth it follows the element test
 // (228.875 kPa at 0.1; the element test 228.865), and the nearly incompressible elastic sample between
-// rough plates does not lock (q 294.5 kPa on 273 points, the finite elements' 296.5; the whole own trace
-// gives 520.6). u . d vanishes for quadratic velocities: the gradient stays exact for them.
+// rough plates does not lock (q_virial 284.4 kPa on 273 points, the finite elements' 296.5; the whole
+// own trace gives 520.6). Not proven on every cloud: on a lattice jittered by 0.35 (seed 3, loose sand)
+// a mode grows with a tenth that neither 0 nor a fifth lets grow, and a fifth puts the elastic sample
+// at 278.9 (docs/sparc.md). u . d vanishes for quadratic velocities: the gradient stays exact for them.
 constexpr double kOwnVolumeChange = 0.1;
 
 // The cloud's stress points, or new ones on the current neighbours when it has none or a point has
@@ -105,7 +107,7 @@ StaggeredBalance::StaggeredBalance(const Material& material, const cloud::PointC
   // end's trace alone. With the ends' mean the edges next to a bonded plate added one volume constraint
   // per plate point and a nearly incompressible elastic sample between rough plates locked: q 451.9 kPa
   // on 273 points against the finite elements' 296.5, 291.8 with the other end's trace (294.5 with
-  // kOwnVolumeChange too; docs/sparc.md).
+  // kOwnVolumeChange too, 284.4 with the plate points their edges' mean; docs/sparc.md).
   trace_share_.assign(m, 0.5);
   for (std::size_t k = 0; k < m; ++k) {
     const bool held0 = conditions[static_cast<std::size_t>(fields_.ends[k][0])].kinematic == 3;
@@ -268,8 +270,8 @@ cloud::StressPointFields StaggeredBalance::advanced(EdgeIterate it) const {
     next.stress[k] = 0.5 * (it.stress[k] + it.stress[k].transpose());
     next.void_ratio[k] = void_ratio_.next(next.void_ratio[k], it.velocity_gradient[k].trace(), dt_);
     if (!(next.void_ratio[k] > 0.0 && std::isfinite(next.void_ratio[k])))
-      throw StepFailure(next.ends[k][0], fmt::format("the void ratio would be {:.3g} at the stress point between points {} "
-                                                     "and {} (step too long?)",
+      throw StepFailure(next.ends[k][0], fmt::format("the void ratio e = {:.6g} is not positive at the stress point "
+                                                     "between points {} and {} (step too long?)",
                                                      next.void_ratio[k], next.ends[k][0], next.ends[k][1]));
   }
   return next;

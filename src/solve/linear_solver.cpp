@@ -662,8 +662,15 @@ SolveReport LinearSolver::solve_once(const Eigen::VectorXd& b, Eigen::VectorXd& 
   // A Krylov method stops on its own estimate of the residual, which rounding (loss of orthogonality,
   // a preconditioner far from A^{-1}) can put far below the true one: measured 7.5e-10 against 1.4e-8
   // on a distorted cloud's Newton system. So the true residual is checked, and the solve continues
-  // from the iterate (a restart) while it is above the tolerance and falls.
+  // from the iterate (a restart) while it is above the tolerance and falls. The continued solve aims
+  // below the tolerance by the factor its estimate was off: its test is still relative to |b|, and an
+  // iterate the estimate already calls converged would stop at once (measured: a true residual stuck at
+  // 1.06e-9 for a 1e-9 tolerance, SPARC's staggered Newton system with its compact matrix's LU).
   double true_residual = std::numeric_limits<double>::infinity();
+  PetscReal wanted = 0.0, aimed = 0.0;
+  PetscInt limit = 0;
+  check(KSPGetTolerances(s.ksp, &wanted, nullptr, nullptr, &limit));
+  aimed = wanted;
   for (int restart = 0;; ++restart) {
     const PetscErrorCode code = KSPSolve(s.ksp, s.rhs, s.sol);
     s.rethrow();
@@ -695,12 +702,12 @@ SolveReport LinearSolver::solve_once(const Eigen::VectorXd& b, Eigen::VectorXd& 
     const double previous = true_residual;
     true_residual = b_norm > 0.0 ? r_norm / b_norm : r_norm;
     norm = r_norm;
-    PetscReal rtol = 0.0;
-    PetscInt limit = 0;
-    check(KSPGetTolerances(s.ksp, &rtol, nullptr, nullptr, &limit));
-    if (true_residual <= rtol || !(true_residual < 0.5 * previous) || total >= limit || restart == 10) break;
+    if (true_residual <= wanted || !(true_residual < 0.5 * previous) || total >= limit || restart == 10) break;
+    aimed *= std::max(0.5 * wanted / true_residual, 1e-6);
+    check(KSPSetTolerances(s.ksp, aimed, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
     check(KSPSetInitialGuessNonzero(s.ksp, PETSC_TRUE));
   }
+  if (aimed != wanted) check(KSPSetTolerances(s.ksp, wanted, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
   iterations = total;
   copy_out(s.sol, x);
   report.reason = KSPConvergedReasons[reason];

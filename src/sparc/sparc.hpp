@@ -1,7 +1,7 @@
 // SPARC, the Soft PARticle Code (Sect. 6.1): the stress is integrated explicitly from the barodesy rate,
 // the velocity implicitly from Cauchy's equation of motion, by Newton's method on the whole cloud.
 //
-// One step from t^n to t^{n+1} = t^n + dt (our reading, docs/sparc.md and method-notes.md):
+// One step from t^n to t^{n+1} = t^n + dt (our reading, docs/sparc.md):
 //   T_i^{n+1}(v) = T_i^n + dt (W_i T_i^n - T_i^n W_i + H(T_i^n, D_i, e_i^n)),  L_i = grad v at i (WMLS)
 //   interior:  rho_i (v_i - v_i^n) / dt - div T^{n+1}(v) (x_i) - rho_i g = 0                     (6.1)
 //   plates, walls: the prescribed velocity components (Sect. 6.2.1), zero shear traction along the rest
@@ -39,7 +39,7 @@ struct SparcSettings {
   // of the edges between close points (scenario::StaggeredBalance), or of the points' own stresses, each
   // from the point's central velocity gradient (the paper's collocation, blind to a velocity that
   // alternates point by point: docs/sparc.md, "The staggered balance").
-  bool staggered = false;
+  bool staggered = true;
   // The linear solves (the scenario's [solver] table): a direct one (a sparse LU) of the assembled exact
   // Jacobian, or an iterative one on the exact Jacobian as an operator (never assembled), preconditioned
   // from the compact matrix with the rigid-body motions as its near-null space, to Newton's forcing

@@ -21,8 +21,8 @@ const Barodesy& hostun() {
 // A compressive stress with shear, as at a point of an inhomogeneous sample.
 Tensor some_stress(unsigned seed) { return -150.0 * Tensor::Identity() + 30.0 * random_symmetric(seed); }
 
-// The constants of Sect. 3 give these values by hand (method-notes.md); 1e-4 is the rounding of the
-// published figures, not a tolerance on the code.
+// The constants of Sect. 3 give these values by hand (worked out once from the paper's formulas);
+// 1e-4 is the rounding of the published figures, not a tolerance on the code.
 TEST(Barodesy, OedometricDirectionGivesK0) {
   const Tensor R0 = hostun().stress_direction(diag(-1, 0, 0));
   EXPECT_NEAR(R0(1, 1) / R0(0, 0), 0.4672, 1e-4);

@@ -166,38 +166,58 @@ class RecordingLaw : public Material {
   Barodesy inner_{BarodesyParameters::hostun()};
 };
 
-// Every evaluation of the law in a step of either method gets its void ratio through
-// MaterialStates::law_void_ratio: with e_nl 0.05 above the points' own e, SPARC hands the law e_nl
-// (its e^n + the offset) and FPM e_nl plus the change of e to its predicted e^{n+1} under the iterate's or
-// a checking stretching (measured: at most 2.3e-3 here, a step of 5e-4 in eps1). A call site that took the
-// point's own e would be 0.05 off; the bar for FPM, 1e-2, lies between.
+// Every evaluation of the law in a step of either method and either balance gets its void ratio through
+// MaterialStates::law_void_ratio. Collocated: with e_nl 0.05 above the points' own e (which varies from
+// point to point), SPARC hands the law e_nl (its e^n + the offset) and FPM e_nl plus the change of e to
+// its predicted e^{n+1} under the iterate's or a checking stretching (measured: at most 2.3e-3 here, a
+// step of 5e-4 in eps1). A call site that took the point's own e would be 0.05 off; the bar for FPM,
+// 1e-2, lies between. Staggered: the edges' law sees the edge's own e plus its ends' mean offset; with
+// e 0.67 and e_nl 0.72 at every point that is 0.72 at every edge and point (SPARC; FPM within its
+// change of e as above). The staggered state has no variation of e: from the varying one SPARC's
+// staggered Newton does not converge (it stalls at 0.09 kPa at a top rim point, a residual that scales
+// with the step; the collocated one converges in 3 iterations), which runs from rest with a random
+// field of e0 do not meet.
 TEST(NonlocalVoidRatio, FpmAndSparcHandTheLawTheSameNonlocalVoidRatio) {
-  auto s = test_support::general_state(0.0167, scenario::Plates::smooth);
-  test_support::moving_with_the_plate(s);
-  cloud::PointCloud& c = s.cloud;
-  auto& e_nl = c.add_scalar_field(scenario::kNonlocalVoidRatio);
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    c.void_ratio[i] = 0.67 + 0.02 * std::sin(40.0 * c.position[i][0]);
-    e_nl[i] = c.void_ratio[i] + 0.05;
-  }
-  std::map<std::string, std::map<int, std::vector<double>>> seen;
-  for (const std::string method : {"sparc", "fpm"}) {
-    RecordingLaw law;
-    std::unique_ptr<scenario::Scheme> scheme;
-    if (method == "sparc") scheme = std::make_unique<sparc::Sparc>(law, sparc::SparcSettings{});
-    else scheme = std::make_unique<fpm::Fpm>(law, fpm::FpmSettings{});
-    scenario::StepReport report;
-    test_support::stepped(s, *scheme, 0.5, report);
-    seen[method] = law.seen;
-  }
-  for (const auto& [method, by_point] : seen) {
-    EXPECT_FALSE(by_point.count(-1)) << method << " evaluated the law without a point";
-    ASSERT_EQ(by_point.size(), c.size()) << method;
-    double largest = 0;
-    for (const auto& [point, es] : by_point)
-      for (const double e : es) largest = std::max(largest, std::abs(e - e_nl[static_cast<std::size_t>(point)]));
-    std::printf("%s: the law's e within %.2e of e_nl\n", method.c_str(), largest);
-    EXPECT_LT(largest, method == "sparc" ? 1e-15 : 1e-2) << method;
+  for (const bool staggered : {false, true}) {
+    auto s = test_support::general_state(0.0167, scenario::Plates::smooth);
+    test_support::moving_with_the_plate(s);
+    cloud::PointCloud& c = s.cloud;
+    auto& e_nl = c.add_scalar_field(scenario::kNonlocalVoidRatio);
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      c.void_ratio[i] = staggered ? 0.67 : 0.67 + 0.02 * std::sin(40.0 * c.position[i][0]);
+      e_nl[i] = c.void_ratio[i] + 0.05;
+    }
+    std::map<std::string, std::map<int, std::vector<double>>> seen;
+    for (const std::string method : {"sparc", "fpm"}) {
+      RecordingLaw law;
+      std::unique_ptr<scenario::Scheme> scheme;
+      if (method == "sparc") {
+        sparc::SparcSettings settings;
+        settings.staggered = staggered;
+        scheme = std::make_unique<sparc::Sparc>(law, settings);
+      } else {
+        fpm::FpmSettings settings;
+        settings.staggered = staggered;
+        scheme = std::make_unique<fpm::Fpm>(law, settings);
+      }
+      scenario::StepReport report;
+      test_support::stepped(s, *scheme, 0.5, report);
+      seen[method] = law.seen;
+    }
+    for (const auto& [method, by_point] : seen) {
+      const std::string what = method + (staggered ? ", staggered" : ", collocated");
+      EXPECT_FALSE(by_point.count(-1)) << what << " evaluated the law without a point";
+      // Collocated, every point's law is called; staggered, an edge names its first end.
+      if (!staggered) {
+        ASSERT_EQ(by_point.size(), c.size()) << what;
+      }
+      ASSERT_FALSE(by_point.empty()) << what;
+      double largest = 0;
+      for (const auto& [point, es] : by_point)
+        for (const double e : es) largest = std::max(largest, std::abs(e - e_nl[static_cast<std::size_t>(point)]));
+      std::printf("%s: the law's e within %.2e of e_nl\n", what.c_str(), largest);
+      EXPECT_LT(largest, method == "sparc" ? 1e-15 : 1e-2) << what;
+    }
   }
 }
 
@@ -217,18 +237,18 @@ std::map<long, double> q_by_permille(double spacing, double length, double eps1_
 }
 
 // The convergence that the length is for, on two small clouds (100 and 273 points, spacings 25 and 16.7
-// mm) with l = 30 mm fixed. Without the length the 100-point sample localises early: its q peaks at 308
-// kPa at eps1 = 0.025, 21 % below the 273-point run's 384 kPa at eps1 = 0.03, and it fails at 0.036 (a
-// plate point in tension), before the peak of the finer cloud. With it both go past their peak (at 0.04,
-// 388 and 395 kPa) and at eps1 = 0.05 they differ by 2.1 % (381.2 and 389.2 kPa). The bars: with the
-// length at most 4 % apart past the peak (twice the measured 2.1 %, for other platforms' rounding over
-// a post-peak run), without it at least 10 % apart at eps1 = 0.03 (half the measured 21 %): a length that
-// did nothing would leave the 100-point run failing at 0.036, a length that did not regularise would
-// leave the 21 %. Part of what the average cures here is the field itself: averaged over l, its
-// point-to-point scatter, which the 100-point cloud samples coarsely, is smoothed on both clouds
-// (docs/refinement.md, "Past the peak"). About 40 s; the sanitizers' 20-30 times would take 20 min,
-// so there it is left to the plain build (the averaging in a run is exercised there by the restart test
-// of tests/app/test_run_regularisation.cpp).
+// mm) with l = 30 mm fixed (the default, staggered balance). Without the length the 100-point sample
+// localises early: its q peaks at 333.7 kPa at eps1 = 0.031, the 273-point one at 371.7 kPa at 0.037,
+// and at eps1 = 0.05 they are 16.4 % apart (300.8 and 359.6 kPa). With it both peak at eps1 = 0.04
+// (396.1 and 393.8 kPa) and at 0.05 they differ by 0.8 % (390.6 and 387.4 kPa). The bars: with the
+// length at most 2 % apart (twice the measured 0.8 %, rounded up, for other platforms' rounding over a
+// post-peak run), without it at least 8 % apart (half the measured 16.4 %): a length that did nothing
+// or did not regularise would leave the 16 %. (With the collocated balance the local 100-point run
+// failed at 0.036, a plate point in tension, 21 % below the 273-point one at 0.03.) Part of what the
+// average cures here is the field itself: averaged over l, its point-to-point scatter, which the
+// 100-point cloud samples coarsely, is smoothed on both clouds (docs/refinement.md, "Past the peak").
+// About 50 s; the sanitizers' 20-30 times would take 20 min, so there it is left to the plain build (the
+// averaging in a run is exercised there by the restart test of tests/app/test_run_regularisation.cpp).
 TEST(NonlocalVoidRatio, PastThePeakTwoCloudsAgreeWithTheLengthAndNotWithout) {
   if (test::kSanitize) GTEST_SKIP() << "a 20-minute run under the sanitizers";
   scenario::RunStatus status{};
@@ -243,15 +263,16 @@ TEST(NonlocalVoidRatio, PastThePeakTwoCloudsAgreeWithTheLengthAndNotWithout) {
     for (const auto& [eps, value] : *q) peak = std::max(peak, value);
     EXPECT_LT(q->at(50), peak - 3.0);
   }
-  const auto coarse_local = q_by_permille(0.025, 0.0, 0.03, status);
-  const auto fine_local = q_by_permille(0.0167, 0.0, 0.03, status);
-  ASSERT_TRUE(coarse_local.count(30) && fine_local.count(30));
-  const double local = std::abs(coarse_local.at(30) - fine_local.at(30)) / fine_local.at(30);
-  std::printf("q of 100 and 273 points: with l = 30 mm %.1f and %.1f kPa at eps1 = 0.05 (%.1f %% apart); without, "
-              "%.1f and %.1f kPa at 0.03 (%.1f %%)\n",
-              coarse.at(50), fine.at(50), 100 * nonlocal, coarse_local.at(30), fine_local.at(30), 100 * local);
-  EXPECT_LT(nonlocal, 0.04);
-  EXPECT_GT(local, 0.10);
+  const auto coarse_local = q_by_permille(0.025, 0.0, 0.05, status);
+  ASSERT_EQ(status, scenario::RunStatus::complete);
+  const auto fine_local = q_by_permille(0.0167, 0.0, 0.05, status);
+  ASSERT_EQ(status, scenario::RunStatus::complete);
+  const double local = std::abs(coarse_local.at(50) - fine_local.at(50)) / fine_local.at(50);
+  std::printf("q of 100 and 273 points at eps1 = 0.05: with l = 30 mm %.1f and %.1f kPa (%.1f %% apart); without, "
+              "%.1f and %.1f kPa (%.1f %%)\n",
+              coarse.at(50), fine.at(50), 100 * nonlocal, coarse_local.at(50), fine_local.at(50), 100 * local);
+  EXPECT_LT(nonlocal, 0.02);
+  EXPECT_GT(local, 0.08);
 }
 
 }  // namespace

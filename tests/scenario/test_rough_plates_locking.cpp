@@ -17,10 +17,12 @@ namespace {
 // rough plates, 10 steps of 5e-4 to eps1 = 0.005. The reference: `bench/fe_reference --law
 // linear-elastic --E 5e4 --nu 0.49 --bbar --strain-increment 5e-4 --eps1-max 0.005`, q = 296.51 kPa on
 // 64 x 128 Q9/P1 elements (296.56 on 16 x 32, and full integration 296.79 on 64 x 128: the limit within
-// 0.1 %). Measured on 273 points (q_virial, kPa), SPARC and FPM alike: collocated 297.1, staggered 294.5;
-// before the fix the staggered balance gave 451.9 (+52 %), with the edges' own trace 520.6. The bar, 5 %,
-// lies above this cloud's own error for a compressible solid (nu = 0.3: 254.3 and 255.9 against the
-// elements' 263.9, -3.6 % and -3.0 %) and far below the locked 52 %.
+// 0.1 %). Measured on 273 points (q_virial, kPa), SPARC and FPM alike: collocated 297.1, staggered 284.4
+// (-4.1 %; 294.5 when its plate points took the extension of the points' stresses rather than the mean
+// of their edges, which enter q_virial with their volumes); before the fix the staggered balance gave
+// 451.9 (+52 %), with the edges' own trace 520.6. The bar, 5 %, lies about this cloud's own error for a
+// compressible solid (nu = 0.3: 254.3 and 251.9 against the elements' 263.9, -3.6 % and -4.5 %) and far
+// below the locked 52 %.
 void expect_no_locking(const std::string& method, bool staggered) {
   double q_virial = std::nan("");
   const scenario::RunResult r = test_support::run_example_in_process(

@@ -117,8 +117,18 @@ TEST(LinearSolver, SolvesASparcJacobianGivenAsAnOperator) {
               report.reason.c_str(), report.iterations, report.relative_residual, (dv - reference).norm() / reference.norm());
   ASSERT_TRUE(report.ok) << report.message;
   EXPECT_GT(report.iterations, 0);
-  // The residual with the assembled Jacobian, independent of PETSc's bookkeeping.
-  EXPECT_LE((p.sys.jacobian * dv - p.b).norm(), 1.0001e-9 * p.b.norm());
+  // The true residual, independent of PETSc's bookkeeping: with the action the solver was given, and
+  // with the assembled Jacobian, which differs from the action by rounding. On this system that rounding
+  // is large (measured 9.5e-10 of |b| for the staggered balance): the rigid motions are resisted by
+  // inertia alone, about 1e-7 of the stiffness, so J dv is the difference of terms some 1e7 times |b|
+  // and rounds to 1e-16 of those. The assembled residual's bar adds it, computed here for dv.
+  Eigen::VectorXd jdv;
+  p.sys.action(dv, jdv);
+  const double rounding = (p.sys.jacobian * dv - jdv).norm();
+  std::printf("true residual %.3g with the action, %.3g with the assembled J, which differ by %.3g of |b|\n",
+              (jdv - p.b).norm() / p.b.norm(), (p.sys.jacobian * dv - p.b).norm() / p.b.norm(), rounding / p.b.norm());
+  EXPECT_LE((jdv - p.b).norm(), 1.0001e-9 * p.b.norm());
+  EXPECT_LE((p.sys.jacobian * dv - p.b).norm(), 1.0001e-9 * p.b.norm() + rounding);
   EXPECT_LE((dv - reference).norm(), kAgreement * reference.norm());
 }
 

@@ -25,9 +25,8 @@ namespace {
 using namespace mfsoil;
 using namespace mfsoil::scenario;
 
-// Under the sanitizers at 5e-4 per step (60 steps): measured r_mid / r_end 1.0153, -T11 on the top
-// plate 522 to 581 kPa, q 1.163 x the lubricated sample's; eps_v -0.0066 at the end, 6.7e-4 at most from
-// the mean void ratio's.
+// The plain build takes 2.5e-4 per step (120 steps), the sanitizers 5e-4 (60 steps); the figures below
+// are the plain build's, with the default (staggered) balance.
 const std::string kConfig = fmt::format(R"(
 test = "triaxial"
 [geometry]
@@ -120,12 +119,15 @@ TEST(SparcRoughPlates, TheSampleBulgesAndThePlateStressIsTheInteriorsExtension) 
               "q %.1f kPa = %.3f x the lubricated sample's\n",
               bulge, plate_min, plate_max, sim.measurement().q, stiffening);
   EXPECT_GT(bulge, 1.002);
-  // Measured 506 to 567 kPa; the plate points' own stretching gave -27 kPa next to 6.7 MPa at the rim.
+  // Measured 611 to 685 kPa (the mean of each plate point's edges into the sample; 641 to 843 with the
+  // extension of the points' stresses); the plate points' own stretching gave -27 kPa next to 6.7 MPa
+  // at the rim.
   EXPECT_LT(plate_max / plate_min, 1.5);
   EXPECT_GT(plate_min, 0.0);
-  // Measured 1.115 (1.18 when sigma1 was the mean of -T11 over the plate points). The restraint
-  // stiffens, but a rough-ended sample of slenderness 1 is not several times stronger than a lubricated
-  // one (the plate points' own stretching gave 9x).
+  // Measured 1.363; the finite elements of bench/fe_reference give 1.315 (q 508 kPa, docs/refinement.md),
+  // the collocated balance 1.115, the extension of the staggered balance's point stresses 1.595. The
+  // restraint stiffens, but a rough-ended sample of slenderness 1 is not several times stronger than a
+  // lubricated one (the plate points' own stretching gave 9x).
   EXPECT_GT(stiffening, 1.0);
   EXPECT_LT(stiffening, 1.5);
   std::filesystem::remove_all(sim.out_dir());
