@@ -25,8 +25,8 @@ constexpr std::size_t kFewestEdges = 14;
 // (228.875 kPa at 0.1; the element test 228.865), and the nearly incompressible elastic sample between
 // rough plates does not lock (q_virial 284.4 kPa on 273 points, the finite elements' 296.5; the whole
 // own trace gives 520.6). Not proven on every cloud: on a lattice jittered by 0.35 (seed 3, loose sand)
-// a mode grows with a tenth that neither 0 nor a fifth lets grow, and a fifth puts the elastic sample
-// at 278.9 (docs/sparc.md). u . d vanishes for quadratic velocities: the gradient stays exact for them.
+// the run leaves the element test's curve at eps1 = 0.033 with a tenth, and with 0, 0.05, 0.15 or 0.2
+// does not (docs/sparc.md). u . d vanishes for quadratic velocities: the gradient stays exact for them.
 constexpr double kOwnVolumeChange = 0.1;
 
 // The cloud's stress points, or new ones on the current neighbours when it has none or a point has
