@@ -667,10 +667,10 @@ SolveReport LinearSolver::solve_once(const Eigen::VectorXd& b, Eigen::VectorXd& 
   // iterate the estimate already calls converged would stop at once (measured: a true residual stuck at
   // 1.06e-9 for a 1e-9 tolerance, SPARC's staggered Newton system with its compact matrix's LU).
   double true_residual = std::numeric_limits<double>::infinity();
-  PetscReal wanted = 0.0, aimed = 0.0;
+  PetscReal wanted = 0.0;
   PetscInt limit = 0;
   check(KSPGetTolerances(s.ksp, &wanted, nullptr, nullptr, &limit));
-  aimed = wanted;
+  PetscReal aimed = wanted;
   for (int restart = 0;; ++restart) {
     const PetscErrorCode code = KSPSolve(s.ksp, s.rhs, s.sol);
     s.rethrow();
@@ -713,11 +713,9 @@ SolveReport LinearSolver::solve_once(const Eigen::VectorXd& b, Eigen::VectorXd& 
   report.reason = KSPConvergedReasons[reason];
   report.iterations = krylov ? static_cast<int>(iterations) : 0;
   report.relative_residual = krylov ? (b_norm > 0.0 ? norm / b_norm : norm) : 0.0;
-  PetscReal rtol = 0.0;
-  check(KSPGetTolerances(s.ksp, &rtol, nullptr, nullptr, nullptr));
   // Converged by the method's own test, but the true residual stayed above the tolerance: reported as
   // PETSc's reason with the true residual beside it.
-  report.ok = reason > 0 && x.allFinite() && (!krylov || report.relative_residual <= 1.01 * rtol);
+  report.ok = reason > 0 && x.allFinite() && (!krylov || report.relative_residual <= 1.01 * wanted);
   if (!report.ok) {
     std::string why = report.reason;
     if (reason == KSP_DIVERGED_PC_FAILED) {
@@ -729,7 +727,7 @@ SolveReport LinearSolver::solve_once(const Eigen::VectorXd& b, Eigen::VectorXd& 
     } else if (reason > 0 && !x.allFinite()) {
       why = "a non-finite solution";
     } else if (reason > 0) {
-      why += fmt::format(" by its own estimate, but the true residual stalled above {:.3g}", rtol);
+      why += fmt::format(" by its own estimate, but the true residual stalled above {:.3g}", wanted);
     }
     report.message = krylov ? fmt::format("{} did not converge: {} after {} iterations (relative residual {:.3g})",
                                           s.describe(), why, report.iterations, report.relative_residual)
