@@ -692,6 +692,11 @@ Fpm::Fpm(const Material& material, FpmSettings settings)
     throw std::invalid_argument(fmt::format("FPM: the solver preset '{}' works through the Newton-Krylov corrections: "
                                             "max_corrections and max_newton_iterations must be > 0", preset));
   }
+  if (settings_.staggered && settings_.max_corrections > 0 && settings_.max_newton_iterations == 0) {
+    throw std::invalid_argument("FPM: fpm.max_newton_iterations = 0 with the staggered balance, whose step is Newton's "
+                                "(the defect corrections do not converge with it): give it > 0, or fpm.balance = "
+                                "\"collocated\"");
+  }
 }
 
 // Measured on examples/triaxial.toml at 1 045 and 2 655 points; GAMG's (its preconditioner kept by the
@@ -719,14 +724,22 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
                                                 "be > 0, or solver.preset \"direct\"", n));
   }
   const Eigen::Index size = step.unknowns();
-  const bool keep = direct && settings_.max_corrections > 0 && settings_.refactor_after > 0;
-  const bool fresh = !keep || refactor_ || solver_->size() != size;
+  // The defect corrections with A's LU factors, where they converge. A (isotropic moduli, the points'
+  // divergence) lacks the staggered balance's stiffness between neighbours, and with that balance they
+  // stop reducing the residual after the first solve (273 points, 100 steps: 7 solves a step, each with
+  // ten halvings, before the stall ends them); Newton then starts from the first solve, with A factored
+  // afresh: kept factors let a mode of the staggered rows grow that the fresh first solve removes
+  // (blue-noise cloud, loose sand, 100 steps of 1e-3: the velocity 3.2e-5 of the largest off its
+  // affine field at eps1 = 0.1 with kept factors, 1.5e-10 fresh; docs/fpm.md). The iterative solvers'
+  // preconditioner of A is kept while it preconditions Newton's Krylov solves as well as when set up.
+  const bool correcting = direct && settings_.max_corrections > 0 && !step.balance();
+  bool fresh = true;  // assemble A and set up its solver
+  if (correcting) fresh = settings_.refactor_after == 0 || refactor_ || solver_->size() != size;
+  else if (!direct) fresh = reuse_.due(size);
   refactor_ = true;  // until this step has succeeded
-  // Iterative: A is only the preconditioner's matrix, kept from an earlier step while it carries.
-  const bool set_up = !direct && reuse_.due(size);
   solve::SparseMatrix a;
   Eigen::VectorXd b;
-  if (direct ? fresh : set_up) step.assemble(a, b, !direct);
+  if (fresh) step.assemble(a, b, !direct);
   report.seconds["assembly"] = seconds_since(start);
 
   start = clock::now();
@@ -746,7 +759,7 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   scenario::BorderedPreconditioner bordered;
   if (!direct) {
     q = step.rotation();
-    if (set_up) {
+    if (fresh) {
       solver_->set_near_null_space(near_null_space(cloud, bc));
       solver_->set_matrix(a);
       a = solve::SparseMatrix();  // the solver keeps its own copy
@@ -805,7 +818,7 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   Corrections corrections(step, apply_inverse, target, std::move(x));
   report.seconds["linear solve"] = seconds_since(start);
   start = clock::now();
-  if (direct && settings_.max_corrections > 0) corrections.defect_corrections(settings_.max_corrections);
+  if (correcting) corrections.defect_corrections(settings_.max_corrections);
   report.seconds["residual"] = corrections.residual_seconds();  // within "linear solve" and "corrections"
   x = corrections.x();
   report.residual = corrections.worst();
@@ -814,13 +827,13 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   if (settings_.max_corrections > 0 && !corrections.converged()) {
     if (settings_.max_newton_iterations == 0) throw scenario::StepFailure(corrections.worst_point(), corrections.failure());
     scenario::StepReport newton;  // its iterations are Newton's; the direct solve counts solves with A
-    // Newton from the better of the corrections' best iterate and the step's start (SPARC's, from v^n):
-    // where the corrections stall far from the solution, Newton from their iterate crawls. On the
+    // Newton from the better of the first solve's (or the corrections' best) iterate and the step's
+    // start (SPARC's, from v^n): where they are far from the solution, Newton from there crawls. On the
     // 273-point cloud jittered by 0.35 (seed 3) with the staggered balance they stalled at 2e3 kPa, and
     // Newton from there took line-search steps of 0.003 for 30 iterations (its Jacobian's action within
     // 5e-5 of central differences, its solves converged: a kink of the law's rate on the way, not the
     // linear algebra); from the start, whose residual was 0.1 kPa, it converged and the run reached 0.1.
-    {
+    if (direct) {  // iterative: x is the start itself
       Step::State start_state;
       Eigen::VectorXd at_start = step.initial_guess(), r;
       double start_worst = std::numeric_limits<double>::infinity();
@@ -872,7 +885,7 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
   }
   if (edges) step.balance()->accept(cloud, std::move(*edges));
   report.seconds["update"] = seconds_since(start);
-  if (!direct) reuse_.accepted(size, set_up, report.linear_iterations, report.iterations);
+  if (!direct) reuse_.accepted(size, fresh, report.linear_iterations, report.iterations);
   return report;
 }
 

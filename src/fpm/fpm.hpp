@@ -55,12 +55,13 @@ struct FpmSettings {
   // C_iso = -tr H(T^n, -I, e^n) / 3 (at least 1 kPa): keeps the system regular where a check gives
   // (nearly) zero, e.g. (5.15) at a dilating critical state.
   double moduli_floor = 1e-3;
-  // Defect corrections after the first solve (A dx = -R(v) with the step's linear operator A) until
-  // every equation holds with the law's stress of (5.11) to tolerance x max(|T|/sqrt 3, sigma_c, 1 kPa);
-  // a step that needs more fails. 0: the paper's single solve, unstable in the quasi-static regime
-  // (docs/fpm.md). 1e-9, as SPARC's Newton: 2e-7 kPa at 200 kPa. Not 1e-8: past the peak between rough
-  // plates the discrete problem is nearly singular and amplifies what the corrections leave (273 points,
-  // q at eps1 = 0.05: 501.46 kPa with 1e-8, 505.92 with 1e-9 and 1e-10, SPARC 506.69; docs/fpm.md).
+  // Defect corrections after the first solve (A dx = -R(v) with the step's linear operator A; the collocated
+  // balance's: with the staggered one they do not converge and Newton starts from the first solve,
+  // Fpm::step) until every equation holds with the law's stress of (5.11) to tolerance x max(|T|/sqrt 3,
+  // sigma_c, 1 kPa); a step that needs more fails. 0: the paper's single solve, unstable in the quasi-static
+  // regime (docs/fpm.md). 1e-9, as SPARC's Newton: 2e-7 kPa at 200 kPa. Not 1e-8: past the peak between
+  // rough plates the discrete problem is nearly singular and amplifies what the corrections leave (273
+  // points, q at eps1 = 0.05: 501.46 kPa with 1e-8, 505.92 with 1e-9 and 1e-10, SPARC 506.69; docs/fpm.md).
   int max_corrections = 100;
   double tolerance = 1e-9;
   // Where the defect corrections stall (A, with isotropic moduli, misses the law's anisotropic tangent:
@@ -75,13 +76,14 @@ struct FpmSettings {
   // once per step) preconditions the Newton-Krylov corrections, which start from v^n and go straight to
   // Newton (docs/fpm.md). "auto" takes the direct one on small clouds.
   solve::SolverSettings solver;
-  // A direct solve with corrections: the LU factors of A are kept from step to step, and a step with
-  // kept factors starts straight with the corrections from v^n (A changes slowly, and the corrections converge to the
-  // step's equations with the law's stress whatever A they use); a step whose corrections needed more
-  // than refactor_after solves, or that failed, makes the next one assemble and factor A afresh. 0: a
-  // fresh A every step. The result differs only within the corrections' tolerance; a restart (which
-  // starts with fresh factors) therefore matches the uninterrupted run to that tolerance, not bit for
-  // bit. 4: the shipped oedometer (8589 steps) then factors A in fewer than 100 steps, 6x faster (docs/fpm.md).
+  // A direct solve with corrections (the collocated balance): the LU factors of A are kept from step to
+  // step, and a step with kept factors starts straight with the corrections from v^n (A changes slowly, and
+  // the corrections converge to the step's equations with the law's stress whatever A they use); a step
+  // whose corrections needed more than refactor_after solves, or that failed, makes the next one assemble
+  // and factor A afresh. 0: a fresh A every step. The result differs only within the corrections' tolerance;
+  // a restart (which starts with fresh factors) therefore matches the uninterrupted run to that tolerance,
+  // not bit for bit. 4: the shipped oedometer (8589 steps) then factors A in fewer than 100 steps, 6x faster
+  // (docs/fpm.md).
   int refactor_after = 4;
 };
 

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 #include "../lab_reference.hpp"
@@ -48,17 +49,29 @@ TEST(FpmRoughPlates, FollowsSparcWithoutJaumannTerms) {
 }
 
 // Without Newton's method the defect corrections stall on the same run: what the test above guards.
+// They are the collocated balance's; the staggered one does without them (next test).
 TEST(FpmRoughPlates, TheDefectCorrectionsAloneStall) {
   const auto dir = test::scratch("fpm-rough-defect");
   const auto r = test::mfsoil("run " + std::string(MFSOIL_SOURCE_DIR) + "/examples/triaxial.toml --method fpm --quiet --out " +
                                   (dir / "out").string() + " " + kRough + " --set fpm.max_newton_iterations=0 "
-                                  "--set time.max_step_halvings=0",
+                                  "--set time.max_step_halvings=0 --set fpm.balance='\"collocated\"'",
                               dir);
   EXPECT_EQ(r.exit_code, 1);
   // Stalled: |R| no longer halved in six corrections, or a correction that no longer reduces it.
   EXPECT_TRUE(r.err.find("the corrections stalled") != std::string::npos ||
               r.err.find("does not reduce the residual") != std::string::npos)
       << r.err;
+}
+
+// The staggered balance's step is Newton's alone: asking for the corrections alone is bad input.
+TEST(FpmRoughPlates, TheStaggeredBalanceRefusesTheCorrectionsAlone) {
+  const auto dir = test::scratch("fpm-staggered-no-newton");
+  const auto r = test::mfsoil("run " + std::string(MFSOIL_SOURCE_DIR) + "/examples/triaxial.toml --method fpm --quiet --out " +
+                                  (dir / "out").string() + " --set fpm.max_newton_iterations=0",
+                              dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("fpm.max_newton_iterations = 0 with the staggered balance"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <utility>
 
 #include "../lab_reference.hpp"
 
@@ -31,16 +32,21 @@ INSTANTIATE_TEST_SUITE_P(DenseAndLoose, FpmTriaxialRun,
                          ::testing::Values(test::kDense, test::kLoose),
                          [](const auto& param_info) { return param_info.param.e0 < 0.8 ? "Dense" : "Loose"; });
 
-// Corrections that cannot converge (one allowed, an unreachable tolerance) stop the run cleanly: exit 1,
-// one line naming the step, no complete curves, no NaN anywhere.
-TEST(FpmRun, CorrectionsThatDoNotConvergeStopCleanly) {
-  const auto dir = test::scratch("fpm-fail");
-  const auto r = test::mfsoil("run " + std::string(MFSOIL_SOURCE_DIR) +
-                                  "/examples/triaxial.toml --method fpm --quiet --out " + (dir / "out").string() +
-                                  " --set geometry.spacing=0.025 --set fpm.max_corrections=1 --set fpm.max_newton_iterations=1 "
-                                  "--set fpm.tolerance=1e-14",
-                              dir);
-  test::expect_clean_failure(r, dir / "out", "FPM: the corrections did not converge");
+// A step that cannot converge (one correction and one Newton iteration allowed, an unreachable
+// tolerance) stops the run cleanly: exit 1, one line naming the step, no complete curves, no NaN
+// anywhere. With the collocated balance the corrections fail first; the staggered one goes straight to
+// Newton, which fails.
+TEST(FpmRun, StepsThatDoNotConvergeStopCleanly) {
+  for (const auto& [balance, why] : {std::pair{"collocated", "FPM: the corrections did not converge"},
+                                     std::pair{"staggered", "FPM: Newton did not converge in 1 iterations"}}) {
+    const auto dir = test::scratch(std::string("fpm-fail-") + balance);
+    const auto r = test::mfsoil("run " + std::string(MFSOIL_SOURCE_DIR) +
+                                    "/examples/triaxial.toml --method fpm --quiet --out " + (dir / "out").string() +
+                                    " --set geometry.spacing=0.025 --set fpm.max_corrections=1 --set fpm.max_newton_iterations=1 "
+                                    "--set fpm.tolerance=1e-14 --set fpm.balance='\"" + balance + "\"'",
+                                dir);
+    test::expect_clean_failure(r, dir / "out", why);
+  }
 }
 
 }  // namespace
