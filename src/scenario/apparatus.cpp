@@ -59,6 +59,13 @@ Discretisation OperatorBuilder::build(cloud::PointCloud& c, bool every_point) {
   std::vector<char> grown(n, 0);
   const auto build_at = [&](std::span<const std::size_t> points) {
     cloud::adapt_smoothing_length_at(search, x, points, 0.0, settings_.neighbours, settings_.margin, h);
+    const int plate_neighbours = std::min(settings_.plate_neighbours, static_cast<int>(n));
+    if (plate_neighbours > settings_.neighbours) {  // half a ball (WmlsSettings::plate_neighbours)
+      std::vector<std::size_t> on_plates;
+      for (const std::size_t i : points)
+        if (c.surfaces[i] & cloud::surface::plates) on_plates.push_back(i);
+      cloud::adapt_smoothing_length_at(search, x, on_plates, 0.0, plate_neighbours, settings_.margin, h);
+    }
     std::vector<double> adapted(points.size());
     for (std::size_t k = 0; k < points.size(); ++k) adapted[k] = h[points[k]];
     try {

@@ -209,6 +209,7 @@ Json scenario_json(const Scenario& s) {
                {"weight", std::string(wmls::name(s.wmls.weight.kind))},
                {"gamma", s.wmls.weight.gamma},
                {"neighbours", s.wmls.neighbours},
+               {"plate_neighbours", s.wmls.plate_neighbours},
                {"margin", s.wmls.margin}};
   o["regularisation"] = {{"length", s.regularisation.length}};
   o["output"] = {{"field_interval", s.output.field_interval},

@@ -246,6 +246,7 @@ void read_wmls(const io::Config& root, Scenario& s) {
   }
   x.weight.gamma = w->number("gamma", x.weight.gamma, positive, "must be > 0");
   x.neighbours = integer(*w, "neighbours", x.neighbours, 4, 1000);
+  x.plate_neighbours = integer(*w, "plate_neighbours", x.plate_neighbours, 4, 1000);
   x.margin = w->number("margin", x.margin, [](double v) { return v > 1 && v <= 4; }, "must lie in (1, 4]");
   x.boundary_correction = w->number("boundary_correction", x.boundary_correction,
                                     [](double v) { return v >= 0 && v <= 100; }, "must lie in [0, 100]");

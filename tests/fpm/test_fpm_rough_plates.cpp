@@ -48,13 +48,16 @@ TEST(FpmRoughPlates, FollowsSparcWithoutJaumannTerms) {
   EXPECT_LT(worst, 0.005);
 }
 
-// Without Newton's method the defect corrections stall on the same run: what the test above guards.
-// They are the collocated balance's; the staggered one does without them (next test).
+// Without Newton's method the defect corrections stall on the same run with the collocated balance
+// (the staggered one does without them, next test) and the plate points' neighbourhoods of the
+// interior's size: the stall rule must end them cleanly. With the default 40 plate neighbours they
+// converge to eps1 = 0.025 here.
 TEST(FpmRoughPlates, TheDefectCorrectionsAloneStall) {
   const auto dir = test::scratch("fpm-rough-defect");
   const auto r = test::mfsoil("run " + std::string(MFSOIL_SOURCE_DIR) + "/examples/triaxial.toml --method fpm --quiet --out " +
                                   (dir / "out").string() + " " + kRough + " --set fpm.max_newton_iterations=0 "
-                                  "--set time.max_step_halvings=0 --set fpm.balance='\"collocated\"'",
+                                  "--set time.max_step_halvings=0 --set fpm.balance='\"collocated\"' "
+                                  "--set wmls.plate_neighbours=30",
                               dir);
   EXPECT_EQ(r.exit_code, 1);
   // Stalled: |R| no longer halved in six corrections, or a correction that no longer reduces it.
