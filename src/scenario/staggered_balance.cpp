@@ -25,11 +25,11 @@ constexpr std::size_t kFewestEdges = 14;
 // (228.875 kPa at 0.1; the element test 228.865), and the nearly incompressible elastic sample between
 // rough plates does not lock (q_virial 284.4 kPa on 273 points, the finite elements' 296.5; the whole
 // own trace gives 520.6). Not enough on every cloud: on a lattice jittered by 0.35 (seed 3, loose sand)
-// the step's Jacobian turns singular at eps1 = 0.0325 in a smooth sideways shear of the sample, soft
-// because of the irregular neighbourhoods next to the plates; the share moves it but does not remove it
-// (at that strain its singular value is 6e-6, 0.33, 9.0 and 33 for shares 0, 0.1, 0.15 and 0.3; 537
-// with 40 neighbours and a tenth; docs/sparc.md, "A singular step on irregular clouds"). u . d
-// vanishes for quadratic velocities: the gradient stays exact for them.
+// the step's Jacobian turned singular at eps1 = 0.0325 in a smooth sideways shear of the sample, soft
+// because of the plate points' half-ball neighbourhoods; the share moves it but does not remove it (at
+// that strain its singular value is 6e-6, 0.33, 9.0 and 33 for shares 0, 0.1, 0.15 and 0.3), 40
+// neighbours at the plate points do (286: WmlsSettings::plate_neighbours; docs/sparc.md, "A singular
+// step on irregular clouds"). u . d vanishes for quadratic velocities: the gradient stays exact for them.
 constexpr double kOwnVolumeChange = 0.1;
 
 // The cloud's stress points, or new ones on the current neighbours when it has none or a point has

@@ -161,6 +161,17 @@ TEST(JitteredTriaxial, SparcWithTheStaggeredBalanceRunsPastThePeakOnTheRegularCl
   expect_the_regular_clouds_curve_with("sparc", "2", {{"loading.eps1_max", "0.075"}, {"sparc.balance", "\"staggered\""}});
 }
 
+// Where the step turned singular: loose sand on seed 3, the default (staggered) balance, the example's
+// step, to eps1 = 0.04. With the plate points' neighbourhoods of the interior's 30 the step's Jacobian
+// had a singular value through zero at eps1 = 0.0325 (a sideways shear of the sample) and the run left
+// the regular cloud's curve there (q 2.6e-3 off by 0.04; at 1e-4 per step the run stopped at 0.0328);
+// with wmls.plate_neighbours = 40 measured q within 2.6e-9, eps_v within 1.6e-11 (docs/sparc.md, "A
+// singular step on irregular clouds"). Bars as above. Not under the sanitizers (twice 200 steps).
+TEST(JitteredTriaxial, SparcStaysOnTheRegularCloudsCurveWhereThePlatesFitsOnceLetAModeThrough) {
+  if (test::kSanitize) GTEST_SKIP() << "twice 200 steps of 273 points: too long under the sanitizers";
+  expect_the_regular_clouds_curve_with("sparc", "3", {{"initial.e0", "0.9"}, {"loading.eps1_max", "0.04"}});
+}
+
 // FPM's Newton where its defect corrections stall far from the solution: seed 3 with the staggered
 // balance, 75 steps of 2e-4 (to eps1 = 0.015). Newton from the corrections' best iterate (2e3 kPa off)
 // crawled there with line-search steps of about 0.003 and stopped at step 56; from the better of that
