@@ -116,7 +116,7 @@ struct WmlsSettings : wmls::FitSettings {
   // (itself counted; cloud::adapt_smoothing_length), refreshed before every step. 30 is three times
   // the 10 unknowns of the quadratic basis; margin 1.25 keeps the last of them off the weight's zero.
   int neighbours = 30;
-  // The same count for the points on an end plate, where it is larger (the larger of the two): their
+  // The count for the points on an end plate (the larger of it and `neighbours` is taken): their
   // neighbourhood is half a ball, and with 30 of them on a lattice jittered by 0.35 the loose sand's
   // step turned singular at eps1 = 0.0325 in a smooth sideways shear of the sample (the smallest
   // singular value of its Jacobian 0.33; 221, 286 and 232 with 35, 40 and 50 at the plates alone, 1 519
