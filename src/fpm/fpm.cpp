@@ -829,8 +829,8 @@ scenario::StepReport Fpm::step(cloud::PointCloud& cloud, const scenario::Discret
     scenario::StepReport newton;  // its iterations are Newton's; the direct solve counts solves with A
     // Newton from the better of the first solve's (or the corrections' best) iterate and the step's
     // start (SPARC's, from v^n): where they are far from the solution, Newton from there crawls. On the
-    // 273-point cloud jittered by 0.35 (seed 3) with the staggered balance they stalled at 2e3 kPa, and
-    // Newton from there took line-search steps of 0.003 for 30 iterations (its Jacobian's action within
+    // 273-point cloud jittered by 0.35 (seed 3), when the staggered balance still ran the corrections,
+    // they stalled at 2e3 kPa, and Newton from there took line-search steps of 0.003 for 30 iterations (its Jacobian's action within
     // 5e-5 of central differences, its solves converged: a kink of the law's rate on the way, not the
     // linear algebra); from the start, whose residual was 0.1 kPa, it converged and the run reached 0.1.
     if (direct) {  // iterative: x is the start itself

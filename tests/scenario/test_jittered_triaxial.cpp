@@ -172,12 +172,14 @@ TEST(JitteredTriaxial, SparcStaysOnTheRegularCloudsCurveWhereThePlatesFitsOnceLe
   expect_the_regular_clouds_curve_with("sparc", "3", {{"initial.e0", "0.9"}, {"loading.eps1_max", "0.04"}});
 }
 
-// FPM's Newton where its defect corrections stall far from the solution: seed 3 with the staggered
-// balance, 75 steps of 2e-4 (to eps1 = 0.015). Newton from the corrections' best iterate (2e3 kPa off)
-// crawled there with line-search steps of about 0.003 and stopped at step 56; from the better of that
-// and the step's own start (docs/fpm.md) the run follows the regular cloud's curve: measured q within
-// 2.4e-8, eps_v within 1.2e-11 (the bars as above). Not under the sanitizers (150 steps of FPM).
-TEST(JitteredTriaxial, FpmWithTheStaggeredBalanceGoesOnWhereItsCorrectionsStallFarFromTheSolution) {
+// FPM's Newton from the better of two starts: seed 3 with the staggered balance, 75 steps of 2e-4 (to
+// eps1 = 0.015). When that balance still ran the defect corrections they stalled here 2e3 kPa off, and
+// Newton from their best iterate crawled with line-search steps of about 0.003 and stopped at step 56;
+// from the better of that and the step's own start (docs/fpm.md) the run followed the regular cloud's
+// curve, measured q within 2.4e-8, eps_v within 1.2e-11 (the bars as above). The step now takes no
+// corrections and starts Newton from the better of the first solve and its own start: the test keeps
+// that choice on the case that needed it. Not under the sanitizers (150 steps of FPM).
+TEST(JitteredTriaxial, FpmWithTheStaggeredBalanceStartsNewtonFromTheBetterOfTwoStarts) {
   if (test::kSanitize) GTEST_SKIP() << "150 FPM steps of 273 points: too long under the sanitizers";
   expect_the_regular_clouds_curve_with("fpm", "3", {{"loading.eps1_max", "0.015"}, {"fpm.balance", "\"staggered\""}});
 }
